@@ -1,0 +1,44 @@
+"""Import PyBullet without its C-level ``pybullet build time`` banner.
+
+``import pybullet`` prints from C straight to a file descriptor (stdout in the docs, stderr on
+some builds), so ``contextlib.redirect_stdout`` cannot catch it. Descriptors 1 and 2 are pointed
+at ``/dev/null`` for the duration of the import, and C's stdio buffers are flushed before they are
+restored so nothing buffered leaks out later.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+from types import ModuleType
+
+
+def _flush_c_stdio() -> None:
+    """Flush C's stdio buffers (``fflush(NULL)``)."""
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # pragma: no cover - non-glibc platforms
+        pass
+
+
+def import_pybullet() -> ModuleType:
+    """Return the ``pybullet`` module, imported with fds 1 and 2 silenced the first time."""
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        for fd in saved:
+            os.dup2(devnull, fd)
+        import pybullet
+
+        _flush_c_stdio()
+    finally:
+        for fd, copy in saved.items():
+            os.dup2(copy, fd)
+            os.close(copy)
+        os.close(devnull)
+    return pybullet

@@ -1,0 +1,198 @@
+"""The ``jacolab`` command: thin Typer commands over the Python API, no logic of their own.
+
+Heavy imports (PyBullet, matplotlib, the lab runner) happen inside the commands that need them,
+so ``jacolab --help`` stays instant. Every :class:`~jacolab.errors.JacolabError` becomes a
+one-paragraph message on stderr and a non-zero exit code, never a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import shlex
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+from rich.console import Console
+
+from jacolab.errors import JacolabError
+
+app = typer.Typer(
+    name="jacolab",
+    help="Jacobian singularity labs on real arm models, saved as reproducible evidence records.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _stdout() -> Console:
+    return Console(highlight=False)
+
+
+def _stderr() -> Console:
+    return Console(stderr=True, highlight=False)
+
+
+def user_errors(func: F) -> F:
+    """Turn a JacolabError into a message and exit code, and Ctrl-C into exit 130."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except JacolabError as exc:
+            _stderr().print(f"[bold red]Error:[/bold red] {exc}", soft_wrap=True)
+            raise typer.Exit(exc.exit_code) from None
+        except KeyboardInterrupt:
+            _stderr().print("Interrupted: nothing was written.")
+            raise typer.Exit(130) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _elbow_to(value: str | None) -> float | str | None:
+    if value is None or value in ("upper_limit", "lower_limit"):
+        return value
+    try:
+        return float(value)
+    except ValueError:
+        from jacolab.errors import SpecError
+
+        raise SpecError(
+            f"--elbow-to {value!r} is neither an angle in degrees nor one of upper_limit, "
+            "lower_limit."
+        ) from None
+
+
+@app.command("labs")
+@user_errors
+def labs_command() -> None:
+    """List the labs, one line each."""
+    from rich.table import Table
+
+    from jacolab.spec import lab_names, load_lab
+
+    table = Table(title="jacolab labs (run one with `jacolab run NAME`)")
+    table.add_column("lab")
+    table.add_column("what it does")
+    for name in lab_names():
+        table.add_row(name, load_lab(name).description)
+    _stdout().print(table)
+
+
+@app.command("run")
+@user_errors
+def run_command(
+    lab: Annotated[str | None, typer.Argument(help="Lab name (see `jacolab labs`).")] = None,
+    jacobian: Annotated[
+        str | None, typer.Option(help="Jacobian kind to monitor: full, position or both.")
+    ] = None,
+    threshold: Annotated[
+        list[float] | None,
+        typer.Option("--threshold", "-t", help="sigma_min threshold; repeat for several."),
+    ] = None,
+    elbow_from: Annotated[float | None, typer.Option(help="Elbow angle at t = 0 [deg].")] = None,
+    elbow_to: Annotated[
+        str | None, typer.Option(help="Elbow angle at the end [deg], or upper_limit/lower_limit.")
+    ] = None,
+    rate: Annotated[float | None, typer.Option(help="Control rate [Hz].")] = None,
+    duration: Annotated[float | None, typer.Option(help="Sweep duration [s].")] = None,
+    seed: Annotated[int | None, typer.Option(help="Seed of every random draw.")] = None,
+    profile: Annotated[
+        str | None, typer.Option(help="Sweep profile: cosine, linear or ease-out.")
+    ] = None,
+    task_speed: Annotated[
+        float | None, typer.Option(help="Task command for the joint-speed demand [m/s].")
+    ] = None,
+    urdf: Annotated[str | None, typer.Option(help="Your own URDF file (custom arm).")] = None,
+    tool_link: Annotated[str | None, typer.Option(help="Tool link of --urdf.")] = None,
+    elbow_joint: Annotated[str | None, typer.Option(help="Elbow joint of --urdf.")] = None,
+    posture: Annotated[
+        str | None, typer.Option(help="Comma-separated arm joint values [rad], chain order.")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="Folder that records go under.")] = Path("records"),
+    plots: Annotated[bool, typer.Option(help="Write the PNG plots beside the record.")] = True,
+    save: Annotated[bool, typer.Option(help="Save the record (--no-save: print only).")] = True,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print only the record path.")] = False,
+) -> None:
+    """Run a lab: sweep the elbow, monitor the Jacobian every tick, save an EvidenceRecord."""
+    from jacolab.spec import parse_posture
+
+    if lab is None and urdf is None:
+        from jacolab.errors import SpecError
+        from jacolab.spec import lab_names
+
+        raise SpecError(
+            f"Name a lab (one of: {', '.join(lab_names())}) or a custom arm with "
+            "--urdf PATH --tool-link NAME --elbow-joint NAME."
+        )
+    overrides: dict[str, Any] = {
+        "jacobian": jacobian, "thresholds": threshold, "elbow_from_deg": elbow_from,
+        "elbow_to_deg": _elbow_to(elbow_to), "rate_hz": rate, "duration_s": duration,
+        "seed": seed, "profile": profile, "task_speed_mps": task_speed, "urdf": urdf,
+        "tool_link": tool_link, "elbow_joint": elbow_joint,
+    }
+    posture_list = parse_posture(posture) if posture is not None else None
+    if out.exists() and not out.is_dir():
+        from jacolab.errors import OutputError
+
+        raise OutputError(f"--out {out} is a file, not a folder; give a folder for the records.")
+    _run_with_progress(lab, overrides, posture_list, out if save else None, plots, quiet)
+
+
+def _run_with_progress(
+    lab: str | None,
+    overrides: dict[str, Any],
+    posture: list[float] | None,
+    out: Path | None,
+    plots: bool,
+    quiet: bool,
+) -> None:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from jacolab.lab import run_lab
+    from jacolab.record import RECORD_FILE, record_dir
+    from jacolab.report import print_run_summary
+
+    command = shlex.join(["jacolab", *sys.argv[1:]])
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/"
+                  "{task.total} ticks"), TimeElapsedColumn(), console=_stderr(),
+                  transient=True, disable=quiet) as bar:
+        task = bar.add_task(f"{lab or 'custom arm'}: sweeping", total=None)
+
+        def progress(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        record = run_lab(lab, out=out, plots=plots, posture=posture, progress=progress,
+                         command=command, **overrides)
+    saved = None if out is None else record_dir(out, record) / RECORD_FILE
+    if quiet:
+        if saved is not None:
+            print(saved)
+        return
+    print_run_summary(record, _stdout(), saved)
+
+
+@app.command("schema")
+@user_errors
+def schema_command() -> None:
+    """Print the EvidenceRecord JSON Schema."""
+    import json
+
+    from jacolab.record import EvidenceRecord
+
+    print(json.dumps(EvidenceRecord.model_json_schema(), indent=2))
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":
+    main()

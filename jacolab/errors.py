@@ -1,0 +1,67 @@
+"""One root exception for everything a user can get wrong.
+
+Every subclass carries the context a user needs to fix the problem (the bad value and the valid
+choices). The CLI prints ``str(error)`` as one paragraph and exits with ``error.exit_code``;
+no traceback is shown for a :class:`JacolabError`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+def _choices(values: Iterable[str], limit: int = 40) -> str:
+    items = sorted(set(values))
+    shown = ", ".join(items[:limit])
+    more = f" (and {len(items) - limit} more)" if len(items) > limit else ""
+    return shown + more if shown else "(none)"
+
+
+class JacolabError(Exception):
+    """Root of every error jacolab raises on purpose. ``exit_code`` is what the CLI returns."""
+
+    exit_code: int = 2
+
+
+class UnknownLabError(JacolabError):
+    """A lab name that has no ``labs/<name>.toml``."""
+
+    def __init__(self, name: str, valid: Iterable[str]) -> None:
+        self.name = name
+        self.valid = sorted(valid)
+        super().__init__(
+            f"Unknown lab {name!r}. Valid labs: {_choices(self.valid)}. "
+            "Run `jacolab labs` to see what each one does."
+        )
+
+
+class SpecError(JacolabError):
+    """A lab spec (TOML file or command-line override) that does not validate."""
+
+
+class RobotModelError(JacolabError):
+    """A URDF that is missing, does not parse, or lacks a named link or joint."""
+
+
+class UnknownNameError(RobotModelError):
+    """A link or joint name that is not in the URDF; lists the names that are."""
+
+    def __init__(self, kind: str, name: str, valid: Iterable[str], urdf: str) -> None:
+        self.kind = kind
+        self.name = name
+        self.valid = sorted(valid)
+        super().__init__(
+            f"The {kind} {name!r} is not in {urdf}. Valid {kind} names: {_choices(self.valid)}."
+        )
+
+
+class OutputError(JacolabError):
+    """An output location that cannot be written, or a record that would be overwritten."""
+
+
+class RecordError(JacolabError):
+    """A record file that is missing, is not JSON, or does not validate against the schema."""
+
+
+class SchemaVersionError(RecordError):
+    """A record written with a schema version this jacolab cannot read."""

@@ -1,0 +1,79 @@
+"""Per-tick diagnostics of a kinematic replay, with the latency of each tick measured.
+
+One tick = set the arm state, take the 6 x n Jacobian, and compute the SVD metrics of every
+monitored kind (``full``: all 6 rows; ``position``: the 3 linear rows). The time of exactly that
+work is one latency sample (``time.perf_counter_ns``); storing the results is not timed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.metrics import JacobianMetrics, jacobian_metrics
+from jacolab.sim import KinematicArm
+
+FloatArray = NDArray[np.float64]
+
+ROWS: dict[str, slice] = {"full": slice(0, 6), "position": slice(0, 3)}
+ROW_NAMES: dict[str, list[str]] = {
+    "full": ["v_x", "v_y", "v_z", "omega_x", "omega_y", "omega_z"],
+    "position": ["v_x", "v_y", "v_z"],
+}
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass
+class SweepResult:
+    """Everything measured along a sweep: per-kind metrics per tick and latency samples (ns)."""
+
+    kinds: dict[str, list[JacobianMetrics]]
+    latency_ns: NDArray[np.int64]
+    linear_jacobians: dict[int, FloatArray]
+
+
+def run_sweep(
+    arm: KinematicArm,
+    q_rad: FloatArray,
+    kinds: Sequence[str],
+    *,
+    task_speed: float,
+    rank_rtol: float,
+    keep_linear_at: Callable[[int, dict[str, JacobianMetrics]], bool] | None = None,
+    progress: Progress | None = None,
+) -> SweepResult:
+    """Replay ``q_rad`` (ticks x joints) on ``arm`` and measure every tick.
+
+    ``keep_linear_at(tick, metrics)`` may ask for the linear 3 x n block of a tick to be kept
+    (for velocity-ellipse plots); ``progress(done, total)`` is called every 100 ticks and at the end.
+    """
+    n = q_rad.shape[0]
+    limits = arm.limits.velocity_rad_s
+    out: dict[str, list[JacobianMetrics]] = {k: [] for k in kinds}
+    latency = np.empty(n, dtype=np.int64)
+    kept: dict[int, FloatArray] = {}
+    clock = time.perf_counter_ns
+    for k in range(n):
+        start = clock()
+        arm.set_q(q_rad[k])
+        jac = arm.jacobian()
+        tick = {
+            kind: jacobian_metrics(
+                jac[ROWS[kind]], task_speed=task_speed, velocity_limits_rad_s=limits,
+                rank_rtol=rank_rtol,
+            )
+            for kind in kinds
+        }
+        latency[k] = clock() - start
+        for kind, m in tick.items():
+            out[kind].append(m)
+        if keep_linear_at is not None and keep_linear_at(k, tick):
+            kept[k] = jac[:3].copy()
+        if progress is not None and (k % 100 == 0 or k == n - 1):
+            progress(k + 1, n)
+    return SweepResult(kinds=out, latency_ns=latency, linear_jacobians=kept)

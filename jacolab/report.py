@@ -1,0 +1,80 @@
+"""Terminal rendering of a record's outcome (rich tables); reads the record, computes nothing new."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from jacolab.record import EvidenceRecord
+
+KIND_LABEL = {"full": "full 6xN", "position": "position 3xN"}
+
+
+def _num(value: float | None, fmt: str = ".4g", none: str = "unbounded") -> str:
+    return none if value is None else format(value, fmt)
+
+
+def crossings_table(record: EvidenceRecord) -> Table:
+    """Per kind and threshold: where sigma_min first crossed it downward, and the values there."""
+    table = Table(title=f"{record.lab}: sigma_min threshold crossings "
+                  f"({record.config.task_speed_mps:g} task-unit/s command along u_min)")
+    for col in ("Jacobian", "threshold", "outcome", "elbow [deg]", "t [s]", "tick", "w", "kappa",
+                "demand [rad/s]", "over limit", "up"):
+        table.add_column(col, justify="left" if col in ("Jacobian", "outcome") else "right")
+    first_down = {(e.kind, e.threshold, e.tick): e for e in record.events if e.direction == "down"}
+    for o in record.outcomes:
+        ev = first_down.get((o.kind, o.threshold, o.first_down_tick))
+        cells = [KIND_LABEL[o.kind], f"{o.threshold:g}", o.outcome.replace("_", " ")]
+        if ev is None:
+            cells += ["-"] * 7
+        else:
+            cells += [f"{ev.elbow_deg:.3f}", f"{ev.t_s:.3f}", str(ev.tick), _num(ev.w),
+                      _num(ev.kappa), _num(ev.demand_rad_s), "yes" if ev.saturated else "no"]
+        cells.append(str(o.upward))
+        table.add_row(*cells)
+    return table
+
+
+def extremes_table(record: EvidenceRecord) -> Table:
+    """Per kind: min sigma_min and w, max kappa, min rank, first tick over a joint limit."""
+    elbow = record.traces.elbow_deg
+    table = Table(title="Extremes over the sweep")
+    for col in ("Jacobian", "min sigma_min", "at elbow [deg]", "min w", "max kappa", "min rank",
+                "first over-limit tick"):
+        table.add_column(col, justify="left" if col == "Jacobian" else "right")
+    for s in record.summary:
+        rows = record.traces.kinds[s.kind].rows
+        table.add_row(
+            KIND_LABEL[s.kind], f"{s.min_sigma_min:.3e}", f"{elbow[s.min_sigma_min_tick]:.3f}",
+            f"{s.min_w:.3e}", _num(s.max_kappa, ".4g", "unbounded (rank lost)"),
+            f"{s.min_rank} of {min(rows, len(record.robot.joint_names))}",
+            "-" if s.first_saturated_tick is None else str(s.first_saturated_tick),
+        )
+    return table
+
+
+def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | None) -> None:
+    """Print the crossing and extremes tables, failure labels, latency, and where files went."""
+    console.print(crossings_table(record))
+    console.print(extremes_table(record))
+    if record.failures:
+        console.print("[bold]Failure labels[/bold]")
+        for f in record.failures:
+            tick = "" if f.tick is None else f" (tick {f.tick})"
+            console.print(f"  - {f.category}: {f.code}{tick}: {f.message}", highlight=False)
+    else:
+        console.print(f"Failure labels: none. {record.failures_note}")
+    lat = record.latency
+    console.print(
+        f"Per-tick diagnostic latency: p50 {lat.p50_s * 1e6:.1f} us, p95 {lat.p95_s * 1e6:.1f} us, "
+        f"max {lat.max_s * 1e6:.1f} us over {lat.n_samples} ticks; budget "
+        f"{lat.budget_s * 1e3:.3g} ms ({lat.over_budget} ticks over).", highlight=False,
+    )
+    if saved is not None:
+        console.print(f"Record: {saved}", highlight=False, soft_wrap=True)
+        for a in record.artifacts:
+            console.print(f"Plot:   {saved.parent / a.path}", highlight=False, soft_wrap=True)
+    else:
+        console.print("Record not saved (--no-save).")

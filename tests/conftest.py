@@ -1,0 +1,30 @@
+"""Shared fixtures: loaded arms for every preset, and a temporary records folder."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from jacolab.robots import PRESETS, resolve_urdf
+from jacolab.sim import KinematicArm
+
+PRESET_NAMES = sorted(PRESETS)
+
+
+@pytest.fixture(scope="session", params=PRESET_NAMES)
+def preset_arm(request: pytest.FixtureRequest) -> Iterator[tuple[str, KinematicArm]]:
+    """(preset name, KinematicArm) for each preset robot, loaded once per session."""
+    preset = PRESETS[request.param]
+    arm = KinematicArm(resolve_urdf(preset.urdf), preset.tool_link)
+    yield request.param, arm
+    arm.close()
+
+
+@pytest.fixture
+def records_dir(tmp_path: Path) -> Path:
+    """An empty folder for records."""
+    out = tmp_path / "records"
+    out.mkdir()
+    return out
