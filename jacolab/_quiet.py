@@ -8,6 +8,7 @@ restored so nothing buffered leaks out later.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import sys
@@ -16,10 +17,8 @@ from types import ModuleType
 
 def _flush_c_stdio() -> None:
     """Flush C's stdio buffers (``fflush(NULL)``)."""
-    try:
+    with contextlib.suppress(OSError, AttributeError):  # non-glibc platforms
         ctypes.CDLL(None).fflush(None)
-    except (OSError, AttributeError):  # pragma: no cover - non-glibc platforms
-        pass
 
 
 def import_pybullet() -> ModuleType:

@@ -118,7 +118,9 @@ def run_command(
     out: Annotated[Path, typer.Option(help="Folder that records go under.")] = Path("records"),
     plots: Annotated[bool, typer.Option(help="Write the PNG plots beside the record.")] = True,
     save: Annotated[bool, typer.Option(help="Save the record (--no-save: print only).")] = True,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print only the record path.")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="Print only the record path.")
+    ] = False,
 ) -> None:
     """Run a lab: sweep the elbow, monitor the Jacobian every tick, save an EvidenceRecord."""
     from jacolab.spec import parse_posture

@@ -12,9 +12,9 @@ thin SVD ``J = U diag(sigma) V^T`` and ``sigma_1 >= ... >= sigma_k`` (``k = min(
 * ``u_min = U[:, k-1]``, the least-responsive task direction, and ``v_min = V[:, k-1]``, the joint
   direction that produces it (``J v_min = sigma_min u_min``); their common sign is fixed so that the
   largest-magnitude entry of ``u_min`` is positive, which makes traces reproducible;
-* joint-speed demand for a task command of magnitude ``task_speed`` along ``u_min``: the minimum-norm
-  solution ``q_dot = J^+ (task_speed u_min) = (task_speed / sigma_min) v_min``, whose norm is
-  ``demand = task_speed / sigma_min`` (rad/s); ``None`` (unbounded) at a rank loss;
+* joint-speed demand for a task command of magnitude ``task_speed`` along ``u_min``: the
+  minimum-norm solution ``q_dot = J^+ (task_speed u_min) = (task_speed / sigma_min) v_min``,
+  whose norm is ``demand = task_speed / sigma_min`` (rad/s); ``None`` (unbounded) at a rank loss;
 * ``saturated``: some ``|q_dot_i|`` exceeds that joint's velocity limit (always true when the
   demand is unbounded).
 """
@@ -115,7 +115,7 @@ def jacobian_metrics(
 
 
 def velocity_ellipse_axes(linear_jacobian: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Return ``(semi_axes, directions)`` of the linear velocity ellipsoid ``{J q_dot : |q_dot|<=1}``.
+    """Return ``(semi_axes, directions)`` of the velocity ellipsoid ``{J q_dot : |q_dot| <= 1}``.
 
     ``semi_axes`` are the singular values of the 3 x n linear block (m/s per rad/s), descending;
     ``directions`` are the matching left singular vectors as columns (world axes).

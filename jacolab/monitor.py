@@ -50,7 +50,8 @@ def run_sweep(
     """Replay ``q_rad`` (ticks x joints) on ``arm`` and measure every tick.
 
     ``keep_linear_at(tick, metrics)`` may ask for the linear 3 x n block of a tick to be kept
-    (for velocity-ellipse plots); ``progress(done, total)`` is called every 100 ticks and at the end.
+    (for velocity-ellipse plots); ``progress(done, total)`` is called every 100 ticks and at the
+    end.
     """
     n = q_rad.shape[0]
     limits = arm.limits.velocity_rad_s

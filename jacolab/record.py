@@ -125,7 +125,7 @@ class Traces(_Model):
     """Per-tick columns shared by all kinds, then one :class:`KindTrace` per monitored kind."""
 
     t_s: list[Finite]
-    q_rad: list[list[Finite]] = Field(description="Arm joint positions per tick, joint_names order.")
+    q_rad: list[list[Finite]] = Field(description="Arm joint positions per tick (joint_names).")
     elbow_deg: list[Finite]
     kinds: dict[Kind, KindTrace]
 

@@ -1,15 +1,20 @@
-"""Terminal rendering of a record's outcome (rich tables); reads the record, computes nothing new."""
+"""Terminal rendering of a record's outcome (rich tables): reads the record, computes nothing."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from rich import box
 from rich.console import Console
 from rich.table import Table
 
 from jacolab.record import EvidenceRecord
 
-KIND_LABEL = {"full": "full 6xN", "position": "position 3xN"}
+SHORT_KIND = {"full": "6xN", "position": "3xN"}
+
+
+def _table(title: str) -> Table:
+    return Table(title=title, box=box.SIMPLE_HEAD, pad_edge=False, title_justify="left")
 
 
 def _num(value: float | None, fmt: str = ".4g", none: str = "unbounded") -> str:
@@ -18,21 +23,27 @@ def _num(value: float | None, fmt: str = ".4g", none: str = "unbounded") -> str:
 
 def crossings_table(record: EvidenceRecord) -> Table:
     """Per kind and threshold: where sigma_min first crossed it downward, and the values there."""
-    table = Table(title=f"{record.lab}: sigma_min threshold crossings "
-                  f"({record.config.task_speed_mps:g} task-unit/s command along u_min)")
-    for col in ("Jacobian", "threshold", "outcome", "elbow [deg]", "t [s]", "tick", "w", "kappa",
-                "demand [rad/s]", "over limit", "up"):
-        table.add_column(col, justify="left" if col in ("Jacobian", "outcome") else "right")
+    table = _table(f"{record.lab}: first downward crossing of each sigma_min threshold "
+                   f"(demand = joint speed for {record.config.task_speed_mps:g} task-unit/s "
+                   "along u_min)")
+    for col in ("J", "thresh", "elbow deg", "t s", "tick", "w", "kappa", "demand", "note"):
+        table.add_column(col, justify="left" if col in ("J", "note") else "right")
     first_down = {(e.kind, e.threshold, e.tick): e for e in record.events if e.direction == "down"}
     for o in record.outcomes:
         ev = first_down.get((o.kind, o.threshold, o.first_down_tick))
-        cells = [KIND_LABEL[o.kind], f"{o.threshold:g}", o.outcome.replace("_", " ")]
+        notes = []
+        cells = [SHORT_KIND[o.kind], f"{o.threshold:g}"]
         if ev is None:
-            cells += ["-"] * 7
+            cells += ["-"] * 6
+            notes.append(o.outcome.replace("_", " "))
         else:
-            cells += [f"{ev.elbow_deg:.3f}", f"{ev.t_s:.3f}", str(ev.tick), _num(ev.w),
-                      _num(ev.kappa), _num(ev.demand_rad_s), "yes" if ev.saturated else "no"]
-        cells.append(str(o.upward))
+            cells += [f"{ev.elbow_deg:.3f}", f"{ev.t_s:.3f}", str(ev.tick), _num(ev.w, ".3g"),
+                      _num(ev.kappa, ".3g"), _num(ev.demand_rad_s, ".3g")]
+            if ev.saturated:
+                notes.append("over limit")
+        if o.upward:
+            notes.append(f"{o.upward} up")
+        cells.append(", ".join(notes))
         table.add_row(*cells)
     return table
 
@@ -40,15 +51,15 @@ def crossings_table(record: EvidenceRecord) -> Table:
 def extremes_table(record: EvidenceRecord) -> Table:
     """Per kind: min sigma_min and w, max kappa, min rank, first tick over a joint limit."""
     elbow = record.traces.elbow_deg
-    table = Table(title="Extremes over the sweep")
-    for col in ("Jacobian", "min sigma_min", "at elbow [deg]", "min w", "max kappa", "min rank",
-                "first over-limit tick"):
-        table.add_column(col, justify="left" if col == "Jacobian" else "right")
+    table = _table("Extremes over the sweep")
+    for col in ("J", "min sigma_min", "at elbow deg", "min w", "max kappa", "min rank",
+                "1st over-limit tick"):
+        table.add_column(col, justify="left" if col == "J" else "right")
     for s in record.summary:
         rows = record.traces.kinds[s.kind].rows
         table.add_row(
-            KIND_LABEL[s.kind], f"{s.min_sigma_min:.3e}", f"{elbow[s.min_sigma_min_tick]:.3f}",
-            f"{s.min_w:.3e}", _num(s.max_kappa, ".4g", "unbounded (rank lost)"),
+            SHORT_KIND[s.kind], f"{s.min_sigma_min:.3e}", f"{elbow[s.min_sigma_min_tick]:.3f}",
+            f"{s.min_w:.3e}", _num(s.max_kappa, ".4g", "unbounded"),
             f"{s.min_rank} of {min(rows, len(record.robot.joint_names))}",
             "-" if s.first_saturated_tick is None else str(s.first_saturated_tick),
         )
@@ -57,6 +68,8 @@ def extremes_table(record: EvidenceRecord) -> Table:
 
 def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | None) -> None:
     """Print the crossing and extremes tables, failure labels, latency, and where files went."""
+    console.print("J: 6xN = full Jacobian \\[v; omega], 3xN = position rows only; units in "
+                  "`jacolab schema` and the record's metrics section.")
     console.print(crossings_table(record))
     console.print(extremes_table(record))
     if record.failures:

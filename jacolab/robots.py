@@ -117,7 +117,7 @@ PRESETS: dict[str, RobotPreset] = {
         ),
         RobotPreset(
             name="kuka",
-            description="KUKA LBR iiwa 7 (pybullet_data kuka_iiwa/model.urdf), tool lbr_iiwa_link_7",
+            description="KUKA LBR iiwa (pybullet_data kuka_iiwa/model.urdf), tool lbr_iiwa_link_7",
             urdf="pybullet_data:kuka_iiwa/model.urdf",
             tool_link="lbr_iiwa_link_7",
             elbow_joint="lbr_iiwa_joint_4",

@@ -50,8 +50,8 @@ class LabSpec(BaseModel):
     )
     profile: Profile = Field(
         "cosine",
-        description="Sweep profile s(x), x = t/duration: cosine (1-cos(pi x))/2, slow at both ends; "
-        "linear x; ease-out sin(pi x/2), slow near the end.",
+        description="Sweep profile s(x), x = t/duration: cosine (1-cos(pi x))/2, slow at both "
+        "ends; linear x; ease-out sin(pi x/2), slow near the end.",
     )
     duration_s: PositiveFinite = 3.0
     rate_hz: PositiveFinite = 1000.0
@@ -64,7 +64,9 @@ class LabSpec(BaseModel):
         0.1, description="Task command magnitude for the joint-speed demand (m/s; see metrics)."
     )
     seed: int = Field(0, description="Seed of every random draw the lab makes.")
-    rank_rtol: PositiveFinite = Field(1e-10, description="Rank counts sigma_i > rank_rtol*sigma_max.")
+    rank_rtol: PositiveFinite = Field(
+        1e-10, description="Rank counts sigma_i > rank_rtol * sigma_max."
+    )
     latency_budget_s: PositiveFinite | None = Field(
         None, description="Per-tick diagnostic budget (s); defaults to one control period."
     )
