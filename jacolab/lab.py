@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from jacolab.events import find_events, kind_failures, summarize
-from jacolab.metrics import JacobianMetrics
+from jacolab.metrics import JacobianMetrics, velocity_ellipse_axes
 from jacolab.monitor import ROW_NAMES, Progress, SweepResult, run_sweep
 from jacolab.provenance import collect_provenance
 from jacolab.record import (
@@ -129,7 +129,7 @@ def _ellipses(sweep: SweepResult, elbow_deg: np.ndarray, primary: str) -> list[V
              (f"near-singular (min {primary} sigma_min)", int(sigma_min.argmin()))]
     out = []
     for label, k in ticks:
-        u, s, _ = np.linalg.svd(sweep.linear_jacobians[k], full_matrices=False)
+        s, u = velocity_ellipse_axes(sweep.linear_jacobians[k])
         out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
                                    semi_axes_mps=s.tolist(), directions=u.T.tolist()))
     return out

@@ -28,3 +28,11 @@ def records_dir(tmp_path: Path) -> Path:
     out = tmp_path / "records"
     out.mkdir()
     return out
+
+
+@pytest.fixture(scope="session")
+def ur5_record():
+    """A default lab-ur5 run, not saved (shared by the read-only tests)."""
+    from jacolab.lab import run_lab
+
+    return run_lab("lab-ur5", out=None)
