@@ -116,8 +116,8 @@ def kind_failures(
         else:
             ratio = np.abs(m.joint_speed_rad_s) / velocity_limits
             j = int(np.argmax(ratio))
-            detail = (f"{abs(m.joint_speed_rad_s[j]):.3g} rad/s at {joint_names[j]} "
-                      f"(limit {velocity_limits[j]:.3g} rad/s)")
+            detail = (f"{abs(m.joint_speed_rad_s[j]):.4g} rad/s at {joint_names[j]} "
+                      f"(limit {velocity_limits[j]:.4g} rad/s)")
         labels.append(FailureLabel(
             category="control", code="joint_speed_over_limit", tick=k_sat, kind=kind,
             message=f"From tick {k_sat} (elbow {elbow_deg[k_sat]:.4g} deg) a {task_speed:g} "

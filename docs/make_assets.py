@@ -1,0 +1,63 @@
+"""Regenerate the README's pasted outputs and figures from real runs (never typed by hand).
+
+Run:  .venv/bin/python docs/make_assets.py
+
+* copies the plots of a fresh ``jacolab run lab-ur5`` into ``docs/``;
+* replaces every README block between ``<!-- begin output: CMD -->`` and
+  ``<!-- end output -->`` with the stdout of ``CMD`` run in a wide terminal.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+JACOLAB = str(Path(sys.executable).with_name("jacolab"))
+BLOCK = re.compile(r"(<!-- begin output: (?P<cmd>.+?) -->\n)(?P<body>.*?)(<!-- end output -->)",
+                   re.S)
+
+
+def _run(cmd: str, cwd: Path) -> str:
+    args = shlex.split(cmd)
+    if args[0] == "jacolab":
+        args[0] = JACOLAB
+    env = {**os.environ, "COLUMNS": "110", "NO_COLOR": "1", "TERM": "dumb"}
+    done = subprocess.run(args, cwd=cwd, capture_output=True, text=True, env=env, check=False)
+    lines = [line.rstrip() for line in done.stdout.rstrip().splitlines()]
+    return "\n".join(lines) + "\n"
+
+
+def update_plots(work: Path) -> None:
+    out = work / "records"
+    subprocess.run([JACOLAB, "run", "lab-ur5", "--out", str(out), "-q"], check=True, cwd=ROOT)
+    folder = next(out.rglob("record.json")).parent
+    for name in ("sigma_w.png", "full_vs_position.png", "velocity_ellipse.png", "kappa.png"):
+        shutil.copyfile(folder / name, ROOT / "docs" / f"lab-ur5-{name}")
+
+
+def update_readme(work: Path) -> None:
+    readme = ROOT / "README.md"
+    text = readme.read_text()
+
+    def fill(match: re.Match[str]) -> str:
+        body = _run(match["cmd"], ROOT)
+        return f"{match.group(1)}```text\n$ {match['cmd']}\n{body}```\n{match.group(4)}"
+
+    readme.write_text(BLOCK.sub(fill, text))
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        update_plots(Path(tmp))
+        update_readme(Path(tmp))
+
+
+if __name__ == "__main__":
+    main()
