@@ -73,6 +73,7 @@ def _elbow_to(value: str | None) -> float | str | None:
 @user_errors
 def labs_command() -> None:
     """List the labs, one line each."""
+    from rich.markup import escape
     from rich.table import Table
 
     from jacolab.spec import lab_names, load_lab
@@ -81,7 +82,11 @@ def labs_command() -> None:
     table.add_column("lab")
     table.add_column("what it does")
     for name in lab_names():
-        table.add_row(name, load_lab(name).description)
+        try:
+            description = load_lab(name).description
+        except JacolabError as exc:
+            description = f"[red]invalid:[/red] {escape(str(exc))}"
+        table.add_row(name, description)
     _stdout().print(table)
 
 
