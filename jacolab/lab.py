@@ -246,6 +246,13 @@ def _assemble(
             f"the {latency.budget_s * 1e3:.3g} ms budget.",
         ))
     events.sort(key=lambda e: (e.tick, e.kind, -e.threshold))
+    from jacolab.crosscheck import crosscheck_for_lab
+
+    crosscheck, check_failures = crosscheck_for_lab(
+        arm, q_rad, events, seed=spec.seed, task_speed_mps=spec.task_speed_mps,
+        rank_rtol=spec.rank_rtol, elbow_joint=str(spec.elbow_joint),
+    )
+    failures += check_failures
     return EvidenceRecord(
         record_id=new_record_id(started),
         lab=spec.name,
@@ -274,4 +281,5 @@ def _assemble(
         failures=failures,
         failures_note=(f"{len(failures)} failure label(s), each raised by a measurement."
                        if failures else "Clean run: no failure label was raised."),
+        crosscheck=crosscheck,
     )

@@ -21,6 +21,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from jacolab.crosscheck_models import CrossCheckSection
 from jacolab.errors import OutputError, RecordError, SchemaVersionError
 from jacolab.spec import LabSpec
 
@@ -222,6 +223,10 @@ class EvidenceRecord(_Model):
     failures: list[FailureLabel]
     failures_note: str = Field(description="Says explicitly when the run is clean.")
     artifacts: list[Artifact] = Field(default_factory=list)
+    crosscheck: CrossCheckSection | None = Field(
+        None, description="Independent Jacobians (PyBullet, finite differences, Pinocchio, "
+        "closed form) compared on a panel of postures, with tolerances and a verdict."
+    )
 
 
 def new_record_id(now: datetime | None = None) -> str:

@@ -19,11 +19,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
+from jacolab import planar
 from jacolab.errors import RobotModelError
 
 ERD_ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
 
-GENERATED_URDFS: dict[str, Callable[[], Path]] = {}
+GENERATED_URDFS: dict[str, Callable[[], Path]] = {
+    planar.PLANAR_SOURCE_NAME: planar.write_planar_urdf,
+}
 """Generators for ``generated:<name>`` sources: each returns the path of a URDF it has written."""
 
 
@@ -144,6 +147,15 @@ PRESETS: dict[str, RobotPreset] = {
                 "panda_joint6": 1.8,
                 "panda_joint7": 0.785,
             },
+        ),
+        RobotPreset(
+            name="planar",
+            description=f"Planar two-link arm (generated URDF, l1 = {planar.PLANAR_L1_M:g} m, "
+            f"l2 = {planar.PLANAR_L2_M:g} m, joints about z), tool link at the tip",
+            urdf=f"generated:{planar.PLANAR_SOURCE_NAME}",
+            tool_link=planar.PLANAR_TOOL_LINK,
+            elbow_joint=planar.PLANAR_JOINTS[1],
+            posture_rad={planar.PLANAR_JOINTS[0]: math.radians(planar.PLANAR_Q1_DEG)},
         ),
     )
 }

@@ -149,6 +149,31 @@ class KinematicArm:
         rot = np.array(self._p.getMatrixFromQuaternion(state[5]), dtype=np.float64).reshape(3, 3)
         return pos, rot
 
+    def tool_com(self) -> tuple[FloatArray, FloatArray]:
+        """Return the tool link's centre of mass: (world position (m), offset in the link frame (m)).
+
+        The offset is the URDF ``<inertial><origin>``; the world position comes from
+        ``getLinkState`` (single precision).
+        """
+        p = self._p
+        state = p.getLinkState(
+            self._body, self._tool, computeForwardKinematics=True, physicsClientId=self._client
+        )
+        local = p.getDynamicsInfo(self._body, self._tool, physicsClientId=self._client)[3]
+        return np.array(state[0], dtype=np.float64), np.array(local, dtype=np.float64)
+
+    def jacobian_at(self, local_point_m: FloatArray) -> FloatArray:
+        """Like :meth:`jacobian`, at a point given in the tool link frame (m) instead of its origin.
+
+        Used by the cross-check to reproduce the centre-of-mass mistake on purpose.
+        """
+        lin, ang = self._p.calculateJacobian(
+            self._body, self._tool, [float(x) for x in local_point_m], self._q_all, self._zeros,
+            self._zeros, physicsClientId=self._client,
+        )
+        full = np.array((lin, ang), dtype=np.float64).reshape(6, -1)
+        return full[:, self._arm_columns]
+
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""
         client = getattr(self, "_client", None)
