@@ -196,6 +196,10 @@ def schema_command() -> None:
     print(json.dumps(EvidenceRecord.model_json_schema(), indent=2))
 
 
+# compare, reproduce, validate, golden: registered on `app` by importing their module.
+from jacolab import cli_records as _cli_records  # noqa: E402, F401
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -22,7 +22,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from jacolab.crosscheck_models import CrossCheckSection
-from jacolab.errors import OutputError, RecordError, SchemaVersionError
+from jacolab.errors import OutputError, RecordError
 from jacolab.spec import LabSpec
 
 SCHEMA_VERSION = 1
@@ -285,21 +285,13 @@ def save_record(
 
 
 def _migrate(data: dict[str, Any], source: str) -> dict[str, Any]:
-    """Upgrade an older record's JSON to :data:`SCHEMA_VERSION`, or fail naming both versions."""
-    version = data.get("schema_version")
-    if not isinstance(version, int):
-        raise RecordError(f"{source}: field 'schema_version' is missing or not an integer.")
-    if version > SCHEMA_VERSION:
-        raise SchemaVersionError(
-            f"{source} has schema_version {version}, newer than this jacolab reads "
-            f"({SCHEMA_VERSION}). Upgrade jacolab to read it."
-        )
-    if version < 1:
-        raise SchemaVersionError(
-            f"{source} has schema_version {version}; this jacolab reads versions 1 to "
-            f"{SCHEMA_VERSION}."
-        )
-    return data
+    """Upgrade an older record's JSON to :data:`SCHEMA_VERSION`, or fail naming both versions.
+
+    The steps live in :mod:`jacolab.migrations` (a registry of one-version migrations).
+    """
+    from jacolab.migrations import migrate
+
+    return migrate(data, source, SCHEMA_VERSION)[0]
 
 
 def describe_validation_error(error: ValidationError, source: str) -> str:

@@ -1,0 +1,92 @@
+"""Flatten a record's JSON into named columns, so every section compares without knowing its shape.
+
+Rules (applied recursively to ``record.model_dump(mode="json")``):
+
+* a dict contributes ``prefix.key`` for each key;
+* a list of scalars, or of (nested) lists of scalars, is **one column**: ``traces.kinds.full.sigma``
+  holds all ticks, its first index is the tick;
+* a list of objects contributes one entry per element, named by the element's identity fields
+  (``kind``, ``threshold``, ``direction``, ``name``, ``label``, ``code``, ``category``,
+  ``pair``, ``method``: those present) so that records line up by meaning, not position:
+  ``outcomes[full,0.05]``, ``metrics.definitions[sigma_min]``; a repeated identity gets ``#2``,
+  ``#3``; elements with no identity field are named by index. Its length is ``<path>[#]``;
+* every other value (number, string, bool, null) is one scalar column.
+
+Sections added later (a ``crosscheck`` or ``servo`` section) are therefore compared automatically.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+IDENTITY_KEYS: tuple[str, ...] = ("kind", "threshold", "direction", "name", "label", "code",
+                                  "category", "pair", "method")
+
+Scalar = None | bool | int | float | str
+
+
+def _is_scalar(value: Any) -> bool:
+    return value is None or isinstance(value, bool | int | float | str)
+
+
+def _is_column(values: list[Any]) -> bool:
+    """True for a list of scalars or of lists that are themselves columns."""
+    return all(_is_scalar(v) or (isinstance(v, list) and _is_column(v)) for v in values)
+
+
+def _fmt_key(value: Any) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def _element_names(items: list[Mapping[str, Any]]) -> list[str]:
+    seen: dict[str, int] = {}
+    names = []
+    for i, item in enumerate(items):
+        parts = [_fmt_key(item[k]) for k in IDENTITY_KEYS if k in item and _is_scalar(item[k])]
+        if not parts:
+            names.append(str(i))
+            continue
+        base = ",".join(parts)
+        seen[base] = seen.get(base, 0) + 1
+        names.append(base if seen[base] == 1 else f"{base}#{seen[base]}")
+    return names
+
+
+def _walk(value: Any, path: str, out: dict[str, Any]) -> None:
+    if isinstance(value, Mapping):
+        if not value:
+            out[path] = {}
+        for key, item in value.items():
+            _walk(item, f"{path}.{key}" if path else str(key), out)
+    elif isinstance(value, list):
+        if _is_column(value):
+            out[path] = value
+        elif all(isinstance(v, Mapping) for v in value):
+            out[f"{path}[#]"] = len(value)
+            for name, item in zip(_element_names(value), value, strict=True):
+                _walk(item, f"{path}[{name}]", out)
+        else:
+            out[f"{path}[#]"] = len(value)
+            for i, item in enumerate(value):
+                _walk(item, f"{path}[{i}]", out)
+    else:
+        out[path] = value
+
+
+def flatten(data: Mapping[str, Any]) -> dict[str, Any]:
+    """Return ``{column name: value}`` for every leaf of ``data``, in document order."""
+    out: dict[str, Any] = {}
+    _walk(data, "", out)
+    return out
+
+
+def leaf_key(path: str) -> str:
+    """The last field name of a column: ``summary[full].min_w`` -> ``min_w``."""
+    tail = path.rsplit(".", 1)[-1]
+    return tail.split("[", 1)[0]
+
+
+def section(path: str) -> str:
+    """The top-level section of a column: ``traces.kinds.full.w`` -> ``traces``."""
+    return path.split(".", 1)[0].split("[", 1)[0]
