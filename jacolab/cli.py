@@ -120,6 +120,21 @@ def run_command(
     posture: Annotated[
         str | None, typer.Option(help="Comma-separated arm joint values [rad], chain order.")
     ] = None,
+    controller: Annotated[
+        str | None, typer.Option(help="Servo labs: pinv, dls, dls-adaptive or scale.")
+    ] = None,
+    damping: Annotated[float | None, typer.Option(help="Servo labs: dls lambda.")] = None,
+    margin: Annotated[
+        float | None, typer.Option(help="Servo labs: dls-adaptive sigma_min margin.")
+    ] = None,
+    damping_max: Annotated[
+        float | None, typer.Option(help="Servo labs: dls-adaptive lambda at sigma_min = 0.")
+    ] = None,
+    perturb: Annotated[
+        list[str] | None,
+        typer.Option(help="Servo labs: encoder-noise=STD (rad), latency=K (ticks) or "
+                     "velocity-limit-scale=F; repeat for several."),
+    ] = None,
     out: Annotated[Path, typer.Option(help="Folder that records go under.")] = Path("records"),
     plots: Annotated[bool, typer.Option(help="Write the PNG plots beside the record.")] = True,
     save: Annotated[bool, typer.Option(help="Save the record (--no-save: print only).")] = True,
@@ -145,6 +160,15 @@ def run_command(
         "tool_link": tool_link, "elbow_joint": elbow_joint,
     }
     posture_list = parse_posture(posture) if posture is not None else None
+    if controller is not None or damping is not None or margin is not None \
+            or damping_max is not None or perturb:
+        from jacolab.servo_spec import check_controller, parse_perturb
+
+        overrides["servo"] = {
+            "controller": None if controller is None else check_controller(controller),
+            "damping": damping, "margin": margin, "damping_max": damping_max,
+            "perturb": parse_perturb(perturb) if perturb else None,
+        }
     if out.exists() and not out.is_dir():
         from jacolab.errors import OutputError
 

@@ -65,3 +65,20 @@ class RecordError(JacolabError):
 
 class SchemaVersionError(RecordError):
     """A record written with a schema version this jacolab cannot read."""
+
+
+class ControllerError(SpecError):
+    """A closed-loop controller name that does not exist; lists the valid ones."""
+
+    def __init__(self, name: str, valid: Iterable[str]) -> None:
+        self.name = name
+        self.valid = list(valid)
+        super().__init__(
+            f"Unknown controller {name!r}. Valid controllers: {', '.join(self.valid)} "
+            "(pinv: pseudoinverse; dls: fixed damping --damping; dls-adaptive: damping below "
+            "--margin up to --damping-max; scale: MoveIt Servo condition-number slow-down)."
+        )
+
+
+class PerturbationError(SpecError):
+    """A ``--perturb KEY=VALUE`` item with bad syntax, an unknown key or a bad value."""

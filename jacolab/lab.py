@@ -161,6 +161,7 @@ def run_lab(
     posture: Sequence[float] | None = None,
     progress: Progress | None = None,
     command: str | None = None,
+    servo: Mapping[str, Any] | None = None,
     **overrides: Any,
 ) -> EvidenceRecord:
     """Run a lab and return its EvidenceRecord; saved under ``out`` unless ``out`` is None.
@@ -173,6 +174,11 @@ def run_lab(
     """
     started = datetime.now(UTC)
     spec = _initial_spec(lab, overrides)
+    if spec.mode == "servo" or servo:
+        from jacolab.servo_lab import run_servo_lab  # closed loop; ``servo``: ServoSpec overrides
+
+        return run_servo_lab(spec, servo, out=out, plots=plots, posture=posture,
+                             progress=progress, command=command or _api_command(lab, overrides))
     urdf_source, tool_link = robot_source(spec)
     urdf_path = resolve_urdf(urdf_source)
     with KinematicArm(urdf_path, tool_link) as arm:

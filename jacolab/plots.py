@@ -145,4 +145,8 @@ def write_plots(record: EvidenceRecord, folder: Path) -> list[Artifact]:
         artifacts.append(plot_kinds_overlay(record, folder))
     if record.ellipses:
         artifacts.append(plot_ellipses(record, folder))
+    if record.servo is not None:
+        from jacolab.servo_plots import write_servo_plots
+
+        artifacts += write_servo_plots(record, folder)
     return artifacts

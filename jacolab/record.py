@@ -23,6 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from jacolab.crosscheck_models import CrossCheckSection
 from jacolab.errors import OutputError, RecordError
+from jacolab.servo_record import ServoSection
 from jacolab.spec import LabSpec
 
 SCHEMA_VERSION = 1
@@ -223,6 +224,9 @@ class EvidenceRecord(_Model):
     failures: list[FailureLabel]
     failures_note: str = Field(description="Says explicitly when the run is clean.")
     artifacts: list[Artifact] = Field(default_factory=list)
+    servo: ServoSection | None = Field(
+        None, description="Closed-loop trace, events and outcome (servo labs only)."
+    )
     crosscheck: CrossCheckSection | None = Field(
         None, description="Independent Jacobians (PyBullet, finite differences, Pinocchio, "
         "closed form) compared on a panel of postures, with tolerances and a verdict."

@@ -72,6 +72,10 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
                   "`jacolab schema` and the record's metrics section.")
     console.print(crossings_table(record))
     console.print(extremes_table(record))
+    if record.servo is not None:
+        from jacolab.servo_report import servo_outcome_table
+
+        console.print(servo_outcome_table([record]))
     if record.failures:
         console.print("[bold]Failure labels[/bold]")
         for f in record.failures:

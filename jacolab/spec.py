@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from jacolab.errors import SpecError, UnknownLabError
 from jacolab.robots import get_preset
+from jacolab.servo_spec import ServoSpec
 
 JacobianKind = Literal["full", "position", "both"]
 Profile = Literal["cosine", "linear", "ease-out"]
@@ -70,6 +71,11 @@ class LabSpec(BaseModel):
     latency_budget_s: PositiveFinite | None = Field(
         None, description="Per-tick diagnostic budget (s); defaults to one control period."
     )
+    mode: Literal["sweep", "servo"] = Field(
+        "sweep", description="sweep: scripted elbow replay; servo: closed-loop Cartesian "
+        "velocity control in PyBullet physics (settings in [servo], see jacolab.servo_spec)."
+    )
+    servo: ServoSpec | None = Field(None, description="Closed-loop settings (mode = servo).")
 
     @field_validator("thresholds")
     @classmethod
