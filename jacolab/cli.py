@@ -209,6 +209,43 @@ def _run_with_progress(
     print_run_summary(record, _stdout(), saved)
 
 
+@app.command("check")
+@user_errors
+def check_command(
+    robot: Annotated[
+        str | None, typer.Argument(help="Robot preset: ur5, kuka, panda or planar.")
+    ] = None,
+    urdf: Annotated[str | None, typer.Option(help="Your own URDF instead of a preset.")] = None,
+    tool_link: Annotated[str | None, typer.Option(help="Tool link of --urdf.")] = None,
+    elbow_joint: Annotated[
+        str | None, typer.Option(help="Elbow joint of --urdf: adds its sweep to the panel.")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="Seed of the random postures.")] = None,
+    postures: Annotated[
+        bool, typer.Option(help="Show the per-posture table (--no-postures: pairs only).")
+    ] = True,
+    mistake: Annotated[
+        str | None,
+        typer.Option(help="Make one convention mistake on purpose to see it caught: "
+                     "pinocchio-local, pinocchio-world or pybullet-com."),
+    ] = None,
+) -> None:
+    """Cross-check the Jacobian: PyBullet vs finite differences vs Pinocchio (vs closed form).
+
+    Exit 0 when every pair agrees within its tolerance, 1 when any disagrees, 2 on bad input.
+    """
+    from jacolab.check import check_arm
+    from jacolab.crosscheck_report import print_crosscheck
+
+    result = check_arm(robot, urdf=urdf, tool_link=tool_link, elbow_joint=elbow_joint, seed=seed,
+                       mistake=mistake)
+    console = _stdout()
+    console.print(f"Checked {result.subject}. Every method at the {result.section.point}.",
+                  highlight=False, soft_wrap=True, markup=False)
+    print_crosscheck(result.section, console, postures=postures)
+    raise typer.Exit(0 if result.agree else 1)
+
+
 @app.command("schema")
 @user_errors
 def schema_command() -> None:

@@ -27,11 +27,13 @@ Tolerances (absolute, per Jacobian entry):
 * against finite differences, from the error model above with ``h = FD_STEP_RAD = 1e-2``::
 
       tol_linear  = 3 (eps32 max(1, |p|_inf) / h + r_max h^2 / 6)
-      tol_angular = 3 (2 eps32 / h)
+      tol_angular = 3 (4 eps32 / h)
 
   ``h = 1e-2`` balances the two linear terms for arms of about a metre (at 1e-6 the rounding
   term alone is ~0.1, at 1e-1 truncation is ~2e-3); the safety factor 3 covers rounding
-  accumulated inside PyBullet's float32 transform chain;
+  accumulated inside PyBullet's float32 transform chain. The angular term: a float32 quaternion
+  entry is off by up to eps32/2, a rotation-matrix entry (quadratic in it) by up to ~2 eps32, and
+  two of them enter each difference over 2h (measured up to 2.2 eps32 / h);
 * determinants: ``EXACT_TOL`` absolute (the determinants here are below 1).
 
 When a pair disagrees, :func:`diagnose` names the odd method out (the one that disagrees with
@@ -185,7 +187,7 @@ def build_panel(
     trajectory: Sequence[tuple[int, FloatArray]] = (),
     crossings: Sequence[tuple[int, str, FloatArray]] = (),
 ) -> list[PanelPosture]:
-    """Random postures, then trajectory samples ``(tick, q)``, then crossings ``(tick, what, q)``."""
+    """Random postures, then sweep samples ``(tick, q)``, then crossings ``(tick, what, q)``."""
     rand = random_postures(arm.limits.lower_rad, arm.limits.upper_rad, n_random, seed)
     panel = [PanelPosture(source="random", label=f"random {i} (seed {seed})", q_rad=q.tolist())
              for i, q in enumerate(rand)]
@@ -201,7 +203,7 @@ def lab_panel_parts(
 ) -> tuple[list[tuple[int, FloatArray]], list[tuple[int, str, FloatArray]]]:
     """Evenly spaced sweep ticks (ends included) and the ticks of the first crossing events."""
     n = q_sweep.shape[0]
-    ticks = sorted({int(round(x)) for x in np.linspace(0, n - 1, min(N_TRAJECTORY, n))})
+    ticks = sorted({round(float(x)) for x in np.linspace(0, n - 1, min(N_TRAJECTORY, n))})
     trajectory = [(k, q_sweep[k]) for k in ticks]
     crossings: list[tuple[int, str, FloatArray]] = []
     seen: set[int] = set()
@@ -222,12 +224,14 @@ def closed_form_for(
 ) -> ClosedForm | None:
     """The closed form that applies to this arm, recognised by URDF bytes and joint names."""
     sha = file_sha256(urdf_path)
-    if tuple(joint_names) == UR5_CLOSED_FORM.joint_names:
-        if sha == file_sha256(resolve_urdf(PRESETS["ur5"].urdf)):
-            return UR5_CLOSED_FORM
-    if tuple(joint_names) == PLANAR_JOINTS and tool_link == PRESETS["planar"].tool_link:
-        if sha == file_sha256(resolve_urdf(f"generated:{PLANAR_SOURCE_NAME}")):
-            return planar_closed_form(PLANAR_L1_M, PLANAR_L2_M, PLANAR_JOINTS)
+    names = tuple(joint_names)
+    if names == UR5_CLOSED_FORM.joint_names and sha == file_sha256(
+        resolve_urdf(PRESETS["ur5"].urdf)
+    ):
+        return UR5_CLOSED_FORM
+    if (names == PLANAR_JOINTS and tool_link == PRESETS["planar"].tool_link
+            and sha == file_sha256(resolve_urdf(f"generated:{PLANAR_SOURCE_NAME}"))):
+        return planar_closed_form(PLANAR_L1_M, PLANAR_L2_M, PLANAR_JOINTS)
     return None
 
 
@@ -301,10 +305,10 @@ def fd_tolerances(values: PanelValues, h: float) -> tuple[float, float, str]:
     rounding = EPS32 * max(1.0, p_inf) / h
     truncation = r_max * h**2 / 6.0
     tol_lin = FD_SAFETY * (rounding + truncation)
-    tol_ang = FD_SAFETY * 2.0 * EPS32 / h
+    tol_ang = FD_SAFETY * 4.0 * EPS32 / h
     why = (f"float32 FK, central step h = {h:g} rad: linear 3*(eps32*max(1,|p|)/h + r_max*h^2/6) "
            f"with eps32 = 2^-23, |p| = {p_inf:.3g} m, r_max = {r_max:.3g} m "
-           f"(rounding {rounding:.2g} + truncation {truncation:.2g}); angular 3*(2*eps32/h), "
+           f"(rounding {rounding:.2g} + truncation {truncation:.2g}); angular 3*(4*eps32/h), "
            "no truncation for revolute joints")
     return tol_lin, tol_ang, why
 
@@ -517,11 +521,15 @@ def cross_check(
     counts = {s: sum(1 for p in panel if p.source == s)
               for s in ("random", "trajectory", "crossing")}
     worst = ", ".join(f"{p.pair} {_worst(p)}" for p in pairs)
+    blind = ("" if values.com_offset_m > EXACT_TOL else
+             " The tool link's centre of mass is at its frame origin, so a centre-of-mass / "
+             "origin mix-up cannot show on this link.")
     return CrossCheckSection(
         verdict="agree" if agree else "disagree",
         summary=(f"{len(pairs)} method pairs on {len(panel)} postures: "
                  + ("all agree within tolerance" if agree else
-                    f"{sum(not p.agree for p in pairs)} disagree") + f" (max errors: {worst})."),
+                    f"{sum(not p.agree for p in pairs)} disagree") + f" (max errors: {worst})."
+                 + blind),
         point=POINT_NOTE, seed=seed, panel_size=len(panel), n_random=counts["random"],
         n_trajectory=counts["trajectory"], n_crossing=counts["crossing"], panel=list(panel),
         methods=methods, fd_step_rad=h,

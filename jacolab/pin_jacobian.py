@@ -46,7 +46,9 @@ class PinocchioJacobian:
         try:
             self.model = pin.buildModelFromUrdf(str(urdf_path))
         except (RuntimeError, ValueError) as exc:
-            raise RobotModelError(f"Pinocchio could not load the URDF {urdf_path}: {exc}.") from None
+            raise RobotModelError(
+                f"Pinocchio could not load the URDF {urdf_path}: {exc}."
+            ) from None
         self.data = self.model.createData()
         self.reference = reference
         self._ref = getattr(pin.ReferenceFrame, reference)
@@ -59,7 +61,9 @@ class PinocchioJacobian:
         self._columns: list[int] = []
         for name in joint_names:
             if not self.model.existJointName(name):
-                raise UnknownNameError("joint", name, joint_list, f"Pinocchio's model of {urdf_path}")
+                raise UnknownNameError(
+                    "joint", name, joint_list, f"Pinocchio's model of {urdf_path}"
+                )
             joint = self.model.joints[self.model.getJointId(name)]
             if joint.nv != 1 or joint.nq not in (1, 2):
                 raise RobotModelError(

@@ -76,6 +76,10 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
         from jacolab.servo_report import servo_outcome_table
 
         console.print(servo_outcome_table([record]))
+    if record.crosscheck is not None:
+        from jacolab.crosscheck_report import print_crosscheck
+
+        print_crosscheck(record.crosscheck, console)
     if record.failures:
         console.print("[bold]Failure labels[/bold]")
         for f in record.failures:

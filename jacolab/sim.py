@@ -150,7 +150,7 @@ class KinematicArm:
         return pos, rot
 
     def tool_com(self) -> tuple[FloatArray, FloatArray]:
-        """Return the tool link's centre of mass: (world position (m), offset in the link frame (m)).
+        """Return the tool link's centre of mass: world position (m), offset in the link frame (m).
 
         The offset is the URDF ``<inertial><origin>``; the world position comes from
         ``getLinkState`` (single precision).
