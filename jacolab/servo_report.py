@@ -13,7 +13,7 @@ from jacolab.record import EvidenceRecord
 
 COLUMNS: tuple[str, ...] = (
     "controller", "perturbation", "safety stop (tick, elbow deg)", "fallback / halt tick",
-    "time to stop [s]", "peak |qd|/limit measured", "peak commanded", "max path dev [mm]",
+    "time to stop [s]", "peak qd/limit measured", "peak qd/limit commanded", "max path dev [mm]",
     "along line [mm]", "final speed [m/s]", "final elbow [deg]", "min sigma_min",
 )
 
