@@ -28,7 +28,7 @@ import numpy as np
 
 from jacolab.discover import InvalidRecord, LoadedRecord
 from jacolab.errors import RecordError
-from jacolab.flatten import flatten, leaf_key, section
+from jacolab.flatten import flatten, leaf_key, section, split_path
 
 DEFAULT_RTOL = 1e-9
 DEFAULT_ATOL = 1e-12
@@ -68,7 +68,7 @@ def is_informational(path: str) -> bool:
     """
     if section(path) in INFORMATIONAL_SECTIONS or path in INFORMATIONAL_COLUMNS:
         return True
-    parts = path.replace("[", ".").split(".")
+    parts = [part.split("[", 1)[0] for part in split_path(path)]
     return any(part == "latency" or part.startswith("wall_") for part in parts)
 
 

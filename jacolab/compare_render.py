@@ -18,6 +18,7 @@ from rich.text import Text
 
 from jacolab.compare import ColumnResult, CompareReport, PairComparison
 from jacolab.compare_table import Table
+from jacolab.flatten import parent
 
 MAX_LISTED = 12
 LEGEND = ("marks: ≠ differs beyond tolerance; ~ differs, informational (never decides); "
@@ -41,7 +42,7 @@ def _grouped(columns: list[ColumnResult]) -> list[tuple[str, str]]:
     out: list[tuple[str, str]] = []
     last = ""
     for c in columns:
-        element = c.path.rsplit(".", 1)[0] if "." in c.path else ""
+        element = parent(c.path)
         if c.status == "missing" and element.endswith("]"):
             if element != last:
                 where = "reference" if "reference" in c.detail else "other"

@@ -23,7 +23,7 @@ from jacolab.compare import (
 )
 from jacolab.compare import TIMING_FAILURE_CODES as TIMING
 from jacolab.discover import LoadedRecord
-from jacolab.flatten import flatten, leaf_key
+from jacolab.flatten import flatten, leaf_key, section
 
 CORE_SECTIONS = frozenset({
     "schema_version", "record_id", "lab", "created_at", "seed", "provenance", "robot", "config",
@@ -189,9 +189,8 @@ def _outcome_rows(records: list[LoadedRecord]) -> list[Row]:
 def _section_rows(records: list[LoadedRecord]) -> list[Row]:
     """Scalar leaves of sections jacolab's core does not know (crosscheck, servo, ...)."""
     flats = [flatten(equivalence_view(r)) for r in records]
-    extra = list(dict.fromkeys(
-        p.split(".", 1)[0].split("[", 1)[0] for f in flats for p in f
-        if p.split(".", 1)[0].split("[", 1)[0] not in CORE_SECTIONS))
+    extra = list(dict.fromkeys(section(p) for f in flats for p in f
+                               if section(p) not in CORE_SECTIONS))
     rows: list[Row] = []
     for name in extra:
         paths = [p for p in dict.fromkeys(p for f in flats for p in f)

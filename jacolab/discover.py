@@ -128,7 +128,8 @@ def load_json(text: str, source: str) -> dict[str, Any]:
         data = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
         where = json_path_at(text, exc.pos)
-        cut = " (the file ends there: truncated?)" if exc.pos >= len(text.rstrip()) else ""
+        cut = ("; the file does not end with '}': truncated?" if not text.rstrip().endswith("}")
+               else "")
         raise RecordError(
             f"{source} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}, "
             f"in field {where!r}{cut}."

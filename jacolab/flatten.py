@@ -81,10 +81,30 @@ def flatten(data: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def split_path(path: str) -> list[str]:
+    """Split a column name at dots outside brackets: ``a[x,0.05].b`` -> ``["a[x,0.05]", "b"]``."""
+    parts, depth, start = [], 0, 0
+    for i, ch in enumerate(path):
+        if ch == "[":
+            depth += 1
+        elif ch == "]":
+            depth -= 1
+        elif ch == "." and depth == 0:
+            parts.append(path[start:i])
+            start = i + 1
+    parts.append(path[start:])
+    return parts
+
+
 def leaf_key(path: str) -> str:
     """The last field name of a column: ``summary[full].min_w`` -> ``min_w``."""
-    tail = path.rsplit(".", 1)[-1]
-    return tail.split("[", 1)[0]
+    return split_path(path)[-1].split("[", 1)[0]
+
+
+def parent(path: str) -> str:
+    """The column name without its last field: ``outcomes[full,0.05].kind`` -> ``outcomes[...]``."""
+    parts = split_path(path)
+    return ".".join(parts[:-1])
 
 
 def section(path: str) -> str:
