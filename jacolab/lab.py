@@ -147,8 +147,8 @@ def _limit_failure(spec: LabSpec, arm: KinematicArm) -> list[FailureLabel]:
             tick=None,
             message=f"{spec.elbow_joint}'s URDF limits [{lo:.4g}, {hi:.4g}] deg exclude the "
             f"straight elbow ({straight:g} deg): the sweep ends at {end:.4g} deg, "
-            f"{abs(straight - end):.3g} deg short of full extension, so the elbow singularity "
-            "itself is out of reach on this arm.",
+            f"{abs(straight - end):.3g} deg short of it. Where the arm actually loses rank "
+            "along the way is in the sigma_min trace and events, not at the straight angle.",
         )]
     return []
 
