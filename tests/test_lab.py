@@ -111,3 +111,29 @@ def test_every_lab_runs() -> None:
     for name in lab_names():
         record = run_lab(name, out=None, duration_s=0.2, rate_hz=100.0)
         assert record.lab == name
+
+
+def _joint_origin(urdf: str, joint: str) -> np.ndarray:
+    import xml.etree.ElementTree as ET
+
+    from jacolab.robots import resolve_urdf
+
+    root = ET.parse(resolve_urdf(urdf)).getroot()
+    node = next(j for j in root.iter("joint") if j.get("name") == joint)
+    return np.array([float(x) for x in node.find("origin").get("xyz").split()])
+
+
+def test_panda_full_extension_is_where_the_offset_elbow_lines_up() -> None:
+    """Closed form from the URDF: with elbow offset a and link lengths d3, d5, the shoulder-wrist
+    distance is largest at q4 = -(atan(a / d3) + atan(a / d5)); the sweep's minimum of the full
+    sigma_min must sit there (within the 1 kHz sampling of the cosine sweep)."""
+    from jacolab.robots import PRESETS
+
+    urdf = PRESETS["panda"].urdf
+    d3 = abs(_joint_origin(urdf, "panda_joint3")[1])
+    a = abs(_joint_origin(urdf, "panda_joint4")[0])
+    d5 = abs(_joint_origin(urdf, "panda_joint5")[1])
+    extended_deg = -math.degrees(math.atan(a / d3) + math.atan(a / d5))
+    record = run_lab("lab-panda", out=None, jacobian="full")
+    s = record.summary[0]
+    assert record.traces.elbow_deg[s.min_sigma_min_tick] == pytest.approx(extended_deg, abs=0.1)
