@@ -39,6 +39,8 @@ def crossings_table(record: EvidenceRecord) -> Table:
         else:
             cells += [f"{ev.elbow_deg:.3f}", f"{ev.t_s:.3f}", str(ev.tick), _num(ev.w, ".3g"),
                       _num(ev.kappa, ".3g"), _num(ev.demand_rad_s, ".3g")]
+            if ev.singularity_kind:
+                notes.append(f"{ev.singularity_kind} singularity")
             if ev.saturated:
                 notes.append("over limit")
         if o.upward:
