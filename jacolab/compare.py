@@ -170,8 +170,23 @@ def compare_values(ref: Any, other: Any, tol: Tolerance, path: str = "") -> Colu
                             detail="" if status == "same" else f"{_short(ref)} vs {_short(other)}",
                             excess=_excess(err, limit))
     same = type(ref) is type(other) and ref == other
+    if not same and isinstance(ref, str) and isinstance(other, str):
+        return ColumnResult(path, "different", detail=_string_diff(ref, other))
     return ColumnResult(path, "same" if same else "different",
                         detail="" if same else f"{_short(ref)} vs {_short(other)}")
+
+
+def _string_diff(a: str, b: str) -> str:
+    """Where two strings first differ, with some context: ``at char 57: '...x...' vs '...y...'``."""
+    if len(a) <= 60 and len(b) <= 60:
+        return f"{a!r} vs {b!r}"
+    i = next((k for k, (x, y) in enumerate(zip(a, b, strict=False)) if x != y), min(len(a), len(b)))
+    lo = max(0, i - 15)
+
+    def window(s: str) -> str:
+        return ("..." if lo else "") + s[lo:i + 35] + ("..." if len(s) > i + 35 else "")
+
+    return f"first at char {i}: {window(a)!r} vs {window(b)!r}"
 
 
 def _compare_lists(ref: list[Any], other: list[Any], tol: Tolerance, path: str) -> ColumnResult:

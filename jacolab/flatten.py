@@ -7,9 +7,9 @@ Rules (applied recursively to ``record.model_dump(mode="json")``):
   holds all ticks, its first index is the tick;
 * a list of objects contributes one entry per element, named by the element's identity fields
   (``kind``, ``threshold``, ``direction``, ``name``, ``label``, ``code``, ``category``,
-  ``pair``, ``method``: those present) so that records line up by meaning, not position:
-  ``outcomes[full,0.05]``, ``metrics.definitions[sigma_min]``; a repeated identity gets ``#2``,
-  ``#3``; elements with no identity field are named by index. Its length is ``<path>[#]``;
+  ``pair``, ``method``: those present and not null) so that records line up by meaning, not
+  position: ``outcomes[full,0.05]``, ``metrics.definitions[sigma_min]``; a repeated identity gets
+  ``#2``, ``#3``; elements with no identity field are named by index. Its length is ``<path>[#]``;
 * every other value (number, string, bool, null) is one scalar column.
 
 Sections added later (a ``crosscheck`` or ``servo`` section) are therefore compared automatically.
@@ -43,7 +43,8 @@ def _element_names(items: list[Mapping[str, Any]]) -> list[str]:
     seen: dict[str, int] = {}
     names = []
     for i, item in enumerate(items):
-        parts = [_fmt_key(item[k]) for k in IDENTITY_KEYS if k in item and _is_scalar(item[k])]
+        parts = [_fmt_key(item[k]) for k in IDENTITY_KEYS
+                 if item.get(k) is not None and _is_scalar(item[k])]
         if not parts:
             names.append(str(i))
             continue
