@@ -32,6 +32,8 @@ CORE_SECTIONS = frozenset({
 })
 VERDICT_KEYS = frozenset({"verdict", "agree", "pass", "passed", "ok", "status", "outcome",
                           "equivalent"})
+OUTCOME_KEYS = ("outcome", "outcomes", "summary", "result")
+"""An extra section with no verdict field shows its outcome sub-object, else its first fields."""
 MAX_SECTION_ROWS = 30
 
 
@@ -187,7 +189,11 @@ def _outcome_rows(records: list[LoadedRecord]) -> list[Row]:
 
 
 def _section_rows(records: list[LoadedRecord]) -> list[Row]:
-    """Scalar leaves of sections jacolab's core does not know (crosscheck, servo, ...)."""
+    """Scalar leaves of sections jacolab's core does not know (crosscheck, servo, ...).
+
+    Shown per section: its verdict-like fields (:data:`VERDICT_KEYS`) if any, else the fields of
+    its outcome sub-object (:data:`OUTCOME_KEYS`), else its first scalar fields.
+    """
     flats = [flatten(equivalence_view(r)) for r in records]
     extra = list(dict.fromkeys(section(p) for f in flats for p in f
                                if section(p) not in CORE_SECTIONS))
@@ -199,7 +205,8 @@ def _section_rows(records: list[LoadedRecord]) -> list[Row]:
         if all(f.get(p) is None for p in paths for f in flats):
             continue  # the section is absent (null) in every record
         verdicts = [p for p in paths if leaf_key(p) in VERDICT_KEYS]
-        chosen = verdicts or paths
+        outcome = [p for p in paths if p.startswith(tuple(f"{name}.{k}." for k in OUTCOME_KEYS))]
+        chosen = verdicts or outcome or paths
         for p in chosen[:MAX_SECTION_ROWS]:
             values = [f.get(p, ABSENT) for f in flats]
             rows.append(Row(p, values, [_g(v) for v in values], is_informational(p), (p,)))
