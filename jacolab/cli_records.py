@@ -103,10 +103,7 @@ def reproduce_command(
     ] = None,
 ) -> None:
     """Rerun a record's stored config with its seed and compare. Exit 0 / 1 / 2."""
-    from rich.table import Table
-    from rich.text import Text
-
-    from jacolab.compare_render import _e, verdict_lines
+    from jacolab.compare_render import print_pair
     from jacolab.reproduce import reproduce
 
     console = _console()
@@ -122,18 +119,7 @@ def reproduce_command(
     else:
         console.print("Environment: same Python, numpy, pybullet, pydantic, jacolab, platform and "
                       "URDF as the stored record.", soft_wrap=True)
-    pair = result.comparison
-    lines = verdict_lines(pair)
-    console.print(lines[0], style="bold green" if pair.equivalent else "bold red",
-                  soft_wrap=True, markup=False)
-    for line in lines[1:]:
-        console.print(line, soft_wrap=True, markup=False)
-    table = Table(title="max error per per-tick column (rerun vs stored)")
-    for col in ("column", "status", "max abs", "max rel"):
-        table.add_column(col, overflow="fold")
-    for c in pair.per_tick_errors():
-        table.add_row(*(Text(x) for x in (c.path, c.status, _e(c.max_abs), _e(c.max_rel))))
-    console.print(table)
+    print_pair(result.comparison, console, "rerun vs stored")
     console.print(f"New record: {result.saved}" if result.saved else "New record not saved "
                   "(--no-save).", soft_wrap=True, markup=False)
     raise typer.Exit(result.exit_code)

@@ -118,6 +118,21 @@ def _footer_lines(report: CompareReport) -> list[str]:
     return []
 
 
+def print_pair(pair: PairComparison, console: Console, against: str) -> None:
+    """The verdict lines of one comparison and its max error per per-tick column."""
+    lines = verdict_lines(pair)
+    console.print(lines[0], style="bold green" if pair.equivalent else "bold red",
+                  soft_wrap=True, markup=False)
+    for line in lines[1:]:
+        console.print(line, soft_wrap=True, markup=False)
+    errors = RichTable(title=f"max error per per-tick column ({against})")
+    for col in ("column", "status", "max abs", "max rel"):
+        errors.add_column(col, overflow="fold")
+    for c in pair.per_tick_errors():
+        errors.add_row(*(Text(x) for x in (c.path, c.status, _e(c.max_abs), _e(c.max_rel))))
+    console.print(errors)
+
+
 def render_rich(report: CompareReport, table: Table, console: Console) -> None:
     """Print the report to a terminal (or a pipe) with rich."""
     for line in _header_lines(report):
@@ -137,17 +152,7 @@ def render_rich(report: CompareReport, table: Table, console: Console) -> None:
     for note in table.notes:
         console.print(note, soft_wrap=True, markup=False)
     for pair in report.pairs:
-        lines = verdict_lines(pair)
-        console.print(lines[0], style="bold green" if pair.equivalent else "bold red",
-                      soft_wrap=True, markup=False)
-        for line in lines[1:]:
-            console.print(line, soft_wrap=True, markup=False)
-        errors = RichTable(title="max error per per-tick column (against the reference)")
-        for col in ("column", "status", "max abs", "max rel"):
-            errors.add_column(col, overflow="fold")
-        for c in pair.per_tick_errors():
-            errors.add_row(*(Text(x) for x in (c.path, c.status, _e(c.max_abs), _e(c.max_rel))))
-        console.print(errors)
+        print_pair(pair, console, "against the reference")
     for line in _footer_lines(report):
         console.print(line, soft_wrap=True, markup=False)
 

@@ -21,7 +21,13 @@ from pydantic import ValidationError
 
 from jacolab.errors import RecordError
 from jacolab.migrations import Migration, migrate, source_version
-from jacolab.record import RECORD_FILE, SCHEMA_VERSION, EvidenceRecord, describe_validation_error
+from jacolab.record import (
+    RECORD_FILE,
+    SCHEMA_VERSION,
+    EvidenceRecord,
+    describe_validation_error,
+    read_record_text,
+)
 
 GOLDEN_FOLDER = "golden"
 
@@ -165,16 +171,8 @@ def parse_loaded(text: str, path: Path, *, consistency: bool = True) -> LoadedRe
 
 def load_one(path: str | Path, *, consistency: bool = True) -> LoadedRecord:
     """Load one record file (or a record folder holding ``record.json``)."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / RECORD_FILE
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RecordError(f"Cannot read the record {path}: {exc.strerror}.") from None
-    except UnicodeDecodeError as exc:
-        raise RecordError(f"{path} is not UTF-8 text: {exc.reason} at byte {exc.start}.") from None
-    return parse_loaded(text, path, consistency=consistency)
+    file, text = read_record_text(path)
+    return parse_loaded(text, file, consistency=consistency)
 
 
 def load_many(

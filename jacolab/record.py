@@ -328,15 +328,22 @@ def _reject_constant(name: str) -> Any:
     raise ValueError(f"non-standard JSON constant {name}")
 
 
-def load_record(path: str | Path) -> EvidenceRecord:
-    """Load and validate a record file (or a record folder holding ``record.json``)."""
+def read_record_text(path: str | Path) -> tuple[Path, str]:
+    """Return ``(file, text)`` of a record file, or of ``record.json`` in a record folder."""
     path = Path(path)
     if path.is_dir():
         path = path / RECORD_FILE
     try:
-        text = path.read_text(encoding="utf-8")
+        return path, path.read_text(encoding="utf-8")
     except OSError as exc:
         raise RecordError(f"Cannot read the record {path}: {exc.strerror}.") from None
+    except UnicodeDecodeError as exc:
+        raise RecordError(f"{path} is not UTF-8 text: {exc.reason} at byte {exc.start}.") from None
+
+
+def load_record(path: str | Path) -> EvidenceRecord:
+    """Load and validate a record file (or a record folder holding ``record.json``)."""
+    path, text = read_record_text(path)
     return parse_record(text, str(path))
 
 

@@ -23,23 +23,23 @@ from typing import Any
 
 import numpy as np
 
+from jacolab.assemble import (
+    RunContext,
+    assemble_record,
+    latency_summary,
+    save_with_plots,
+    threshold_sections,
+)
 from jacolab.control import ControlParams
 from jacolab.errors import SpecError
-from jacolab.events import find_events, summarize
-from jacolab.lab import _kind_trace, _latency, _metrics_info
-from jacolab.monitor import ROW_NAMES, Progress
-from jacolab.provenance import collect_provenance
+from jacolab.monitor import Progress
 from jacolab.record import (
     EvidenceRecord,
     FailureLabel,
     MetricDefinition,
-    RobotInfo,
-    Traces,
     VelocityEllipse,
-    new_record_id,
-    save_record,
 )
-from jacolab.robots import file_sha256, resolve_urdf
+from jacolab.robots import resolve_urdf
 from jacolab.servo import LoopConfig, ServoRun, run_servo_loop
 from jacolab.servo_analysis import (
     controller_events,
@@ -134,14 +134,9 @@ def run_servo_lab(
             latency_ticks=servo.perturb.latency_ticks, seed=spec.seed,
         )
         run = run_servo_loop(phys, model, q0, cfg, progress)
-        record = _assemble(spec, servo, cfg, run, phys, urdf_source, urdf_path, started, command)
-    if out is not None:
-        writer = None
-        if plots:
-            from jacolab.plots import write_plots
-
-            writer = write_plots
-        save_record(record, Path(out), writer)
+        ctx = RunContext(spec, model, urdf_source, urdf_path, started, command)
+        record = _assemble(ctx, servo, cfg, run)
+    save_with_plots(record, out, plots)
     return record
 
 
@@ -189,31 +184,20 @@ def _failures(run: ServoRun, cfg: LoopConfig, names: Sequence[str], elbow_deg: n
 
 
 def _assemble(
-    spec: LabSpec, servo: ServoSpec, cfg: LoopConfig, run: ServoRun, phys: PhysicsArm,
-    urdf_source: str, urdf_path: Path, started: datetime, command: str,
+    ctx: RunContext, servo: ServoSpec, cfg: LoopConfig, run: ServoRun
 ) -> EvidenceRecord:
-    names = list(phys.joint_names)
-    elbow_deg = np.degrees(run.q_rad[:, phys.joint_index(str(spec.elbow_joint))])
-    events, outcomes, summary = [], [], []
-    for kind in spec.kinds:
-        ev, oc = find_events(kind, run.metrics[kind], spec.thresholds, run.t_s, elbow_deg)
-        events += ev
-        outcomes += oc
-        summary.append(summarize(kind, run.metrics[kind]))
-    events.sort(key=lambda ev: (ev.tick, ev.kind, -ev.threshold))
+    spec = ctx.spec
+    names = list(ctx.arm.joint_names)
+    elbow_deg = ctx.elbow_deg(run.q_rad)
+    crossings = threshold_sections(spec, run.metrics, run.t_s, elbow_deg)
+    events = crossings[0]
     failures = _failures(run, cfg, names, elbow_deg, servo)
-    latency = _latency(run.latency_ns, float(spec.latency_budget_s or 0.0), spec.kinds)
-    latency.measured = ("per tick: model Jacobian at the measured state + SVD metrics of "
-                        f"{' and '.join(spec.kinds)} + the {cfg.controller} controller (its "
-                        "delayed-state Jacobian and direction probe included)")
-    if latency.p95_s > latency.budget_s:
-        failures.append(FailureLabel(
-            category="control", code="latency_over_budget",
-            message=f"The per-tick control computation's p95 latency {latency.p95_s * 1e3:.3g} ms "
-            f"exceeds the {latency.budget_s * 1e3:.3g} ms budget.",
-        ))
-    metrics = _metrics_info(spec, names)
-    metrics.definitions += _servo_definitions()
+    latency = latency_summary(
+        run.latency_ns, float(spec.latency_budget_s or 0.0),
+        "model Jacobian at the measured state + SVD metrics of "
+        f"{' and '.join(spec.kinds)} + the {cfg.controller} controller (its delayed-state "
+        "Jacobian and direction probe included)",
+    )
     c_events, omitted = controller_events(run, elbow_deg)
     duals = dual_ellipses(run, elbow_deg, spec.kinds[0])
     section = ServoSection(
@@ -234,35 +218,11 @@ def _assemble(
         force_duals=force_duals(run, events, cfg.control_kind), ellipses=duals,
         outcome=servo_outcome(run, cfg, names, elbow_deg, servo.stop_speed_ratio),
     )
-    return EvidenceRecord(
-        record_id=new_record_id(started),
-        lab=spec.name,
-        created_at=started,
-        seed=spec.seed,
-        provenance=collect_provenance(command),
-        robot=RobotInfo(
-            name=spec.robot or urdf_path.stem, urdf_source=urdf_source,
-            urdf_sha256=file_sha256(urdf_path), tool_link=phys.tool_link,
-            elbow_joint=str(spec.elbow_joint), joint_names=names,
-            lower_rad=phys.limits.lower_rad.tolist(), upper_rad=phys.limits.upper_rad.tolist(),
-            velocity_limit_rad_s=phys.limits.velocity_rad_s.tolist(),
-            effort_limit_nm=phys.limits.effort_nm.tolist(),
-        ),
-        config=spec,
-        metrics=metrics,
+    return assemble_record(
+        ctx, t_s=run.t_s, q_rad=run.q_rad, metrics=run.metrics, crossings=crossings,
         latency=latency,
-        traces=Traces(
-            t_s=run.t_s.tolist(), q_rad=run.q_rad.tolist(), elbow_deg=elbow_deg.tolist(),
-            kinds={k: _kind_trace(run.metrics[k], len(ROW_NAMES[k])) for k in spec.kinds},
-        ),
-        summary=summary,
-        outcomes=outcomes,
-        events=events,
         ellipses=[VelocityEllipse(label=d.label, tick=d.tick, elbow_deg=d.elbow_deg,
                                   semi_axes_mps=d.velocity_semi_axes_mps,
                                   directions=d.directions) for d in duals],
-        failures=failures,
-        failures_note=(f"{len(failures)} failure label(s), each raised by a measurement."
-                       if failures else "Clean run: no failure label was raised."),
-        servo=section,
+        failures=failures, definitions=_servo_definitions(), servo=section,
     )

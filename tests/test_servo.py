@@ -136,10 +136,10 @@ def test_panda_servo_runs() -> None:
 
 def test_cli_rejects_bad_servo_input() -> None:
     for args in (["--controller", "nope"], ["--perturb", "latency=-1"], ["--perturb", "x"]):
-        done = subprocess.run([sys.executable, "-m", "jacolab.cli", "run", UR5, "--no-save", *args],
+        done = subprocess.run([sys.executable, "-m", "jacolab", "run", UR5, "--no-save", *args],
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, done.stderr
         assert "Traceback" not in done.stderr and "Error:" in done.stderr
-    done = subprocess.run([sys.executable, "-m", "jacolab.cli", "run", "lab-ur5", "--no-save",
+    done = subprocess.run([sys.executable, "-m", "jacolab", "run", "lab-ur5", "--no-save",
                            "--controller", "pinv"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "servo labs only" in done.stderr

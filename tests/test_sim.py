@@ -14,36 +14,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from jacolab.crosscheck import fd_jacobian
 from jacolab.errors import RobotModelError, UnknownNameError
 from jacolab.robots import PRESETS, resolve_urdf
 from jacolab.sim import KinematicArm
 
 FD_STEP_RAD = 5e-3
 FD_TOL = 1e-4
-
-
-def _log_rotation(rot: np.ndarray) -> np.ndarray:
-    """Rotation vector (axis * angle, rad) of a rotation matrix with angle < pi."""
-    cos = np.clip((np.trace(rot) - 1.0) / 2.0, -1.0, 1.0)
-    angle = np.arccos(cos)
-    skew = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
-    if angle < 1e-12:
-        return skew / 2.0
-    return skew * angle / (2.0 * np.sin(angle))
-
-
-def _fd_jacobian(arm: KinematicArm, q: np.ndarray, h: float) -> np.ndarray:
-    jac = np.zeros((6, arm.dof))
-    for i in range(arm.dof):
-        dq = np.zeros(arm.dof)
-        dq[i] = h
-        arm.set_q(q + dq)
-        p_plus, r_plus = arm.tool_pose()
-        arm.set_q(q - dq)
-        p_minus, r_minus = arm.tool_pose()
-        jac[:3, i] = (p_plus - p_minus) / (2 * h)
-        jac[3:, i] = _log_rotation(r_plus @ r_minus.T) / (2 * h)
-    return jac
 
 
 def _random_postures(arm: KinematicArm, count: int, seed: int) -> np.ndarray:
@@ -58,7 +35,7 @@ def test_jacobian_matches_finite_differences_of_fk(preset_arm: tuple[str, Kinema
     for q in _random_postures(arm, 5, seed=11):
         arm.set_q(q)
         analytic = arm.jacobian()
-        fd = _fd_jacobian(arm, q, FD_STEP_RAD)
+        fd = fd_jacobian(arm, q, FD_STEP_RAD)
         err_lin = np.max(np.abs(analytic[:3] - fd[:3]))
         err_ang = np.max(np.abs(analytic[3:] - fd[3:]))
         assert err_lin < FD_TOL, f"{name}: linear block differs from FD by {err_lin:.2e}"
@@ -73,7 +50,7 @@ def test_fd_tells_the_frame_origin_from_other_points(preset_arm: tuple[str, Kine
     jac = arm.jacobian()
     offset = np.array([0.05, 0.0, 0.0])
     shifted = jac[:3] - np.cross(offset, jac[3:].T).T  # v_p = v_o + omega x r
-    fd = _fd_jacobian(arm, q, FD_STEP_RAD)
+    fd = fd_jacobian(arm, q, FD_STEP_RAD)
     assert np.max(np.abs(shifted - fd[:3])) > 100 * FD_TOL, name
 
 
