@@ -81,8 +81,11 @@ def worked_example_table(section: CrossCheckSection) -> Table | None:
     return table
 
 
-def print_crosscheck(section: CrossCheckSection, console: Console, postures: bool = False) -> None:
-    """Print the pair table, the diagnoses, optionally every posture, and the worked example."""
+def print_crosscheck(
+    section: CrossCheckSection, console: Console, postures: bool = False, why: bool = True
+) -> None:
+    """Print the pair table, the diagnoses, optionally every posture, the worked example, and
+    (``why``) the reasoning behind each tolerance."""
     console.print(pairs_table(section))
     for d in section.diagnoses:
         console.print(f"  diagnosis: {d}", highlight=False, soft_wrap=True, markup=False)
@@ -91,6 +94,10 @@ def print_crosscheck(section: CrossCheckSection, console: Console, postures: boo
     example = worked_example_table(section)
     if example is not None:
         console.print(example)
+    if not why:
+        console.print("Tolerances and their reasons: the record's crosscheck section, or "
+                      "`jacolab check`.", highlight=False, markup=False)
+        return
     notes = list(dict.fromkeys(p.tolerance_note for p in section.pairs))
     console.print("Why these tolerances:", highlight=False, markup=False)
     for note in notes:

@@ -53,7 +53,7 @@ def crossings_table(record: EvidenceRecord) -> Table:
 def extremes_table(record: EvidenceRecord) -> Table:
     """Per kind: min sigma_min and w, max kappa, min rank, first tick over a joint limit."""
     elbow = record.traces.elbow_deg
-    table = _table("Extremes over the sweep")
+    table = _table("Extremes over the run")
     for col in ("J", "min sigma_min", "at elbow deg", "min w", "max kappa", "min rank",
                 "1st over-limit tick"):
         table.add_column(col, justify="left" if col == "J" else "right")
@@ -81,7 +81,7 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
     if record.crosscheck is not None:
         from jacolab.crosscheck_report import print_crosscheck
 
-        print_crosscheck(record.crosscheck, console)
+        print_crosscheck(record.crosscheck, console, why=False)
     if record.failures:
         console.print("[bold]Failure labels[/bold]")
         for f in record.failures:
@@ -91,9 +91,9 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
         console.print(f"Failure labels: none. {record.failures_note}")
     lat = record.latency
     console.print(
-        f"Per-tick diagnostic latency: p50 {lat.p50_s * 1e6:.1f} us, p95 {lat.p95_s * 1e6:.1f} us, "
-        f"max {lat.max_s * 1e6:.1f} us over {lat.n_samples} ticks; budget "
-        f"{lat.budget_s * 1e3:.3g} ms ({lat.over_budget} ticks over).", highlight=False,
+        f"Per-tick latency ({lat.measured}): p50 {lat.p50_s * 1e6:.1f} us, p95 "
+        f"{lat.p95_s * 1e6:.1f} us, max {lat.max_s * 1e6:.1f} us over {lat.n_samples} ticks; "
+        f"budget {lat.budget_s * 1e3:.3g} ms ({lat.over_budget} ticks over).", highlight=False,
     )
     if saved is not None:
         console.print(f"Record: {saved}", highlight=False, soft_wrap=True)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from rich.markup import escape
 from rich.table import Table
 
 from jacolab.record import EvidenceRecord
@@ -67,7 +68,7 @@ def servo_outcome_table(records: Sequence[EvidenceRecord]) -> Table:
     for _ in records:
         table.add_column("value", justify="right")
     for i, col in enumerate(COLUMNS):
-        table.add_row(col, *[row[i] for row in rows])
+        table.add_row(escape(col), *[escape(row[i]) for row in rows])
     return table
 
 
