@@ -82,10 +82,10 @@ def compare_command(
     else:
         render_rich(report, table, _console())
     if plot is not None and records:
-        from jacolab.compare_plot import plot_overlay
+        from jacolab.compare_plot import plot_overlays
 
-        written = plot_overlay(records, plot)
-        _stderr().print(f"Plot: {written}", soft_wrap=True, highlight=False)
+        for written in plot_overlays(records, plot):
+            _stderr().print(f"Plot: {written}", soft_wrap=True, highlight=False)
     raise typer.Exit(report.exit_code)
 
 

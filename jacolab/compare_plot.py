@@ -22,12 +22,21 @@ from jacolab.errors import OutputError
 LINESTYLE = {"full": "-", "position": ":"}
 SHOWN_FIELDS = ("lab", "robot", "jacobian", "thresholds", "elbow_from_deg", "elbow_to_deg",
                 "profile", "rate_hz", "duration_s", "seed", "task_speed_mps", "tool_link",
-                "elbow_joint", "posture_rad")
+                "elbow_joint", "posture_rad", "controller", "damping", "margin", "damping_max",
+                "control_jacobian", "safety_window_s", "encoder_noise_rad", "latency_ticks",
+                "velocity_limit_scale")
+
+
+def _shown_config(record: LoadedRecord) -> dict:
+    """The record's config, with the closed-loop settings (and perturbations) lifted to the top."""
+    config = {"lab": record.record.lab, **record.record.config.model_dump(mode="json")}
+    servo = config.pop("servo", None) or {}
+    return {**config, **servo.pop("perturb", {}), **servo}
 
 
 def what_differs(records: Sequence[LoadedRecord]) -> list[str]:
     """Per record, ``field=value`` for the config fields that are not the same in all records."""
-    configs = [{"lab": r.record.lab, **r.record.config.model_dump(mode="json")} for r in records]
+    configs = [_shown_config(r) for r in records]
     varying = [k for k in SHOWN_FIELDS if len({repr(c.get(k)) for c in configs}) > 1]
     out = []
     for c in configs:
@@ -41,8 +50,26 @@ def what_differs(records: Sequence[LoadedRecord]) -> list[str]:
     return out
 
 
+def plot_overlays(records: Sequence[LoadedRecord], path: Path) -> list[Path]:
+    """Write the sigma_min / w overlay to ``path``; when every record is closed-loop, also one
+    panel per servo quantity (tool speed, joint speed / limit, sigma_min, path deviation) to
+    ``<stem>-servo<suffix>``. Return the paths written."""
+    written = [plot_overlay(records, path)]
+    if records and all(r.record.servo is not None for r in records):
+        from jacolab.servo_plots import plot_overlay as plot_servo_overlay
+
+        servo_path = Path(path).with_name(f"{Path(path).stem}-servo{Path(path).suffix}")
+        labels = [f"{r.record_id} ({d})" for r, d in zip(records, what_differs(records),
+                                                          strict=True)]
+        try:
+            written.append(plot_servo_overlay([r.record for r in records], servo_path, labels))
+        except OSError as exc:
+            raise OutputError(f"Cannot write the plot {servo_path}: {exc.strerror}.") from None
+    return written
+
+
 def plot_overlay(records: Sequence[LoadedRecord], path: Path) -> Path:
-    """Write the overlay PNG to ``path`` and return it."""
+    """Write the sigma_min / w overlay PNG to ``path`` and return it."""
     if not records:
         raise OutputError("--plot needs at least one valid record to draw.")
     labels = what_differs(records)

@@ -170,16 +170,20 @@ def write_servo_plots(record: EvidenceRecord, folder: Path) -> list[Artifact]:
             plot_dual_ellipses(record, folder)]
 
 
-def plot_overlay(records: Sequence[EvidenceRecord], path: Path) -> Path:
-    """One figure, one panel per quantity, one line per record (labelled by controller)."""
+def plot_overlay(
+    records: Sequence[EvidenceRecord], path: Path, labels: Sequence[str] | None = None
+) -> Path:
+    """One figure, one panel per quantity, one line per record (labelled by controller, or by
+    ``labels``; coloured by controller unless labels are given)."""
     fig: Figure
     fig, axes = plt.subplots(4, 1, figsize=(8.5, 11), sharex=True)
-    for record in records:
+    for i, record in enumerate(records):
         s = _servo(record)
         t = np.array(record.traces.t_s)
-        color = CONTROLLER_COLOR.get(s.controller)
+        color = CONTROLLER_COLOR.get(s.controller) if labels is None else f"C{i % 10}"
         ratio = np.abs(np.array(s.trace.qd_measured_rad_s)) / np.array(s.velocity_limit_rad_s)
-        label = s.controller + (" (safety stop)" if s.outcome.faulted else "")
+        name = s.controller if labels is None else labels[i]
+        label = name + (" (safety stop)" if s.outcome.faulted else "")
         axes[0].plot(t, _speed(s.trace.twist_achieved), color=color, label=label)
         axes[1].plot(t, ratio.max(axis=1), color=color, label=label)
         axes[2].semilogy(t, np.maximum(s.trace.control_sigma_min, 1e-6), color=color, label=label)

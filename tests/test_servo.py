@@ -143,3 +143,15 @@ def test_cli_rejects_bad_servo_input() -> None:
     done = subprocess.run([sys.executable, "-m", "jacolab", "run", "lab-ur5", "--no-save",
                            "--controller", "pinv"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "servo labs only" in done.stderr
+
+
+def test_compare_plot_overlays_servo_quantities(pinv: EvidenceRecord, dls: EvidenceRecord,
+                                                tmp_path) -> None:
+    from jacolab.compare_plot import plot_overlays, what_differs
+    from jacolab.discover import LoadedRecord
+
+    loaded = [LoadedRecord(path=tmp_path / f"{r.record_id}.json", record=r) for r in (pinv, dls)]
+    assert what_differs(loaded) == ["controller=pinv", "controller=dls"]
+    written = plot_overlays(loaded, tmp_path / "overlay.png")
+    assert [p.name for p in written] == ["overlay.png", "overlay-servo.png"]
+    assert all(p.stat().st_size > 10_000 for p in written)
