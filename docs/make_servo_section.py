@@ -35,6 +35,10 @@ def runs(lab: str) -> list[EvidenceRecord]:
 
 def main() -> None:
     ur5, panda = runs("lab-ur5-servo"), runs("lab-panda-servo")
+    wrist = runs("lab-ur5-wrist-servo")
+    wrist_kinds = sorted({e.singularity_kind for r in wrist for e in r.events
+                          if e.singularity_kind})
+    q5_start = wrist[0].config.posture_rad["wrist_2_joint"]
     perturbed = [run_lab("lab-ur5-servo", out=None, servo={"controller": c, "perturb": p})
                  for p in PERTURBATIONS for c in ("pinv", "dls-adaptive")]
     plot_overlay(ur5, ROOT / "docs" / "servo_overlay_ur5.png")
@@ -44,7 +48,7 @@ def main() -> None:
     text = f"""{START}
 ## Closed-loop servo labs: what a controller does at the elbow singularity
 
-`lab-ur5-servo` and `lab-panda-servo` run a Cartesian velocity controller in **PyBullet physics**
+`lab-ur5-servo`, `lab-panda-servo` and `lab-ur5-wrist-servo` run a Cartesian velocity controller in **PyBullet physics**
 (DIRECT, fixed step = control period, {cfg.rate_hz:g} Hz): the arm joints are in velocity control
 with the URDF effort limit as motor force, every command is clamped to the URDF velocity limit,
 and the controller and the diagnostics read the **measured** joint state. The task is a constant
@@ -81,6 +85,14 @@ Panda ({panda[0].config.duration_s:g} s, joint 4 from {panda[0].config.elbow_fro
 Perturbed UR5 runs (`--perturb`):
 
 {servo_outcome_markdown(perturbed)}
+
+A second UR5 task, `lab-ur5-wrist-servo`, drives the **wrist** singularity instead: the elbow
+stays bent at {wrist[0].config.elbow_from_deg:g} deg, and a tool velocity along world
+{wrist[0].config.servo.direction} with the orientation held turns `wrist_2_joint` (q5) from
+{q5_start:g} rad toward 0, where the wrist_1 and wrist_3 axes align. The crossing events' closed-form
+singularity kind: {", ".join(wrist_kinds) or "none"}.
+
+{servo_outcome_markdown(wrist)}
 
 Reading them: `pinv` is the only controller that faults: its commanded joint speed grows as
 1/sigma_min, passes the limit, stays clamped for the 50 ms window and the monitor stops the arm

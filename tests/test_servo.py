@@ -155,3 +155,13 @@ def test_compare_plot_overlays_servo_quantities(pinv: EvidenceRecord, dls: Evide
     written = plot_overlays(loaded, tmp_path / "overlay.png")
     assert [p.name for p in written] == ["overlay.png", "overlay-servo.png"]
     assert all(p.stat().st_size > 10_000 for p in written)
+
+
+def test_wrist_task_reaches_the_wrist_singularity_and_names_it() -> None:
+    record = run_lab("lab-ur5-wrist-servo", out=None, servo={"controller": "pinv"})
+    assert record.servo is not None
+    down = [e for e in record.events if e.kind == "full" and e.direction == "down"]
+    assert down and {e.singularity_kind for e in down} == {"wrist"}
+    q5 = np.array(record.traces.q_rad)[:, record.robot.joint_names.index("wrist_2_joint")]
+    assert abs(q5[-1]) < abs(q5[0])  # the task turned the wrist toward q5 = 0
+    assert record.servo.outcome.faulted  # pinv's demand grows past the limit near the wrist
