@@ -12,6 +12,8 @@ import contextlib
 import ctypes
 import os
 import sys
+import tempfile
+from collections.abc import Iterator
 from types import ModuleType
 
 
@@ -41,3 +43,37 @@ def import_pybullet() -> ModuleType:
             os.close(copy)
         os.close(devnull)
     return pybullet
+
+
+class CapturedText:
+    """What a :func:`capture_output` block wrote to file descriptors 1 and 2."""
+
+    text: str = ""
+
+
+@contextlib.contextmanager
+def capture_output() -> Iterator[CapturedText]:
+    """Redirect fds 1 and 2 (C and Python alike) into one buffer for the block.
+
+    PyBullet's C URDF importer prints its errors and warnings (``b3Error[...]``,
+    ``b3Warning[...]``) on stdout; capturing them keeps stdout machine-readable and the terminal
+    to one paragraph, and lets the caller quote the useful part.
+    """
+    captured = CapturedText()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
+    with tempfile.TemporaryFile() as sink:
+        try:
+            for fd in saved:
+                os.dup2(sink.fileno(), fd)
+            yield captured
+        finally:
+            _flush_c_stdio()
+            sys.stdout.flush()
+            sys.stderr.flush()
+            for fd, copy in saved.items():
+                os.dup2(copy, fd)
+                os.close(copy)
+            sink.seek(0)
+            captured.text = sink.read().decode(errors="replace")

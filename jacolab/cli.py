@@ -184,23 +184,29 @@ def _run_with_progress(
     plots: bool,
     quiet: bool,
 ) -> None:
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 
     from jacolab.lab import run_lab
     from jacolab.record import RECORD_FILE, record_dir
     from jacolab.report import print_run_summary
 
     command = shlex.join(["jacolab", *sys.argv[1:]])
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/"
-                  "{task.total} ticks"), TimeElapsedColumn(), console=_stderr(),
-                  transient=True, disable=quiet) as bar:
-        task = bar.add_task(f"{lab or 'custom arm'}: sweeping", total=None)
+    bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                   TextColumn("{task.completed}/{task.total} ticks"), TimeElapsedColumn(),
+                   console=_stderr(), transient=True, disable=quiet)
+    tasks: list[TaskID] = []
 
-        def progress(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
+    def progress(done: int, total: int) -> None:
+        if not tasks:  # shown from the first tick on, so input errors print on a clean line
+            bar.start()
+            tasks.append(bar.add_task(f"{lab or 'custom arm'}: ticking", total=total))
+        bar.update(tasks[0], completed=done, total=total)
 
+    try:
         record = run_lab(lab, out=out, plots=plots, posture=posture, progress=progress,
                          command=command, **overrides)
+    finally:
+        bar.stop()
     saved = None if out is None else record_dir(out, record) / RECORD_FILE
     if quiet:
         if saved is not None:

@@ -229,6 +229,8 @@ def _mark(rows: Iterable[Row], reference: int, report: CompareReport, tol: Toler
     incomparable = {p: f"{why} (vs {pair.other.record_id})" for pair in report.pairs
                     for p, why in pair.not_comparable.items()}
     for row in rows:
+        if not row.values:  # no valid record at all: nothing to mark
+            continue
         ref = row.values[reference]
         differs = any(compare_values(ref, v, tol).differs for v in row.values)
         nc = next((why for col in row.columns for p, why in incomparable.items()

@@ -14,6 +14,7 @@ Conventions (checked against finite differences and Pinocchio in the tests):
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from jacolab._quiet import import_pybullet
+from jacolab._quiet import capture_output, import_pybullet
 from jacolab.errors import RobotModelError, UnknownNameError
 
 FloatArray = NDArray[np.float64]
@@ -56,16 +57,23 @@ class KinematicArm:
 
     def _load(self, path: Path) -> int:
         p = self._p
-        try:
-            return p.loadURDF(
-                str(path), useFixedBase=True, physicsClientId=self._client,
-                flags=p.URDF_USE_INERTIA_FROM_FILE,
-            )
-        except p.error as exc:
-            raise RobotModelError(
-                f"PyBullet could not parse the URDF {path} ({exc}). Check that it is a valid URDF "
-                "file (XML with <robot>, <link> and <joint> elements)."
-            ) from None
+        with capture_output() as importer:
+            try:
+                return p.loadURDF(
+                    str(path), useFixedBase=True, physicsClientId=self._client,
+                    flags=p.URDF_USE_INERTIA_FROM_FILE,
+                )
+            except p.error as exc:
+                failure = str(exc)
+        said = " ".join(
+            line.strip() for line in re.split(r"b3(?:Error|Warning)\[[^\]]*\]:", importer.text)
+            if line.strip()
+        )
+        detail = f"; the importer said: {said}" if said else ""
+        raise RobotModelError(
+            f"PyBullet could not parse the URDF {path} ({failure}{detail}). Check that it is a "
+            "valid URDF file (XML with <robot>, <link> and <joint> elements)."
+        )
 
     def _index_joints(self, tool_link: str) -> None:
         p = self._p

@@ -195,3 +195,16 @@ def test_ctrl_c_mid_run_leaves_no_record(tmp_path: Path) -> None:
     assert proc.returncode == 130
     assert "Interrupted" in stderr and "Traceback" not in stderr
     assert not out.exists() or not list(out.rglob(RECORD_FILE))
+
+
+def test_urdf_importer_noise_is_folded_into_the_message(tmp_path: Path) -> None:
+    """PyBullet's C importer prints b3Error lines on stdout; they must land in the one paragraph."""
+    broken = tmp_path / "broken.urdf"
+    broken.write_text("this is not xml")
+    done = subprocess.run([JACOLAB, "run", "--urdf", str(broken), "--tool-link", "a",
+                           "--elbow-joint", "j"], capture_output=True, text=True, timeout=60,
+                          check=False)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert "b3Error" not in done.stderr
+    assert "XML_ERROR" in done.stderr and str(broken) in " ".join(done.stderr.split())

@@ -312,3 +312,16 @@ def test_compare_through_a_subprocess(runs: dict[str, Path]) -> None:
     assert done.returncode == 1
     report = json.loads(done.stdout)
     assert report["verdicts"][0]["first_difference"]["column"] == "config.thresholds"
+
+
+@pytest.mark.parametrize("fmt", ["table", "markdown", "json"])
+def test_compare_with_no_valid_record_is_exit_2_without_traceback(tmp_path: Path,
+                                                                   fmt: str) -> None:
+    truncated = tmp_path / "cut.json"
+    truncated.write_text('{"schema_version": 1')
+    result = runner.invoke(app, ["compare", str(tmp_path / "missing"), str(truncated),
+                                 "--format", fmt])
+    print(result.output)
+    assert result.exit_code == 2
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert "cut.json" in result.output and "missing" in result.output
