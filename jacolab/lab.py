@@ -26,7 +26,7 @@ from jacolab.assemble import (
 )
 from jacolab.events import kind_failures
 from jacolab.metrics import JacobianMetrics, velocity_ellipse_axes
-from jacolab.monitor import Progress, SweepResult, run_sweep
+from jacolab.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
 from jacolab.record import EvidenceRecord, FailureLabel, VelocityEllipse
 from jacolab.robots import resolve_urdf
 from jacolab.sim import KinematicArm
@@ -149,7 +149,8 @@ def _assemble(
                                   arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
     latency = latency_summary(
         sweep.latency_ns, float(spec.latency_budget_s or 0.0),
-        "set arm state + calculateJacobian + SVD metrics of " + " and ".join(spec.kinds),
+        f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
+        f"{LOOP_NOTE}",
     )
     return assemble_record(
         ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds,

@@ -32,7 +32,7 @@ from jacolab.assemble import (
 )
 from jacolab.control import ControlParams
 from jacolab.errors import SpecError
-from jacolab.monitor import Progress
+from jacolab.monitor import LOOP_NOTE, Progress, gc_paused
 from jacolab.record import (
     EvidenceRecord,
     FailureLabel,
@@ -133,7 +133,8 @@ def run_servo_lab(
             encoder_noise_rad=servo.perturb.encoder_noise_rad,
             latency_ticks=servo.perturb.latency_ticks, seed=spec.seed,
         )
-        run = run_servo_loop(phys, model, q0, cfg, progress)
+        with gc_paused():
+            run = run_servo_loop(phys, model, q0, cfg, progress)
         ctx = RunContext(spec, model, urdf_source, urdf_path, started, command)
         record = _assemble(ctx, servo, cfg, run)
     save_with_plots(record, out, plots)
@@ -196,7 +197,7 @@ def _assemble(
         run.latency_ns, float(spec.latency_budget_s or 0.0),
         "model Jacobian at the measured state + SVD metrics of "
         f"{' and '.join(spec.kinds)} + the {cfg.controller} controller (its delayed-state "
-        "Jacobian and direction probe included)",
+        f"Jacobian and direction probe included); {LOOP_NOTE}",
     )
     c_events, omitted = controller_events(run, elbow_deg)
     duals = dual_ellipses(run, elbow_deg, spec.kinds[0])
