@@ -21,6 +21,7 @@ thin SVD ``J = U diag(sigma) V^T`` and ``sigma_1 >= ... >= sigma_k`` (``k = min(
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,7 +88,7 @@ def jacobian_metrics(
     sigma_max = float(sigma[0])
     sigma_min = float(sigma[-1])
     tol = rank_rtol * sigma_max
-    rank = int(np.count_nonzero(sigma > tol))
+    rank = k if sigma_min > tol else int(np.count_nonzero(sigma > tol))  # sigma is descending
     u_min, v_min = _fix_sign(u[:, k - 1].copy(), vt[k - 1, :].copy())
     if rank < k or sigma_min <= 0.0:
         kappa = None
@@ -98,12 +99,12 @@ def jacobian_metrics(
         kappa = sigma_max / sigma_min
         demand = task_speed / sigma_min
         joint_speed = demand * v_min
-        saturated = bool(np.any(np.abs(joint_speed) > velocity_limits_rad_s))
+        saturated = bool((np.abs(joint_speed) > velocity_limits_rad_s).any())
     return JacobianMetrics(
         sigma=sigma,
         sigma_min=sigma_min,
         sigma_max=sigma_max,
-        w=float(np.prod(sigma)),
+        w=math.prod(sigma.tolist()),
         kappa=kappa,
         rank=rank,
         u_min=u_min,
