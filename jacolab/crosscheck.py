@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -61,28 +61,25 @@ from jacolab.crosscheck_models import (
     CrossCheckSection,
     PairCheck,
     PanelPosture,
-    WorkedExample,
-    WorkedExampleRow,
 )
-from jacolab.metrics import jacobian_metrics
+from jacolab.finite_diff import EPS32, FD_STEP_RAD, fd_jacobian
+from jacolab.frame_mistakes import MISTAKES
 from jacolab.pin_jacobian import PinocchioJacobian, Reference
 from jacolab.planar import (
     PLANAR_JOINTS,
     PLANAR_L1_M,
     PLANAR_L2_M,
     PLANAR_SOURCE_NAME,
-    WORKED_EXAMPLE_ELBOW_DEG,
 )
 from jacolab.record import CrossingEvent, FailureLabel
 from jacolab.robots import PRESETS, file_sha256, resolve_urdf
 from jacolab.sim import KinematicArm
+from jacolab.worked_example import worked_example
 
 FloatArray = NDArray[np.float64]
 Point = Literal["origin", "com"]
 
-FD_STEP_RAD = 1e-2
 EXACT_TOL = 1e-9
-EPS32 = 2.0**-23
 FD_SAFETY = 3.0
 TRANSFORM_SLACK = 1e-5
 """Extra allowance when matching a convention mistake: its transform uses float32 poses."""
@@ -93,81 +90,6 @@ MAX_CROSSING = 16
 
 POINT_NOTE = ("tool link frame origin (URDF frame, not the centre of mass), world-aligned axes, "
               "rows [v_x, v_y, v_z, omega_x, omega_y, omega_z], columns in joint_names order")
-
-
-# --------------------------------------------------------------------------------- methods
-
-
-def so3_log(rot: FloatArray) -> FloatArray:
-    """Axis * angle (rad) of a rotation matrix, accurate for small angles (angle < pi)."""
-    cos = min(1.0, max(-1.0, (float(np.trace(rot)) - 1.0) / 2.0))
-    angle = math.acos(cos)
-    skew = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
-    if angle < 1e-6:
-        return skew / 2.0
-    return angle / (2.0 * math.sin(angle)) * skew
-
-
-def fd_jacobian(arm: KinematicArm, q_rad: FloatArray, h: float = FD_STEP_RAD) -> FloatArray:
-    """Central finite differences of the tool pose (module docstring); leaves ``arm`` at ``q``."""
-    q = np.asarray(q_rad, dtype=np.float64)
-    jac = np.empty((6, q.shape[0]))
-    for i in range(q.shape[0]):
-        step = np.zeros_like(q)
-        step[i] = h
-        arm.set_q(q + step)
-        p_plus, r_plus = arm.tool_pose()
-        arm.set_q(q - step)
-        p_minus, r_minus = arm.tool_pose()
-        jac[:3, i] = (p_plus - p_minus) / (2.0 * h)
-        jac[3:, i] = so3_log(r_plus @ r_minus.T) / (2.0 * h)
-    arm.set_q(q)
-    return jac
-
-
-def skew(v: FloatArray) -> FloatArray:
-    """The cross-product matrix: ``skew(a) @ b = a x b``."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-@dataclass(frozen=True)
-class Mistake:
-    """A known convention mistake: ``apply(J, p, R, c)`` turns a right Jacobian into the wrong one.
-
-    ``p``, ``R`` are the tool frame's world position and rotation, ``c`` its centre of mass.
-    """
-
-    code: str
-    says: str
-    apply: Callable[[FloatArray, FloatArray, FloatArray, FloatArray], FloatArray]
-
-
-def _local(j: FloatArray, p: FloatArray, r: FloatArray, c: FloatArray) -> FloatArray:
-    return np.vstack((r.T @ j[:3], r.T @ j[3:]))
-
-
-def _world(j: FloatArray, p: FloatArray, r: FloatArray, c: FloatArray) -> FloatArray:
-    return np.vstack((j[:3] + skew(p) @ j[3:], j[3:]))
-
-
-def _com(j: FloatArray, p: FloatArray, r: FloatArray, c: FloatArray) -> FloatArray:
-    return np.vstack((j[:3] - skew(c - p) @ j[3:], j[3:]))
-
-
-def _swapped(j: FloatArray, p: FloatArray, r: FloatArray, c: FloatArray) -> FloatArray:
-    return np.vstack((j[3:], j[:3]))
-
-
-MISTAKES: tuple[Mistake, ...] = (
-    Mistake("LOCAL", "is expressed in the tool frame's own axes (Pinocchio LOCAL) instead of "
-            "world-aligned axes (LOCAL_WORLD_ALIGNED)", _local),
-    Mistake("WORLD", "gives the velocity of the point at the world origin (Pinocchio WORLD) "
-            "instead of the tool frame origin (LOCAL_WORLD_ALIGNED)", _world),
-    Mistake("COM", "is taken at the tool link's centre of mass instead of its URDF frame origin",
-            _com),
-    Mistake("ROWS_SWAPPED", "has its rows in [angular; linear] order instead of [linear; angular]",
-            _swapped),
-)
 
 
 # --------------------------------------------------------------------------------- panel
@@ -428,60 +350,6 @@ def diagnose(pairs: list[PairCheck], values: PanelValues) -> list[str]:
 
 def _fmt(x: float | None) -> str:
     return "-" if x is None else f"{x:.3g}"
-
-
-# --------------------------------------------------------------------------------- worked example
-
-
-def worked_example(
-    arm: KinematicArm,
-    closed_form: ClosedForm,
-    q1_rad: float,
-    task_speed_mps: float,
-    rank_rtol: float,
-    fd_tol_linear: float,
-    h: float = FD_STEP_RAD,
-) -> WorkedExample:
-    """The planar elbow table: w, sigma_min/max, kappa, joint speed, by three methods.
-
-    Position rows only (v_x, v_y, v_z; v_z is identically zero, so the singular values are those
-    of the 2 x 2 block and ``w = |det J_xy| = l1 l2 |sin q2|``). The analytic and PyBullet ranks use
-    ``rank_rtol``; the finite-difference rank counts ``sigma_i > fd_tol_linear``, the resolution of
-    float32 FK, so it cannot claim a singular value it cannot measure.
-    """
-    assert closed_form.jacobian is not None
-    limits = arm.limits.velocity_rad_s
-    rows: list[WorkedExampleRow] = []
-    for deg in WORKED_EXAMPLE_ELBOW_DEG:
-        q = np.array([q1_rad, math.radians(deg)])
-        arm.set_q(q)
-        jacs = {"analytic": closed_form.jacobian(q), "finite_difference": fd_jacobian(arm, q, h),
-                "pybullet": arm.jacobian()}
-        for method, jac in jacs.items():
-            lin = jac[:3]
-            if method == "finite_difference":
-                smax = float(np.linalg.svd(lin, compute_uv=False)[0])
-                rtol = max(rank_rtol, fd_tol_linear / smax)
-                rule = f"sigma_i > {fd_tol_linear:.2g} (finite-difference resolution)"
-            else:
-                rtol = rank_rtol
-                rule = f"sigma_i > {rank_rtol:g} * sigma_max (double precision)"
-            m = jacobian_metrics(lin, task_speed=task_speed_mps, velocity_limits_rad_s=limits,
-                                 rank_rtol=rtol)
-            rows.append(WorkedExampleRow(
-                elbow_deg=deg, method=method, w=m.w, sigma_min=m.sigma_min,  # type: ignore[arg-type]
-                sigma_max=m.sigma_max, kappa=m.kappa, rank=m.rank,
-                joint_speed_rad_s=m.demand_rad_s, rank_rule=rule,
-            ))
-    return WorkedExample(
-        l1_m=PLANAR_L1_M, l2_m=PLANAR_L2_M, q1_deg=math.degrees(q1_rad),
-        task_speed_mps=task_speed_mps, rows=rows,
-        note="Position rows of the tip Jacobian (v_z = 0 identically). w = prod(sigma) = "
-        "|det J_xy| = l1*l2*|sin q2|, and sigma_min*sigma_max = w for this 2-joint arm; joint "
-        f"speed = {task_speed_mps:g} / sigma_min for {task_speed_mps:g} m/s along the weakest "
-        "direction u_min (null: unbounded). At 0 deg the finite differences report the float32 "
-        "noise floor, not zero; their rank rule says so.",
-    )
 
 
 # --------------------------------------------------------------------------------- entry points

@@ -22,7 +22,6 @@ The per-tick cost of steps 2 and 3 (model Jacobians, SVDs, controller) is timed 
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -31,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jacolab.control import ControlParams, control
+from jacolab.finite_diff import so3_log
 from jacolab.metrics import JacobianMetrics, jacobian_metrics
 from jacolab.monitor import ROWS
 from jacolab.servo_sim import PhysicsArm
@@ -97,15 +97,6 @@ class ServoRun:
     line_origin_m: FloatArray = field(default_factory=lambda: np.zeros(3))
 
 
-def rotation_log(rot: FloatArray) -> FloatArray:
-    """Rotation vector (axis * angle, rad) of a rotation matrix, accurate for small angles."""
-    vee = 0.5 * np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
-    s = float(np.linalg.norm(vee))
-    c = (float(np.trace(rot)) - 1.0) / 2.0
-    angle = math.atan2(s, c)
-    return vee if s < 1e-12 else vee * (angle / s)
-
-
 def safety_trips(over: Sequence[bool], window_ticks: int) -> int | None:
     """Return the first tick where the over-limit streak is longer than ``window_ticks``.
 
@@ -164,7 +155,7 @@ def run_servo_loop(
         run.q_rad[k], run.qd_rad_s[k], run.tool_pos_m[k] = q, qd, pos
         if prev_pos is not None and prev_rot is not None:
             fk = np.concatenate([(pos - prev_pos) / cfg.dt_s,
-                                 rotation_log(rot @ prev_rot.T) / cfg.dt_s])
+                                 so3_log(rot @ prev_rot.T) / cfg.dt_s])
             run.twist_fk[k] = fk[rows]
         prev_pos, prev_rot = pos, rot
 

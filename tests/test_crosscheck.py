@@ -13,14 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from jacolab.crosscheck import (
-    EXACT_TOL,
-    build_panel,
-    cross_check,
-    crosscheck_failures,
-    fd_jacobian,
-    so3_log,
-)
+from jacolab.crosscheck import EXACT_TOL, build_panel, cross_check, crosscheck_failures
+from jacolab.finite_diff import fd_jacobian, so3_log
 from jacolab.lab import run_lab
 from jacolab.pin_jacobian import PinocchioJacobian
 from jacolab.record import EvidenceRecord, parse_record, to_json

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from jacolab.crosscheck import fd_jacobian
 from jacolab.errors import RobotModelError, UnknownNameError
+from jacolab.finite_diff import fd_jacobian
 from jacolab.robots import PRESETS, resolve_urdf
 from jacolab.sim import KinematicArm
 
