@@ -28,6 +28,8 @@ def _run(cmd: str, cwd: Path) -> str:
     args = shlex.split(cmd)
     if args[0] == "jacolab":
         args[0] = JACOLAB
+    elif args[0] == "python":
+        args[0] = sys.executable
     env = {**os.environ, "COLUMNS": "110", "NO_COLOR": "1", "TERM": "dumb"}
     done = subprocess.run(args, cwd=cwd, capture_output=True, text=True, env=env, check=False)
     lines = [line.rstrip() for line in done.stdout.rstrip().splitlines()]
