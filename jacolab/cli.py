@@ -268,6 +268,10 @@ from jacolab import cli_records as _cli_records  # noqa: E402, F401
 
 
 def main() -> None:
-    """Console-script entry point."""
-    app()
+    """Console-script entry point (Ctrl-C outside a command, e.g. during start-up, exits 130)."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        _stderr().print("Interrupted: nothing was written.")
+        raise SystemExit(130) from None
 
