@@ -80,7 +80,7 @@ def plot_joint_speeds(record: EvidenceRecord, folder: Path) -> Artifact:
         ax.plot(t, qd[:, i], linewidth=1.0, label=name)
     ax.plot(t, cmd.max(axis=1), color="k", linestyle="--", linewidth=0.7,
             label="max commanded (before clamp)")
-    ax.axhline(1.0, color="tab:red", linewidth=1.0, label="velocity limit")
+    ax.axhline(1.0, color="k", linewidth=1.6, label="velocity limit")
     if sat.any():
         ax.fill_between(t, 0, 1, where=sat, transform=ax.get_xaxis_transform(),
                         color="tab:red", alpha=0.15, label="saturated (commanded > limit)")
@@ -139,7 +139,7 @@ def plot_dual_ellipses(record: EvidenceRecord, folder: Path) -> Artifact:
     """Velocity ellipse (left) and force ellipse (right), largest and smallest axes, per tick."""
     s = _servo(record)
     n = len(s.ellipses)
-    fig, axes = plt.subplots(n, 2, figsize=(9, 4.3 * n), squeeze=False)
+    fig, axes = plt.subplots(n, 2, figsize=(9.5, 4.8 * n), squeeze=False, layout="constrained")
     for row, e in zip(axes, s.ellipses, strict=True):
         for ax, axes_len, unit, color in (
             (row[0], e.velocity_semi_axes_mps, "m/s per rad/s", "tab:blue"),
