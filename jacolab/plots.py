@@ -14,6 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse
 
@@ -35,6 +36,13 @@ def _save(fig: Figure, folder: Path, name: str, description: str) -> Artifact:
                     description=description)
 
 
+def _thresholds(ax: Axes, thresholds: list[float]) -> None:
+    """Dashed lines at the sigma_min thresholds, named once in the legend."""
+    for i, c in enumerate(thresholds):
+        label = "thresholds " + ", ".join(f"{x:g}" for x in thresholds) if i == 0 else None
+        ax.axhline(c, label=label, **THRESHOLD_STYLE)
+
+
 def _title(record: EvidenceRecord) -> str:
     return f"{record.lab} ({record.robot.name}, tool {record.robot.tool_link})"
 
@@ -48,10 +56,7 @@ def plot_sigma_w(record: EvidenceRecord, folder: Path) -> Artifact:
         style = KIND_STYLE[kind]
         ax_s.plot(t, trace.sigma_min, color=style["color"], label=f"sigma_min, {style['label']}")
         ax_w.plot(t, trace.w, color=style["color"], label=f"w, {style['label']}")
-    for c in record.config.thresholds:
-        ax_s.axhline(c, **THRESHOLD_STYLE)
-        ax_s.annotate(f"{c:g}", (t[0], c), xytext=(2, 2), textcoords="offset points",
-                      fontsize=8, color="0.35")
+    _thresholds(ax_s, record.config.thresholds)
     for ev in record.events:
         marker = "v" if ev.direction == "down" else "^"
         ax_s.plot(ev.t_s, ev.sigma_min, marker, color=KIND_STYLE[ev.kind]["color"],
@@ -98,8 +103,7 @@ def plot_kinds_overlay(record: EvidenceRecord, folder: Path) -> Artifact:
     for kind, trace in record.traces.kinds.items():
         style = KIND_STYLE[kind]
         ax.plot(elbow, trace.sigma_min, color=style["color"], label=f"sigma_min, {style['label']}")
-    for c in record.config.thresholds:
-        ax.axhline(c, **THRESHOLD_STYLE)
+    _thresholds(ax, record.config.thresholds)
     if elbow[0] > elbow[-1]:
         ax.invert_xaxis()
     ax.set_xlabel(f"{record.robot.elbow_joint} [deg] (sweep runs left to right)")
