@@ -8,6 +8,7 @@ robot, metric definitions and traces. :func:`save_with_plots` then writes it ato
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
@@ -156,7 +157,8 @@ def robot_info(ctx: RunContext) -> RobotInfo:
         urdf_sha256=file_sha256(ctx.urdf_path), tool_link=arm.tool_link,
         elbow_joint=str(spec.elbow_joint), joint_names=list(arm.joint_names),
         lower_rad=arm.limits.lower_rad.tolist(), upper_rad=arm.limits.upper_rad.tolist(),
-        velocity_limit_rad_s=arm.limits.velocity_rad_s.tolist(),
+        velocity_limit_rad_s=[v if math.isfinite(v) else None
+                              for v in arm.limits.velocity_rad_s.tolist()],
         effort_limit_nm=arm.limits.effort_nm.tolist(),
     )
 

@@ -73,7 +73,8 @@ class RobotInfo(_Model):
     joint_names: list[str]
     lower_rad: list[Finite]
     upper_rad: list[Finite]
-    velocity_limit_rad_s: list[Finite]
+    velocity_limit_rad_s: list[Finite | None] = Field(
+        description="URDF velocity limits; null where the URDF states none (never exceeded).")
     effort_limit_nm: list[Finite]
 
 

@@ -119,6 +119,12 @@ def run_servo_lab(
         direction = _resolve_direction(servo, phys)
         servo = servo.model_copy(update={"direction": direction.tolist()})
         spec = spec.model_copy(update={"servo": servo})
+        unlimited = [n for n, v in zip(phys.joint_names, phys.limits.velocity_rad_s, strict=True)
+                     if not math.isfinite(v)]
+        if unlimited:
+            raise SpecError(
+                f"A servo lab clamps every joint to its URDF velocity limit, but the URDF states "
+                f"none for {', '.join(unlimited)}; add <limit velocity=...> to those joints.")
         limits = phys.limits.velocity_rad_s * servo.perturb.velocity_limit_scale
         cfg = LoopConfig(
             controller=servo.controller,

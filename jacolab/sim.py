@@ -28,9 +28,17 @@ from jacolab.errors import RobotModelError, UnknownNameError
 FloatArray = NDArray[np.float64]
 
 
+def _stated_or_unlimited(values: list[float]) -> FloatArray:
+    """URDF velocity limits, ``inf`` where the URDF states none (PyBullet reports 0 there, e.g.
+    for a continuous joint without a ``<limit>``): no joint speed can exceed an unstated limit."""
+    raw = np.array(values, dtype=np.float64)
+    return np.where(raw > 0.0, raw, np.inf)
+
+
 @dataclass(frozen=True)
 class JointLimits:
-    """Per-arm-joint limits from the URDF: positions (rad), velocities (rad/s), efforts (N m)."""
+    """Per-arm-joint limits from the URDF: positions (rad), velocities (rad/s; ``inf`` where the
+    URDF states none), efforts (N m)."""
 
     lower_rad: FloatArray
     upper_rad: FloatArray
@@ -108,7 +116,7 @@ class KinematicArm:
         self.limits = JointLimits(
             lower_rad=np.array([infos[j][8] for j in chain], dtype=np.float64),
             upper_rad=np.array([infos[j][9] for j in chain], dtype=np.float64),
-            velocity_rad_s=np.array([infos[j][11] for j in chain], dtype=np.float64),
+            velocity_rad_s=_stated_or_unlimited([infos[j][11] for j in chain]),
             effort_nm=np.array([infos[j][10] for j in chain], dtype=np.float64),
         )
         self._q_all = [0.0] * len(self._movable)

@@ -208,3 +208,23 @@ def test_urdf_importer_noise_is_folded_into_the_message(tmp_path: Path) -> None:
     assert done.stdout == ""
     assert "b3Error" not in done.stderr
     assert "XML_ERROR" in done.stderr and str(broken) in " ".join(done.stderr.split())
+
+
+def test_continuous_joints_without_limits_run(tmp_path: Path) -> None:
+    """A URDF that states no velocity limit (a continuous joint) is never 'over the limit';
+    the record says null for it, and strict JSON still holds."""
+    from jacolab.robots import resolve_urdf
+
+    text = resolve_urdf("generated:planar-2link").read_text()
+    text = text.replace('type="revolute"', 'type="continuous"')
+    text = "\n".join(line for line in text.splitlines() if "<limit " not in line)
+    urdf = tmp_path / "continuous.urdf"
+    urdf.write_text(text)
+    result = _invoke("run", "--urdf", str(urdf), "--tool-link", "tool", "--elbow-joint",
+                     "elbow_joint", "--posture", "0.6,0", "--jacobian", "position",
+                     "--duration", "0.5", "--out", str(tmp_path / "out"), "-q", "--no-plots")
+    assert result.exit_code == 0
+    record = load_record(result.output.strip())
+    assert record.robot.velocity_limit_rad_s == [None, None]
+    assert not any(record.traces.kinds["position"].saturated[:-1])  # only the rank loss
+    assert record.traces.kinds["position"].saturated[-1]
