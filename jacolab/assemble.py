@@ -107,7 +107,9 @@ def metrics_info(spec: LabSpec, joint_names: Sequence[str]) -> MetricsInfo:
         units_note="Rows of the full 6xN Jacobian mix m/s (linear) and rad/s (angular) per rad/s "
         "of joint speed, so its singular values, kappa and any threshold on them depend on the "
         "length unit (metres here); the position-only 3xN rows are all m/s. A command along a "
-        "full-Jacobian u_min of magnitude task_speed mixes m/s and rad/s the same way.",
+        "full-Jacobian u_min of magnitude task_speed mixes m/s and rad/s the same way. The usual "
+        "remedy, a characteristic length L that turns the angular rows into m/s (L * omega), is "
+        "not applied: these are the unscaled Jacobian's numbers.",
         definitions=metric_definitions(spec),
     )
 
