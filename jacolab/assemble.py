@@ -95,21 +95,36 @@ def metric_definitions(spec: LabSpec) -> list[MetricDefinition]:
     ]
 
 
+def _units_note(length_m: float | None) -> str:
+    if length_m is None:
+        return ("Rows of the full 6xN Jacobian mix m/s (linear) and rad/s (angular) per rad/s "
+                "of joint speed, so its singular values, kappa and any threshold on them depend on "
+                "the length unit (metres here); the position-only 3xN rows are all m/s. A command "
+                "along a full-Jacobian u_min of magnitude task_speed mixes m/s and rad/s the same "
+                "way. The usual remedy, a characteristic length L that turns the angular rows into "
+                "m/s (L * omega; --length-scale), is not applied: these are the unscaled "
+                "Jacobian's numbers.")
+    return (f"The full Jacobian's angular rows are multiplied by the characteristic length "
+            f"L = {length_m:g} m, so all its rows are m/s per rad/s (an angular rate omega counts "
+            "as the speed L * omega): its singular values, kappa and thresholds are unit-"
+            "consistent but depend on L. [J_v; L J_omega] = L [J_v / L; J_omega], so kappa is the "
+            "same as with the linear rows divided by L. The position-only 3xN rows are "
+            "unchanged (m/s).")
+
+
 def metrics_info(spec: LabSpec, joint_names: Sequence[str]) -> MetricsInfo:
     """Point, frame, row and column order, rank rule and units of the record's Jacobians."""
+    rows = {k: list(ROW_NAMES[k]) for k in spec.kinds}
+    if spec.characteristic_length_m is not None and "full" in rows:
+        rows["full"] = rows["full"][:3] + [f"L*{r}" for r in rows["full"][3:]]
     return MetricsInfo(
         point=f"origin of the URDF frame of link {spec.tool_link!r}",
         frame="world-aligned axes (PyBullet calculateJacobian; Pinocchio LOCAL_WORLD_ALIGNED)",
-        row_order={k: ROW_NAMES[k] for k in spec.kinds},
+        row_order=rows,
         column_order=list(joint_names),
         rank_rtol=spec.rank_rtol,
         rank_rule="rank = #{sigma_i > rank_rtol * sigma_max}",
-        units_note="Rows of the full 6xN Jacobian mix m/s (linear) and rad/s (angular) per rad/s "
-        "of joint speed, so its singular values, kappa and any threshold on them depend on the "
-        "length unit (metres here); the position-only 3xN rows are all m/s. A command along a "
-        "full-Jacobian u_min of magnitude task_speed mixes m/s and rad/s the same way. The usual "
-        "remedy, a characteristic length L that turns the angular rows into m/s (L * omega), is "
-        "not applied: these are the unscaled Jacobian's numbers.",
+        units_note=_units_note(spec.characteristic_length_m),
         definitions=metric_definitions(spec),
     )
 

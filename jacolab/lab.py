@@ -116,7 +116,8 @@ def run_lab(
             return False
 
         sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
-                          rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress)
+                          rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
+                          characteristic_length_m=spec.characteristic_length_m)
         ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
         record = _assemble(ctx, t_s, q_rad, sweep)

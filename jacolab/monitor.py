@@ -67,8 +67,12 @@ def run_sweep(
     rank_rtol: float,
     keep_linear_at: Callable[[int, dict[str, JacobianMetrics]], bool] | None = None,
     progress: Progress | None = None,
+    characteristic_length_m: float | None = None,
 ) -> SweepResult:
     """Replay ``q_rad`` (ticks x joints) on ``arm`` and measure every tick.
+
+    With ``characteristic_length_m = L`` the full kind monitors ``[J_v; L J_omega]`` (every row
+    in m/s per rad/s); the position kind is the same either way.
 
     ``keep_linear_at(tick, metrics)`` may ask for the linear 3 x n block of a tick to be kept
     (for velocity-ellipse plots); ``progress(done, total)`` is called every 100 ticks and at the
@@ -85,6 +89,8 @@ def run_sweep(
             start = clock()
             arm.set_q(q_rad[k])
             jac = arm.jacobian()
+            if characteristic_length_m is not None:
+                jac[3:] *= characteristic_length_m
             tick = {
                 kind: jacobian_metrics(
                     jac[ROWS[kind]], task_speed=task_speed, velocity_limits_rad_s=limits,

@@ -101,6 +101,10 @@ def run_servo_lab(
             f"--controller, --damping, --margin, --damping-max and --perturb apply to servo labs "
             f"only, and {spec.name!r} is a sweep lab. Servo labs: "
             f"{', '.join(servo_lab_names()) or '(none)'}.")
+    if spec.characteristic_length_m is not None:
+        raise SpecError(
+            f"--length-scale (characteristic_length_m = {spec.characteristic_length_m:g} m) "
+            "applies to sweep labs only; the servo controllers work on the unscaled Jacobian.")
     started = datetime.now(UTC)
     servo = merge_servo(spec.servo, servo_overrides or {}, f"lab {spec.name}")
     urdf_source, tool_link = robot_source(spec)

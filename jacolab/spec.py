@@ -71,6 +71,11 @@ class LabSpec(BaseModel):
     latency_budget_s: PositiveFinite | None = Field(
         None, description="Per-tick diagnostic budget (s); defaults to one control period."
     )
+    characteristic_length_m: PositiveFinite | None = Field(
+        None, description="If set (m), the full Jacobian's angular rows are multiplied by it, so "
+        "every row is in m/s per rad/s and its sigma, kappa and thresholds are unit-consistent; "
+        "None (default) monitors the unscaled J. Sweep labs only."
+    )
     mode: Literal["sweep", "servo"] = Field(
         "sweep", description="sweep: scripted elbow replay; servo: closed-loop Cartesian "
         "velocity control in PyBullet physics (settings in [servo], see jacolab.servo_spec)."
@@ -121,6 +126,7 @@ FLAG_NAMES: dict[str, str] = {
     "tool_link": "--tool-link",
     "elbow_joint": "--elbow-joint",
     "posture_rad": "--posture",
+    "characteristic_length_m": "--length-scale",
 }
 
 

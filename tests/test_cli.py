@@ -118,6 +118,8 @@ BAD_INPUTS = {
     "missing urdf": (["run", "--urdf", "/nonexistent/arm.urdf", "--tool-link", "t",
                       "--elbow-joint", "e"], ["/nonexistent/arm.urdf", "does not exist"]),
     "no lab at all": (["run"], ["Name a lab", "lab-ur5"]),
+    "negative length scale": (["run", "lab-ur5", "--length-scale", "-1"],
+                              ["--length-scale", "greater than 0"]),
 }
 
 

@@ -137,3 +137,31 @@ def test_panda_full_extension_is_where_the_offset_elbow_lines_up() -> None:
     record = run_lab("lab-panda", out=None, jacobian="full")
     s = record.summary[0]
     assert record.traces.elbow_deg[s.min_sigma_min_tick] == pytest.approx(extended_deg, abs=0.1)
+
+
+def test_characteristic_length_scales_the_angular_rows() -> None:
+    from jacolab.robots import PRESETS, resolve_urdf
+    from jacolab.sim import KinematicArm
+
+    length = 0.3
+    record = run_lab("lab-ur5", out=None, duration_s=0.5, characteristic_length_m=length)
+    assert record.metrics.row_order["full"][3:] == ["L*omega_x", "L*omega_y", "L*omega_z"]
+    assert "L = 0.3 m" in record.metrics.units_note
+    preset = PRESETS["ur5"]
+    with KinematicArm(resolve_urdf(preset.urdf), preset.tool_link) as arm:
+        for k in (0, 250, 500):
+            arm.set_q(np.array(record.traces.q_rad[k]))
+            jac = arm.jacobian()
+            jac[3:] *= length
+            np.testing.assert_allclose(record.traces.kinds["full"].sigma[k],
+                                       np.linalg.svd(jac, compute_uv=False), rtol=1e-12)
+            np.testing.assert_allclose(record.traces.kinds["position"].sigma[k],
+                                       np.linalg.svd(jac[:3], compute_uv=False), rtol=1e-12)
+    assert record.traces.kinds["full"].rank[-1] == 5  # a rank loss is a rank loss in any units
+
+
+def test_characteristic_length_is_refused_by_servo_labs() -> None:
+    from jacolab.errors import SpecError
+
+    with pytest.raises(SpecError, match="sweep labs only"):
+        run_lab("lab-ur5-servo", out=None, characteristic_length_m=0.3)
