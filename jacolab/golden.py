@@ -21,11 +21,21 @@ from pathlib import Path
 
 from jacolab.compare import Tolerance
 from jacolab.errors import JacolabError
-from jacolab.record import atomic_write, to_json
+from jacolab.record import EvidenceRecord, atomic_write
 from jacolab.reproduce import Reproduction, reproduce
 
 REFRESH_COMMAND = ".venv/bin/jacolab golden --update"
 UPDATE_PROVENANCE = "jacolab golden --update"
+
+
+def golden_json(record: EvidenceRecord) -> str:
+    """The record as strict JSON with one value per line (``indent=1``).
+
+    Run records are compact; golden records are committed, so a refresh that changes a few
+    fields (a config key, a note, the timestamps) must show as a few changed lines in git, not as
+    a rewrite of a multi-megabyte single line.
+    """
+    return record.model_dump_json(indent=1) + "\n"
 
 
 def golden_dir() -> Path:
@@ -50,7 +60,7 @@ def update_goldens(labs: Sequence[str] | None = None, folder: Path | None = None
         record = run_lab(lab, out=None, plots=False, command=f"{UPDATE_PROVENANCE} {lab}")
         path = golden_path(lab, folder)
         with atomic_write(path) as tmp:
-            tmp.write_text(to_json(record), encoding="utf-8")
+            tmp.write_text(golden_json(record), encoding="utf-8")
         written.append(path)
     return written
 
