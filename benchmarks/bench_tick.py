@@ -8,7 +8,7 @@ Three loops over the same postures, interleaved in rounds so machine noise hits 
   only): the textbook lab's minimal monitor, the reference;
 * ``pinocchio``: ``computeJointJacobians`` + ``getFrameJacobian`` + the same SVD (an independent
   tool doing the same job);
-* ``jacolab``: :func:`jacolab.monitor.run_sweep` with both kinds (what ``jacolab run`` times).
+* ``jacolab``: :func:`jacolab.run.monitor.run_sweep` with both kinds (what ``jacolab run`` times).
 
 It prints the median per-tick time of each and the ratios to ``bare``. No absolute time is ever
 asserted anywhere: a ratio measured in one run is the number to watch.
@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
-from jacolab.monitor import run_sweep
-from jacolab.robots import PRESETS, resolve_urdf
-from jacolab.sim import KinematicArm
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.sources import PRESETS, resolve_urdf
+from jacolab.run.monitor import run_sweep
 
 
 def _postures(arm: KinematicArm, n: int) -> np.ndarray:

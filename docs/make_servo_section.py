@@ -14,10 +14,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from jacolab.lab import run_lab
-from jacolab.record import EvidenceRecord
-from jacolab.servo_plots import plot_overlay
-from jacolab.servo_report import servo_outcome_markdown
+from jacolab.api import run_lab
+from jacolab.record.models import EvidenceRecord
+from jacolab.report.servo_plots import plot_overlay
+from jacolab.report.servo_table import servo_outcome_markdown
 
 ROOT = Path(__file__).resolve().parent.parent
 CONTROLLERS = ("pinv", "dls", "dls-adaptive", "scale")

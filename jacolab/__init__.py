@@ -1,6 +1,6 @@
 """jacolab: Jacobian singularity labs on real arm models, saved as reproducible evidence.
 
-The Python API::
+The Python API (:mod:`jacolab.api`)::
 
     import jacolab
     record = jacolab.run_lab("lab-ur5")            # runs, saves records/lab-ur5/<id>/, returns
@@ -15,23 +15,13 @@ __version__ = "0.1.0"
 __all__ = ["EvidenceRecord", "LabSpec", "load_record", "run_lab"]
 
 if TYPE_CHECKING:
-    from jacolab.lab import run_lab
-    from jacolab.record import EvidenceRecord, load_record
-    from jacolab.spec import LabSpec
+    from jacolab.api import EvidenceRecord, LabSpec, load_record, run_lab
 
 
 def __getattr__(name: str) -> Any:
     """Import the API lazily, so ``import jacolab`` (and ``jacolab --help``) stays instant."""
-    if name == "run_lab":
-        from jacolab.lab import run_lab
+    if name in __all__:
+        from jacolab import api
 
-        return run_lab
-    if name in ("EvidenceRecord", "load_record"):
-        from jacolab import record
-
-        return getattr(record, name)
-    if name == "LabSpec":
-        from jacolab.spec import LabSpec
-
-        return LabSpec
+        return getattr(api, name)
     raise AttributeError(f"module 'jacolab' has no attribute {name!r}")

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from jacolab.robots import PRESETS, resolve_urdf
-from jacolab.sim import KinematicArm
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.sources import PRESETS, resolve_urdf
 
 PRESET_NAMES = sorted(PRESETS)
 
@@ -33,6 +33,6 @@ def records_dir(tmp_path: Path) -> Path:
 @pytest.fixture(scope="session")
 def ur5_record():
     """A default lab-ur5 run, not saved (shared by the read-only tests)."""
-    from jacolab.lab import run_lab
+    from jacolab.api import run_lab
 
     return run_lab("lab-ur5", out=None)

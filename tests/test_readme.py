@@ -5,8 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from jacolab.cli import app
-from jacolab.spec import lab_names
+from jacolab.cli.app import app
+from jacolab.spec.catalog import lab_names
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text(encoding="utf-8")

@@ -1,0 +1,34 @@
+"""The data folders shipped beside the code: lab files and golden references.
+
+In a wheel (or an editable install) they are the package data ``jacolab._labs`` and
+``jacolab._golden``, mapped by ``pyproject.toml`` from the source tree's ``labs/`` and
+``records/golden/`` and read through :mod:`importlib.resources`. When the source tree itself is
+first on ``sys.path`` (running from a checkout), the import system finds ``jacolab`` there, where
+those two packages do not exist under ``jacolab/``: then the same folders are read from the tree.
+
+Bottom layer: imports nothing of jacolab.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+_SOURCE_TREE = Path(__file__).resolve().parent.parent
+
+
+def _package_folder(package: str, tree_folder: str) -> Path:
+    try:
+        return Path(str(resources.files(package)))
+    except ModuleNotFoundError:
+        return _SOURCE_TREE / tree_folder
+
+
+def shipped_labs_dir() -> Path:
+    """The folder of the lab TOML files that ship with jacolab."""
+    return _package_folder("jacolab._labs", "labs")
+
+
+def golden_dir() -> Path:
+    """The folder of the golden references that ship with jacolab."""
+    return _package_folder("jacolab._golden", "records/golden")

@@ -1,0 +1,185 @@
+"""The record commands of ``jacolab``: compare, reproduce, validate, golden (thin Typer wrappers).
+
+Registered on :data:`jacolab.cli.app.app` when :mod:`jacolab.cli.app` is imported. Exit codes, the same
+for every command here: 0 equivalent (or valid), 1 different, 2 invalid input.
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+from rich.console import Console
+
+from jacolab.cli.app import app, stderr_console, user_errors
+
+if TYPE_CHECKING:
+    from jacolab.compare.pair import Tolerance
+
+RTOL_HELP = "Relative tolerance: |x - ref| <= atol + rtol*|ref| element-wise."
+ATOL_HELP = "Absolute tolerance (see --rtol)."
+
+
+def _console() -> Console:
+    """stdout console; wide when piped, so tables are not folded to 80 columns."""
+    wide = not sys.stdout.isatty() and "COLUMNS" not in os.environ
+    return Console(highlight=False, width=220 if wide else None)
+
+
+def _tolerance(rtol: float | None, atol: float | None) -> Tolerance:
+    from jacolab.compare.pair import DEFAULT_ATOL, DEFAULT_RTOL, Tolerance
+    from jacolab.errors import SpecError
+
+    tol = Tolerance(DEFAULT_RTOL if rtol is None else rtol, DEFAULT_ATOL if atol is None else atol)
+    if not (tol.rtol >= 0 and tol.atol >= 0):
+        raise SpecError(f"--rtol and --atol must be >= 0 (got {tol.rtol:g}, {tol.atol:g}).")
+    return tol
+
+
+@app.command("compare")
+@user_errors
+def compare_command(
+    paths: Annotated[list[Path], typer.Argument(help="Record files or folders (recursive).")],
+    baseline: Annotated[
+        str | None, typer.Option(help="Record id to compare every other record against.")
+    ] = None,
+    rtol: Annotated[float | None, typer.Option(help=RTOL_HELP)] = None,
+    atol: Annotated[float | None, typer.Option(help=ATOL_HELP)] = None,
+    fmt: Annotated[
+        str, typer.Option("--format", help="Output: table (rich), markdown or json.")
+    ] = "table",
+    only_changed: Annotated[
+        bool, typer.Option("--only-changed", help="Show only rows that differ.")
+    ] = False,
+    plot: Annotated[
+        Path | None, typer.Option(help="Write sigma_min and w vs elbow angle for all records.")
+    ] = None,
+) -> None:
+    """Compare records side by side; with two records or --baseline, give a verdict.
+
+    Exit 0 equivalent within tolerance (or report only), 1 different, 2 invalid input.
+    """
+    from jacolab.compare.pair import build_report
+    from jacolab.compare.table import build_table
+    from jacolab.errors import SpecError
+    from jacolab.record.discover import load_many
+    from jacolab.report.compare_render import render_json, render_markdown, render_rich
+
+    if fmt not in ("table", "markdown", "json"):
+        raise SpecError(f"--format {fmt!r} is not one of table, markdown, json.")
+    tol = _tolerance(rtol, atol)
+    records, invalid = load_many(paths)
+    report = build_report(records, invalid, tol, baseline)
+    table = build_table(report, only_changed=only_changed)
+    if fmt == "json":
+        sys.stdout.write(render_json(report, table))
+    elif fmt == "markdown":
+        sys.stdout.write(render_markdown(report, table))
+    else:
+        render_rich(report, table, _console())
+    if plot is not None and records:
+        from jacolab.report.compare_plot import plot_overlays
+
+        for written in plot_overlays(records, plot):
+            stderr_console().print(f"Plot: {written}", soft_wrap=True, highlight=False)
+    raise typer.Exit(report.exit_code)
+
+
+@app.command("reproduce")
+@user_errors
+def reproduce_command(
+    record: Annotated[Path, typer.Argument(help="A record.json (or its folder), or a golden.")],
+    rtol: Annotated[float | None, typer.Option(help=RTOL_HELP)] = None,
+    atol: Annotated[float | None, typer.Option(help=ATOL_HELP)] = None,
+    save: Annotated[
+        bool, typer.Option(help="Save the new record beside the others (--no-save: don't).")
+    ] = True,
+    out: Annotated[
+        Path | None, typer.Option(help="Folder for the new record (default: beside the old).")
+    ] = None,
+) -> None:
+    """Rerun a record's stored config with its seed and compare. Exit 0 / 1 / 2."""
+    from jacolab.compare.reproduce import reproduce
+    from jacolab.report.compare_render import print_pair
+
+    console = _console()
+    command = shlex.join(["jacolab", *sys.argv[1:]])
+    from jacolab.report.plots import write_plots
+
+    result = reproduce(record, tol=_tolerance(rtol, atol), save=save, out=out, command=command,
+                       write_artifacts=write_plots)
+    stored = result.stored.record
+    console.print(f"Reproduced {result.stored.path} (lab {stored.lab}, record {stored.record_id}, "
+                  f"seed {stored.seed}) as {result.new.record_id}.", soft_wrap=True, markup=False)
+    if result.environment:
+        console.print("Environment differs from the stored record: "
+                      + "; ".join(result.environment) + ".", style="yellow", soft_wrap=True,
+                      markup=False)
+    else:
+        console.print("Environment: same Python, numpy, pybullet, pydantic, jacolab, platform and "
+                      "URDF as the stored record.", soft_wrap=True)
+    print_pair(result.comparison, console, "rerun vs stored")
+    console.print(f"New record: {result.saved}" if result.saved else "New record not saved "
+                  "(--no-save).", soft_wrap=True, markup=False)
+    raise typer.Exit(result.exit_code)
+
+
+@app.command("validate")
+@user_errors
+def validate_command(
+    paths: Annotated[list[Path], typer.Argument(help="Record files or folders (recursive).")],
+) -> None:
+    """Check every record found against the schema and its artifact hashes. Exit 0 or 2."""
+    from jacolab.record.validate import validate_paths
+
+    console = _console()
+    results = validate_paths(paths)
+    for r in results:
+        if r.ok and r.loaded is not None:
+            rec = r.loaded.record
+            migrated = f", migrated from v{r.loaded.source_version}" if r.loaded.migrations else ""
+            console.print(f"OK       {r.path} ({rec.lab}, {rec.record_id}, schema "
+                          f"v{rec.schema_version}{migrated}, {len(rec.artifacts)} artifacts "
+                          "intact)", soft_wrap=True, markup=False)
+        else:
+            for problem in r.problems:
+                text = problem if str(r.path) in problem else f"{r.path}: {problem}"
+                console.print(f"INVALID  {text}", style="red", soft_wrap=True, markup=False)
+    bad = sum(not r.ok for r in results)
+    console.print(f"{len(results) - bad} valid, {bad} invalid.")
+    raise typer.Exit(2 if bad else 0)
+
+
+@app.command("golden")
+@user_errors
+def golden_command(
+    labs: Annotated[
+        list[str] | None, typer.Argument(help="Labs (default: every lab in labs/).")
+    ] = None,
+    update: Annotated[
+        bool, typer.Option("--update", help="Regenerate the golden records instead of checking.")
+    ] = False,
+    folder: Annotated[
+        Path | None, typer.Option("--dir", help="Golden folder (default: records/golden).")
+    ] = None,
+    rtol: Annotated[float | None, typer.Option(help=RTOL_HELP)] = None,
+    atol: Annotated[float | None, typer.Option(help=ATOL_HELP)] = None,
+) -> None:
+    """Reproduce every golden record (the CI check), or regenerate them with --update."""
+    from jacolab.compare.golden import check_goldens, update_goldens
+
+    console = _console()
+    if update:
+        for path in update_goldens(labs, folder):
+            console.print(f"Wrote {path}", soft_wrap=True, markup=False)
+        return
+    checks = check_goldens(labs, folder, _tolerance(rtol, atol))
+    for check in checks:
+        style = {0: "green", 1: "red", 2: "red"}[check.exit_code]
+        console.print(check.message(), style=style, soft_wrap=True, markup=False)
+    codes = {c.exit_code for c in checks}
+    raise typer.Exit(2 if 2 in codes else (1 if 1 in codes else 0))

@@ -1,0 +1,439 @@
+"""Compare records column by column: tolerance verdicts, comparability, and what differs.
+
+Each record is flattened (:mod:`jacolab.compare.flatten`) into named columns; every column of a record is
+compared with the same column of a reference record (the ``--baseline``, or the first of two):
+
+* numbers (scalars or whole per-tick columns) are *close* when ``|x - ref| <= atol + rtol |ref|``
+  element-wise; the max absolute and relative errors are kept; ``null`` (an unbounded kappa)
+  equals only ``null``;
+* strings, booleans and shapes must be equal; a column present in one record only differs;
+* columns in :func:`is_informational` (timestamps, record ids, latency and everything derived
+  from wall-clock time, provenance, plot artifacts, descriptions) are shown, never decide;
+* comparability is checked first: where the two records define a metric differently (unit or
+  definition), or state different frames, row orders or units notes, the columns of that metric
+  are *not comparable* and named so; the definition itself then differs, so the verdict is
+  "different". Columns a schema migration rewrote are not comparable across source versions.
+
+The verdict is *equivalent* when no deciding column differs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from jacolab.compare.flatten import flatten, leaf_key, section, split_path
+from jacolab.errors import RecordError
+from jacolab.record.discover import InvalidRecord
+from jacolab.record.io import LoadedRecord
+
+DEFAULT_RTOL = 1e-9
+DEFAULT_ATOL = 1e-12
+
+INFORMATIONAL_SECTIONS = frozenset(
+    {"record_id", "created_at", "provenance", "latency", "artifacts", "failures_note"}
+)
+INFORMATIONAL_COLUMNS = frozenset({"config.description", "config.latency_budget_s"})
+"""Prose, and the budget that only the (timing) latency failure label depends on."""
+TIMING_FAILURE_CODES = frozenset({"latency_over_budget"})
+"""Failure labels raised from wall-clock measurements; shown, excluded from equivalence."""
+
+FRAME_COLUMNS = ("metrics.frame", "metrics.units_note", "metrics.rank_rule")
+NOT_JACOBIAN = frozenset({"schema_version", "lab", "seed", "robot", "config", "metrics"})
+NOT_JACOBIAN_COLUMNS = frozenset({"traces.t_s", "traces.q_rad", "traces.elbow_deg"})
+
+Status = Literal["same", "close", "different", "missing", "not_comparable"]
+ABSENT: Any = type("Absent", (), {"__repr__": lambda self: "(absent)"})()
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Element-wise closeness ``|x - ref| <= atol + rtol * |ref|`` (numpy.isclose convention)."""
+
+    rtol: float = DEFAULT_RTOL
+    atol: float = DEFAULT_ATOL
+
+    def __str__(self) -> str:
+        return f"rtol={self.rtol:g}, atol={self.atol:g} (|x - ref| <= atol + rtol*|ref|)"
+
+
+def is_informational(path: str) -> bool:
+    """Columns shown but never deciding: ids, times, provenance, latency, artifacts, prose.
+
+    Besides the listed sections, any field named ``latency`` or ``wall_*`` in any section
+    (e.g. ``crosscheck.wall_time_s``) is wall-clock time and never decides.
+    """
+    if section(path) in INFORMATIONAL_SECTIONS or path in INFORMATIONAL_COLUMNS:
+        return True
+    parts = [part.split("[", 1)[0] for part in split_path(path)]
+    return any(part == "latency" or part.startswith("wall_") for part in parts)
+
+
+@dataclass
+class ColumnResult:
+    """One column of one record against the reference."""
+
+    path: str
+    status: Status
+    informational: bool = False
+    max_abs: float | None = None
+    max_rel: float | None = None
+    index: tuple[int, ...] | None = None
+    detail: str = ""
+    per_tick: bool = False
+    excess: float = 0.0
+    """Largest error / (atol + rtol |ref|): above 1 means outside tolerance."""
+
+    @property
+    def differs(self) -> bool:
+        """True when the column is outside tolerance or present in one record only."""
+        return self.status in ("different", "missing")
+
+    @property
+    def decides(self) -> bool:
+        """True when this column makes the verdict "different"."""
+        return self.differs and not self.informational
+
+
+def equivalence_view(loaded: LoadedRecord) -> dict[str, Any]:
+    """The record's JSON with wall-clock-derived failure labels dropped (shown elsewhere)."""
+    data = loaded.record.model_dump(mode="json")
+    data["failures"] = [f for f in data.get("failures", [])
+                        if f.get("code") not in TIMING_FAILURE_CODES]
+    return data
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+def _numeric(values: list[Any]) -> bool:
+    """True when every leaf of a (nested) list is a number or null, and at least one is a number."""
+    stack = [values]
+    any_number = False
+    while stack:
+        for v in stack.pop():
+            if isinstance(v, list):
+                stack.append(v)
+            elif _is_number(v):
+                any_number = True
+            elif v is not None:
+                return False
+    return any_number
+
+
+def _short(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, float):
+        return f"{value:.10g}"
+    if isinstance(value, list):
+        if len(value) <= 8 and all(v is None or isinstance(v, int | float | str) for v in value):
+            return "[" + ", ".join(_short(v) for v in value) + "]"
+        return f"[{len(value)} items]"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _excess(err: float, limit: float) -> float:
+    if err == 0:
+        return 0.0
+    return err / limit if limit > 0 else math.inf
+
+
+def _rel(err: float, ref: float) -> float:
+    if err == 0:
+        return 0.0
+    return err / abs(ref) if ref != 0 else math.inf
+
+
+def compare_values(ref: Any, other: Any, tol: Tolerance, path: str = "") -> ColumnResult:
+    """Compare one column's values (scalar or list) of the other record against the reference."""
+    if ref is ABSENT or other is ABSENT:
+        where = "reference" if ref is ABSENT else "other"
+        shown = other if ref is ABSENT else ref
+        return ColumnResult(path, "missing", detail=f"absent in the {where} record "
+                            f"(the other has {_short(shown)})")
+    if isinstance(ref, list) and isinstance(other, list):
+        return _compare_lists(ref, other, tol, path)
+    if isinstance(ref, list) or isinstance(other, list):
+        return ColumnResult(path, "different", detail=f"{_short(ref)} vs {_short(other)}")
+    if _is_number(ref) and _is_number(other):
+        err = abs(float(other) - float(ref))
+        rel = _rel(err, float(ref))
+        limit = tol.atol + tol.rtol * abs(ref)
+        status: Status = "same" if err == 0 else "close" if err <= limit else "different"
+        return ColumnResult(path, status, max_abs=err, max_rel=rel,
+                            detail="" if status == "same" else f"{_short(ref)} vs {_short(other)}",
+                            excess=_excess(err, limit))
+    same = type(ref) is type(other) and ref == other
+    if not same and isinstance(ref, str) and isinstance(other, str):
+        return ColumnResult(path, "different", detail=_string_diff(ref, other))
+    return ColumnResult(path, "same" if same else "different",
+                        detail="" if same else f"{_short(ref)} vs {_short(other)}")
+
+
+def _string_diff(a: str, b: str) -> str:
+    """Where two strings first differ, with some context: ``at char 57: '...x...' vs '...y...'``."""
+    if len(a) <= 60 and len(b) <= 60:
+        return f"{a!r} vs {b!r}"
+    i = next((k for k, (x, y) in enumerate(zip(a, b, strict=False)) if x != y), min(len(a), len(b)))
+    lo = max(0, i - 15)
+
+    def window(s: str) -> str:
+        return ("..." if lo else "") + s[lo:i + 35] + ("..." if len(s) > i + 35 else "")
+
+    return f"first at char {i}: {window(a)!r} vs {window(b)!r}"
+
+
+def _compare_lists(ref: list[Any], other: list[Any], tol: Tolerance, path: str) -> ColumnResult:
+    if _numeric(ref) and _numeric(other):
+        try:
+            a = np.array(ref, dtype=np.float64)
+            b = np.array(other, dtype=np.float64)
+        except ValueError:  # ragged
+            a = b = None
+        if a is not None and b is not None:
+            return _compare_arrays(a, b, tol, path)
+    if ref == other and _types_match(ref, other):
+        return ColumnResult(path, "same")
+    if len(ref) != len(other):
+        return ColumnResult(path, "different", detail=f"{len(ref)} vs {len(other)} entries")
+    for i, (x, y) in enumerate(zip(ref, other, strict=True)):
+        if x != y or not _types_match(x, y):
+            return ColumnResult(path, "different", index=(i,),
+                                detail=f"first at [{i}]: {_short(x)} vs {_short(y)}")
+    return ColumnResult(path, "different", detail="element types differ")
+
+
+def _types_match(x: Any, y: Any) -> bool:
+    if isinstance(x, list) and isinstance(y, list):
+        return len(x) == len(y) and all(_types_match(a, b) for a, b in zip(x, y, strict=True))
+    return type(x) is type(y) or (_is_number(x) and _is_number(y))
+
+
+def _compare_arrays(a: np.ndarray, b: np.ndarray, tol: Tolerance, path: str) -> ColumnResult:
+    if a.shape != b.shape:
+        shown = (f"{_short(a.tolist())} vs {_short(b.tolist())}" if max(a.size, b.size) <= 8
+                 else f"shape {a.shape} vs {b.shape}")
+        return ColumnResult(path, "different", detail=shown, excess=math.inf)
+    if a.size == 0:
+        return ColumnResult(path, "same", max_abs=0.0, max_rel=0.0)
+    null_a, null_b = np.isnan(a), np.isnan(b)
+    both = ~null_a & ~null_b
+    err = np.where(both, np.abs(np.where(both, b, 0.0) - np.where(both, a, 0.0)), 0.0)
+    mag = np.abs(np.where(both, a, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(err == 0, 0.0, np.where(mag > 0, err / np.where(mag > 0, mag, 1.0), np.inf))
+    limit = tol.atol + tol.rtol * mag
+    bad = (null_a != null_b) | (err > limit)
+    max_abs, max_rel = float(err.max()), float(rel.max())
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(err == 0, 0.0, np.where(limit > 0, err / np.where(limit > 0, limit, 1.0),
+                                                 np.inf))
+    excess = math.inf if (null_a != null_b).any() else float(ratio.max())
+    if not bad.any():
+        status: Status = "same" if max_abs == 0 else "close"
+        return ColumnResult(path, status, max_abs=max_abs, max_rel=max_rel, excess=excess)
+    index = tuple(int(i) for i in np.unravel_index(int(np.argmax(bad.ravel())), a.shape))
+    x, y = a[index], b[index]
+    shown = f"{'null' if np.isnan(x) else f'{x:.10g}'} vs {'null' if np.isnan(y) else f'{y:.10g}'}"
+    where = ",".join(str(i) for i in index)
+    return ColumnResult(path, "different", max_abs=max_abs, max_rel=max_rel, index=index,
+                        detail=f"first at [{where}]: {shown}; {int(bad.sum())} of {a.size} "
+                        "entries outside tolerance", excess=excess)
+
+
+def _definitions(flat: dict[str, Any]) -> dict[str, tuple[Any, Any]]:
+    out: dict[str, tuple[Any, Any]] = {}
+    prefix = "metrics.definitions["
+    for path, value in flat.items():
+        if path.startswith(prefix) and "]." in path:
+            name, _, attr = path[len(prefix):].partition("].")
+            unit, definition = out.get(name, (None, None))
+            if attr == "unit":
+                unit = value
+            elif attr == "definition":
+                definition = value
+            out[name] = (unit, definition)
+    return out
+
+
+def _mentions(key: str, metric: str) -> bool:
+    """True when field ``key`` is built on ``metric`` (min_sigma_min_tick mentions sigma_min)."""
+    tokens, want = key.split("_"), metric.split("_")
+    return any(tokens[i:i + len(want)] == want for i in range(len(tokens) - len(want) + 1))
+
+
+def _jacobian_derived(path: str) -> bool:
+    return section(path) not in NOT_JACOBIAN and path not in NOT_JACOBIAN_COLUMNS
+
+
+def incomparable_columns(
+    ref: LoadedRecord, other: LoadedRecord, ref_flat: dict[str, Any], other_flat: dict[str, Any]
+) -> dict[str, str]:
+    """``{column: reason}`` for columns whose numbers mean different things in the two records."""
+    reasons: dict[str, str] = {}
+    defs_a, defs_b = _definitions(ref_flat), _definitions(other_flat)
+    changed = sorted(n for n in defs_a.keys() & defs_b.keys() if defs_a[n] != defs_b[n])
+    frames = [c for c in ref_flat.keys() & other_flat.keys()
+              if (c in FRAME_COLUMNS or c.startswith("metrics.row_order"))
+              and ref_flat[c] != other_flat[c]]
+    touched: list[tuple[str, str]] = []
+    if ref.source_version != other.source_version:
+        for step in [*ref.migrations, *other.migrations]:
+            touched += [(p, f"schema v{ref.source_version} vs v{other.source_version}: "
+                         f"{step.summary}") for p in step.changed]
+    for path in dict.fromkeys([*ref_flat, *other_flat]):
+        if is_informational(path) or section(path) == "metrics":
+            continue
+        key = leaf_key(path)
+        for name in changed:
+            if _mentions(key, name):
+                reasons[path] = f"metric {name!r} is defined differently (unit or definition)"
+                break
+        if path not in reasons and frames and _jacobian_derived(path):
+            reasons[path] = f"{', '.join(sorted(frames))} differ"
+        for prefix, why in touched:
+            if path == prefix or path.startswith((prefix + ".", prefix + "[")):
+                reasons[path] = why
+    return reasons
+
+
+@dataclass
+class PairComparison:
+    """Every column of ``other`` against ``reference``, with comparability and the verdict."""
+
+    reference: LoadedRecord
+    other: LoadedRecord
+    tol: Tolerance
+    columns: list[ColumnResult]
+    not_comparable: dict[str, str]
+    n_ticks: int
+
+    @property
+    def equivalent(self) -> bool:
+        """True when no deciding column differs beyond tolerance."""
+        return not any(c.decides for c in self.columns)
+
+    @property
+    def differing(self) -> list[ColumnResult]:
+        """Deciding columns that differ, in document order (config before traces)."""
+        return [c for c in self.columns if c.decides]
+
+    @property
+    def first_difference(self) -> ColumnResult | None:
+        """The first deciding column that differs, in document order."""
+        return next(iter(self.differing), None)
+
+    @property
+    def first_tick_difference(self) -> ColumnResult | None:
+        """The per-tick column whose first difference comes at the earliest tick."""
+        ticks = [c for c in self.differing if c.per_tick and c.index is not None]
+        return min(ticks, key=lambda c: c.index[0]) if ticks else None  # type: ignore[index]
+
+    @property
+    def urdf_differs(self) -> bool:
+        """True when both records name the same robot but loaded URDF files of different SHA-256."""
+        a, b = self.reference.record.robot, self.other.record.robot
+        return a.name == b.name and a.urdf_sha256 != b.urdf_sha256
+
+    def per_tick_errors(self) -> list[ColumnResult]:
+        """Every deciding per-tick column, with max abs and rel errors where numeric."""
+        return [c for c in self.columns if c.per_tick and not c.informational]
+
+    def largest_deviations(self, n: int = 8) -> list[ColumnResult]:
+        """Deciding numeric columns furthest outside (or least inside) tolerance, worst first."""
+        numeric = [c for c in self.columns
+                   if not c.informational and c.max_rel is not None and c.max_abs]
+        return sorted(numeric, key=lambda c: (c.excess, c.max_abs or 0.0), reverse=True)[:n]
+
+    def max_errors(self) -> tuple[float, float]:
+        """Max abs and max rel error over every deciding numeric column."""
+        numeric = [c for c in self.columns if not c.informational and c.max_abs is not None]
+        return (max((c.max_abs or 0.0 for c in numeric), default=0.0),
+                max((c.max_rel or 0.0 for c in numeric), default=0.0))
+
+
+def compare_pair(ref: LoadedRecord, other: LoadedRecord, tol: Tolerance) -> PairComparison:
+    """Compare every column of ``other`` with ``ref``."""
+    a, b = flatten(equivalence_view(ref)), flatten(equivalence_view(other))
+    reasons = incomparable_columns(ref, other, a, b)
+    n_ticks = len(ref.record.traces.t_s)
+    columns = []
+    for path in dict.fromkeys([*a, *b]):
+        x, y = a.get(path, ABSENT), b.get(path, ABSENT)
+        result = compare_values(x, y, tol, path)
+        result.informational = is_informational(path)
+        result.per_tick = (isinstance(x, list) and len(x) == n_ticks and n_ticks > 1)
+        if path in reasons and not result.informational:
+            result.status = "not_comparable"
+            result.detail = reasons[path]
+        columns.append(result)
+    return PairComparison(ref, other, tol, columns, reasons, n_ticks)
+
+
+@dataclass
+class CompareReport:
+    """All records compared: the valid ones, the invalid ones, and the pairwise verdicts."""
+
+    records: list[LoadedRecord]
+    invalid: list[InvalidRecord]
+    tol: Tolerance
+    reference: LoadedRecord | None = None
+    pairs: list[PairComparison] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def has_verdict(self) -> bool:
+        """True when a verdict is given (two records, or a baseline)."""
+        return bool(self.pairs)
+
+    @property
+    def exit_code(self) -> int:
+        """2 if any input is invalid (or nothing to compare); else 1 if a pair differs; else 0."""
+        if self.invalid or len(self.records) < 2:
+            return 2
+        return 1 if any(not p.equivalent for p in self.pairs) else 0
+
+
+def find_baseline(records: Sequence[LoadedRecord], baseline: str) -> LoadedRecord:
+    """The record whose id is ``baseline`` (or starts with it, if unique)."""
+    exact = [r for r in records if r.record_id == baseline]
+    hits = exact or [r for r in records if r.record_id.startswith(baseline)]
+    if len(hits) == 1:
+        return hits[0]
+    ids = ", ".join(r.record_id for r in records) or "(none)"
+    why = "matches several records" if hits else "matches no record"
+    raise RecordError(f"--baseline {baseline!r} {why}. Record ids found: {ids}.")
+
+
+def build_report(
+    records: list[LoadedRecord],
+    invalid: list[InvalidRecord],
+    tol: Tolerance,
+    baseline: str | None = None,
+) -> CompareReport:
+    """Compare against ``baseline`` (or the first of exactly two records); else only report."""
+    report = CompareReport(records=records, invalid=invalid, tol=tol)
+    if baseline is not None:
+        report.reference = find_baseline(records, baseline)
+    elif len(records) == 2:
+        report.reference = records[0]
+    if report.reference is not None:
+        report.pairs = [compare_pair(report.reference, r, tol) for r in records
+                        if r is not report.reference]
+    shas = {r.record.robot.name: set() for r in records}
+    for r in records:
+        shas[r.record.robot.name].add(r.record.robot.urdf_sha256)
+    for robot, found in shas.items():
+        if len(found) > 1:
+            report.warnings.append(
+                f"The {robot} records loaded URDF files with different SHA-256 "
+                f"({', '.join(sorted(s[:12] for s in found))}): the robot model itself differs."
+            )
+    return report

@@ -1,0 +1,92 @@
+"""``jacolab reproduce``: rerun a record's resolved config and compare the new record with it.
+
+The stored ``config`` is a fully resolved :class:`~jacolab.spec.lab.LabSpec` (URDF, tool link,
+posture, elbow range, seed), so :func:`jacolab.run.lab.run_lab` reruns it without the TOML file.
+The new record is compared with the stored one as the reference (:mod:`jacolab.compare.pair`). The
+environment it ran in (Python, numpy, pybullet, platform, URDF file) is compared too and reported
+before the verdict; it never decides it.
+
+Where the new record is saved (never over the old one): a ``<root>/<lab>/<id>/record.json`` is
+reproduced into ``<root>``; a golden ``<root>/golden/<lab>.json`` into ``<root>``; any other file
+into its own folder; ``out`` overrides.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from jacolab.compare.pair import PairComparison, Tolerance, compare_pair
+from jacolab.record.discover import GOLDEN_FOLDER
+from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir
+from jacolab.record.models import RECORD_FILE, EvidenceRecord
+
+ENV_FIELDS = ("python", "numpy", "pybullet", "pydantic", "jacolab", "platform")
+
+
+@dataclass
+class Reproduction:
+    """The stored record, the rerun, their comparison, and the environment differences."""
+
+    stored: LoadedRecord
+    new: EvidenceRecord
+    comparison: PairComparison
+    environment: list[str]
+    saved: Path | None
+
+    @property
+    def exit_code(self) -> int:
+        """0 equivalent within tolerance, 1 different."""
+        return 0 if self.comparison.equivalent else 1
+
+
+def default_out(path: Path, record: EvidenceRecord) -> Path:
+    """The records root beside ``path`` (see the module docstring)."""
+    path = Path(path)
+    if path.name == RECORD_FILE and path.parent.parent.name == record.lab:
+        return path.parent.parent.parent
+    if path.parent.name == GOLDEN_FOLDER:
+        return path.parent.parent
+    return path.parent
+
+
+def environment_differences(stored: EvidenceRecord, new: EvidenceRecord) -> list[str]:
+    """``name: stored -> now`` for each package version or platform that changed."""
+    out = []
+    for name in ENV_FIELDS:
+        a, b = getattr(stored.provenance, name), getattr(new.provenance, name)
+        if a != b:
+            out.append(f"{name}: {a} -> {b}")
+    if stored.robot.urdf_sha256 != new.robot.urdf_sha256:
+        out.append(f"URDF sha256: {stored.robot.urdf_sha256[:12]} -> "
+                   f"{new.robot.urdf_sha256[:12]} ({new.robot.urdf_source})")
+    return out
+
+
+def reproduce(
+    path: str | Path,
+    *,
+    tol: Tolerance | None = None,
+    save: bool = True,
+    out: Path | None = None,
+    write_artifacts: ArtifactWriter | None = None,
+    command: str | None = None,
+) -> Reproduction:
+    """Rerun the record at ``path`` with its stored config and seed; compare; maybe save.
+
+    Raises :class:`~jacolab.errors.RecordError` (exit 2) when the stored record is invalid.
+    """
+    from jacolab.run.lab import run_lab
+
+    stored = load_one(path)
+    target = (out or default_out(stored.path, stored.record)) if save else None
+    new = run_lab(stored.record.config, out=target,
+                  write_artifacts=write_artifacts if save else None,
+                  command=command or f"jacolab reproduce {stored.path}")
+    comparison = compare_pair(stored, LoadedRecord(path=Path("(rerun)"), record=new),
+                              tol or Tolerance())
+    saved = None if target is None else record_dir(target, new) / RECORD_FILE
+    if saved is not None:
+        comparison.other.path = saved
+    return Reproduction(stored, new, comparison, environment_differences(stored.record, new),
+                        saved)

@@ -1,0 +1,259 @@
+"""The side-by-side table of ``jacolab compare``: one column per record, one row per figure.
+
+Rows are read from the records (setup, versions, outcomes, extra sections such as ``crosscheck``)
+and marked: ``≠`` the row differs between records beyond tolerance, ``~`` it differs but is
+informational (times, ids, latency, provenance: never decides), ``n/c`` not comparable (the
+metric is defined differently; the reason is listed under the table). With a baseline, numeric
+cells show their absolute and relative deltas against it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from jacolab.compare.flatten import flatten, leaf_key, section
+from jacolab.compare.pair import (
+    ABSENT,
+    CompareReport,
+    Tolerance,
+    compare_values,
+    equivalence_view,
+    is_informational,
+)
+from jacolab.compare.pair import TIMING_FAILURE_CODES as TIMING
+from jacolab.record.io import LoadedRecord
+
+CORE_SECTIONS = frozenset({
+    "schema_version", "record_id", "lab", "created_at", "seed", "provenance", "robot", "config",
+    "metrics", "latency", "traces", "summary", "outcomes", "events", "ellipses", "failures",
+    "failures_note", "artifacts",
+})
+VERDICT_KEYS = frozenset({"verdict", "agree", "pass", "passed", "ok", "status", "outcome",
+                          "equivalent"})
+OUTCOME_KEYS = ("outcome", "outcomes", "summary", "result")
+"""An extra section with no verdict field shows its outcome sub-object, else its first fields."""
+MAX_SECTION_ROWS = 30
+
+
+@dataclass
+class Row:
+    """One table row: raw values (for diffing) and cells (for showing), one per record."""
+
+    label: str
+    values: list[Any]
+    cells: list[str]
+    informational: bool = False
+    columns: tuple[str, ...] = ()
+    mark: str = ""
+    note: str = ""
+
+
+@dataclass
+class Table:
+    """The rows of a report, the record headers, and notes printed under the table."""
+
+    headers: list[str]
+    rows: list[Row]
+    notes: list[str] = field(default_factory=list)
+
+
+def _g(value: Any, fmt: str = ".6g", none: str = "null") -> str:
+    if value is ABSENT:
+        return "-"
+    if value is None:
+        return none
+    if isinstance(value, float):
+        return format(value, fmt)
+    if isinstance(value, list):
+        return ", ".join(_g(v, fmt, none) for v in value)
+    return str(value)
+
+
+def _row(label: str, records: list[LoadedRecord], get: Callable[[LoadedRecord], Any],
+         show: Callable[[Any], str] = _g, *, info: bool = False,
+         columns: tuple[str, ...] = ()) -> Row:
+    values = []
+    for r in records:
+        try:
+            values.append(get(r))
+        except (KeyError, IndexError, AttributeError, StopIteration):
+            values.append(ABSENT)
+    return Row(label, values, [show(v) for v in values], info, columns)
+
+
+def _kinds(records: list[LoadedRecord]) -> list[str]:
+    return list(dict.fromkeys(k for r in records for k in r.record.traces.kinds))
+
+
+def _pairs(records: list[LoadedRecord]) -> list[tuple[str, float]]:
+    return list(dict.fromkeys((o.kind, o.threshold) for r in records for o in r.record.outcomes))
+
+
+def _crossings(r: LoadedRecord, kind: str, c: float) -> Any:
+    outcome = next(o for o in r.record.outcomes if o.kind == kind and o.threshold == c)
+    events = [e for e in r.record.events if e.kind == kind and e.threshold == c]
+    return [e.elbow_deg for e in events] if events else outcome.outcome.replace("_", " ")
+
+
+def _crossing_cell(r: LoadedRecord, kind: str, c: float) -> str:
+    events = [e for e in r.record.events if e.kind == kind and e.threshold == c]
+    if not any(o.kind == kind and o.threshold == c for o in r.record.outcomes):
+        return "-"
+    if not events:
+        return _g(_crossings(r, kind, c))
+    return " ".join(f"{'↓' if e.direction == 'down' else '↑'}{e.elbow_deg:.4f}" for e in events)
+
+
+def _summary(r: LoadedRecord, kind: str, attr: str) -> Any:
+    return getattr(next(s for s in r.record.summary if s.kind == kind), attr)
+
+
+def _failures(r: LoadedRecord, timing: bool) -> list[str]:
+    return sorted(f"{f.code}" + (f" ({f.kind})" if f.kind else "") for f in r.record.failures
+                  if (f.code in TIMING) == timing)
+
+
+def _setup_rows(records: list[LoadedRecord]) -> list[Row]:
+    def version(r: LoadedRecord) -> str:
+        return str(r.source_version) + (" (migrated)" if r.migrations else "")
+
+    def sweep(r: LoadedRecord) -> list[Any]:
+        c = r.record.config
+        return [c.elbow_from_deg, c.elbow_to_deg, c.profile]
+
+    return [
+        _row("file", records, lambda r: str(r.path), info=True),
+        _row("record id", records, lambda r: r.record_id, info=True, columns=("record_id",)),
+        _row("created (UTC)", records, lambda r: r.record.created_at.strftime("%Y-%m-%d %H:%M:%S"),
+             info=True),
+        _row("schema version", records, version, columns=("schema_version",)),
+        _row("lab", records, lambda r: r.record.lab, columns=("lab",)),
+        _row("robot", records, lambda r: r.record.robot.name, columns=("robot.name",)),
+        _row("tool link / elbow joint", records,
+             lambda r: f"{r.record.robot.tool_link} / {r.record.robot.elbow_joint}",
+             columns=("robot.tool_link", "robot.elbow_joint")),
+        _row("URDF sha256", records, lambda r: r.record.robot.urdf_sha256[:12],
+             columns=("robot.urdf_sha256",)),
+        _row("Jacobian kinds", records, lambda r: list(r.record.traces.kinds),
+             columns=("config.jacobian",)),
+        _row("thresholds", records, lambda r: r.record.config.thresholds,
+             columns=("config.thresholds",)),
+        _row("elbow sweep [deg]", records, sweep,
+             lambda v: "-" if v is ABSENT else f"{v[0]:g} -> {v[1]:g} ({v[2]})",
+             columns=("config.elbow_from_deg", "config.elbow_to_deg", "config.profile")),
+        _row("seed", records, lambda r: r.record.seed, columns=("seed",)),
+        _row("rate [Hz]", records, lambda r: r.record.config.rate_hz, columns=("config.rate_hz",)),
+        _row("duration [s]", records, lambda r: r.record.config.duration_s,
+             columns=("config.duration_s",)),
+        _row("ticks", records, lambda r: len(r.record.traces.t_s), columns=("traces.t_s",)),
+        _row("task speed [m/s]", records, lambda r: r.record.config.task_speed_mps,
+             columns=("config.task_speed_mps",)),
+        *[_row(f"version: {name}", records, lambda r, n=name: getattr(r.record.provenance, n),
+               info=True)
+          for name in ("jacolab", "python", "numpy", "pybullet", "platform")],
+        _row("git commit", records, lambda r: (r.record.provenance.git_commit or "-")[:10]
+             + (" (dirty)" if r.record.provenance.git_dirty else ""), info=True),
+    ]
+
+
+def _outcome_rows(records: list[LoadedRecord]) -> list[Row]:
+    rows = []
+    for kind, c in _pairs(records):
+        row = _row(f"{kind}: sigma_min < {c:g} at elbow [deg]", records,
+                   lambda r, k=kind, t=c: _crossings(r, k, t),
+                   columns=(f"outcomes[{kind},{c!r}]", f"events[{kind},{c!r}"))
+        row.cells = [_crossing_cell(r, kind, c) for r in records]
+        rows.append(row)
+    for kind in _kinds(records):
+        for label, attr, fmt in (("min sigma_min", "min_sigma_min", ".6e"),
+                                 ("min w", "min_w", ".6e"),
+                                 ("max kappa", "max_kappa", ".6g"),
+                                 ("min rank", "min_rank", "d")):
+            rows.append(_row(f"{kind}: {label}", records,
+                             lambda r, k=kind, a=attr: _summary(r, k, a),
+                             lambda v, f=fmt: _g(v, f, "unbounded"),
+                             columns=(f"summary[{kind}].{attr}",)))
+    rows += [
+        _row("latency p50 [us]", records, lambda r: r.record.latency.p50_s * 1e6,
+             lambda v: _g(v, ".1f"), info=True),
+        _row("latency p95 [us]", records, lambda r: r.record.latency.p95_s * 1e6,
+             lambda v: _g(v, ".1f"), info=True),
+        _row("failure labels", records, lambda r: _failures(r, False),
+             lambda v: _g(v) if v else "none", columns=("failures",)),
+        _row("timing failure labels", records, lambda r: _failures(r, True),
+             lambda v: _g(v) if v else "none", info=True),
+    ]
+    return rows
+
+
+def _section_rows(records: list[LoadedRecord]) -> list[Row]:
+    """Scalar leaves of sections jacolab's core does not know (crosscheck, servo, ...).
+
+    Shown per section: its verdict-like fields (:data:`VERDICT_KEYS`) if any, else the fields of
+    its outcome sub-object (:data:`OUTCOME_KEYS`), else its first scalar fields.
+    """
+    flats = [flatten(equivalence_view(r)) for r in records]
+    extra = list(dict.fromkeys(section(p) for f in flats for p in f
+                               if section(p) not in CORE_SECTIONS))
+    rows: list[Row] = []
+    for name in extra:
+        paths = [p for p in dict.fromkeys(p for f in flats for p in f)
+                 if (p == name or p.startswith((name + ".", name + "[")))
+                 and not any(isinstance(f.get(p), list) for f in flats)]
+        if all(f.get(p) is None for p in paths for f in flats):
+            continue  # the section is absent (null) in every record
+        verdicts = [p for p in paths if leaf_key(p) in VERDICT_KEYS]
+        outcome = [p for p in paths if p.startswith(tuple(f"{name}.{k}." for k in OUTCOME_KEYS))]
+        chosen = verdicts or outcome or paths
+        for p in chosen[:MAX_SECTION_ROWS]:
+            values = [f.get(p, ABSENT) for f in flats]
+            rows.append(Row(p, values, [_g(v) for v in values], is_informational(p), (p,)))
+        if len(chosen) > MAX_SECTION_ROWS:
+            rows.append(Row(f"{name}: {len(chosen) - MAX_SECTION_ROWS} more fields", [None] *
+                            len(records), [""] * len(records), True))
+    return rows
+
+
+def _delta(value: Any, ref: Any) -> str:
+    if not (isinstance(value, int | float) and isinstance(ref, int | float)) or isinstance(
+            value, bool) or value == ref:
+        return ""
+    d = value - ref
+    rel = f", {d / abs(ref):+.3g} rel" if ref else ""
+    return f" (Δ {d:+.3g}{rel})"
+
+
+def _mark(rows: Iterable[Row], reference: int, report: CompareReport, tol: Tolerance) -> None:
+    incomparable = {p: f"{why} (vs {pair.other.record_id})" for pair in report.pairs
+                    for p, why in pair.not_comparable.items()}
+    for row in rows:
+        if not row.values:  # no valid record at all: nothing to mark
+            continue
+        ref = row.values[reference]
+        differs = any(compare_values(ref, v, tol).differs for v in row.values)
+        nc = next((why for col in row.columns for p, why in incomparable.items()
+                   if p == col or p.startswith(col)), None)
+        if nc and not row.informational:
+            row.mark, row.note = "n/c", nc
+        elif differs:
+            row.mark = "~" if row.informational else "≠"
+
+
+def build_table(report: CompareReport, *, only_changed: bool = False) -> Table:
+    """Rows for every record of ``report``, marked; with a baseline, numeric deltas added."""
+    records = report.records
+    ref_index = records.index(report.reference) if report.reference in records else 0
+    rows = _setup_rows(records) + _outcome_rows(records) + _section_rows(records)
+    _mark(rows, ref_index, report, report.tol)
+    if report.reference is not None:
+        for row in rows:
+            ref = row.values[ref_index]
+            row.cells = [cell + ("" if i == ref_index else _delta(v, ref))
+                         for i, (cell, v) in enumerate(zip(row.cells, row.values, strict=True))]
+    headers = [r.record_id + (" (reference)" if r is report.reference else "") for r in records]
+    if only_changed:
+        rows = [r for r in rows if r.mark]
+    notes = [f"n/c {row.label}: {row.note}" for row in rows if row.mark == "n/c"]
+    return Table(headers=headers, rows=rows, notes=notes)

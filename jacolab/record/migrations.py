@@ -1,0 +1,128 @@
+"""Schema evolution of EvidenceRecords: a registry of one-step migrations on the raw JSON.
+
+A record carries ``schema_version``. When the schema changes in a way an older file cannot
+satisfy (a field renamed, a required field added, a unit changed), bump
+:data:`jacolab.record.models.SCHEMA_VERSION` to ``N`` and register the step ``N-1 -> N``::
+
+    @register(from_version=1, summary="Latency moved from ms to s", changed=("latency",))
+    def _v1_to_v2(data: dict) -> dict:
+        ...
+        return data
+
+Loading a version-``k`` record then applies the steps ``k -> k+1 -> ... -> N`` in order. The
+``changed`` paths (dotted prefixes of flattened column names, see :mod:`jacolab.compare.flatten`) say
+which values a migration rewrote or synthesised: ``jacolab compare`` marks those columns
+"not comparable" between records of different source versions instead of comparing numbers
+that were never measured. A record newer than this jacolab, or one with no migration path,
+fails with a message naming both versions.
+
+This module works on plain dicts and imports no model, so :mod:`jacolab.record.models` can use it.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from jacolab.errors import RecordError, SchemaVersionError
+
+MigrationFunc = Callable[[dict[str, Any]], dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class Migration:
+    """One step ``from_version -> from_version + 1`` of the record JSON."""
+
+    from_version: int
+    summary: str
+    changed: tuple[str, ...]
+    apply: MigrationFunc
+
+    @property
+    def to_version(self) -> int:
+        """The version this step produces."""
+        return self.from_version + 1
+
+
+MIGRATIONS: dict[int, Migration] = {}
+"""Registered steps, keyed by the version they upgrade from. Empty while SCHEMA_VERSION is 1."""
+
+
+def register(
+    from_version: int, summary: str, changed: tuple[str, ...] = ()
+) -> Callable[[MigrationFunc], MigrationFunc]:
+    """Decorator: register ``func`` as the migration ``from_version -> from_version + 1``."""
+
+    def decorate(func: MigrationFunc) -> MigrationFunc:
+        if from_version in MIGRATIONS:
+            raise ValueError(f"a migration from schema version {from_version} already exists")
+        MIGRATIONS[from_version] = Migration(from_version, summary, tuple(changed), func)
+        return func
+
+    return decorate
+
+
+def oldest_readable(current: int, registry: dict[int, Migration] | None = None) -> int:
+    """The oldest schema version that an unbroken chain of migrations lifts to ``current``."""
+    steps = MIGRATIONS if registry is None else registry
+    version = current
+    while version - 1 in steps:
+        version -= 1
+    return version
+
+
+def source_version(data: dict[str, Any], source: str) -> int:
+    """The ``schema_version`` of raw record JSON, or a RecordError naming the file and field."""
+    version = data.get("schema_version")
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise RecordError(
+            f"{source}: field 'schema_version' is missing or not an integer (got {version!r})."
+        )
+    return version
+
+
+def migrate(
+    data: dict[str, Any],
+    source: str,
+    current: int,
+    registry: dict[int, Migration] | None = None,
+) -> tuple[dict[str, Any], list[Migration]]:
+    """Upgrade raw record JSON to ``current``; return it and the steps applied.
+
+    Raises :class:`SchemaVersionError` for a record newer than ``current`` or one older than
+    the oldest version with a migration path, naming both versions; a step that fails on
+    malformed input raises :class:`RecordError` naming the step.
+    """
+    steps = MIGRATIONS if registry is None else registry
+    version = source_version(data, source)
+    if version > current:
+        raise SchemaVersionError(
+            f"{source} has schema_version {version}, newer than this jacolab reads "
+            f"({current}). Upgrade jacolab to read it."
+        )
+    oldest = oldest_readable(current, steps)
+    if version < oldest:
+        span = f"version {current}" if oldest == current else f"versions {oldest} to {current}"
+        raise SchemaVersionError(
+            f"{source} has schema_version {version}; this jacolab reads {span} and has no "
+            f"migration from {version} to {version + 1}."
+        )
+    applied: list[Migration] = []
+    if version == current:
+        return data, applied
+    data = copy.deepcopy(data)
+    while version < current:
+        step = steps[version]
+        try:
+            data = step.apply(data)
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise RecordError(
+                f"{source}: migrating schema_version {version} -> {step.to_version} "
+                f"({step.summary}) failed: {type(exc).__name__}: {exc}."
+            ) from None
+        version = step.to_version
+        data["schema_version"] = version
+        applied.append(step)
+    return data, applied

@@ -1,0 +1,229 @@
+"""EvidenceRecord: the saved, validated account of one run (pydantic models only).
+
+A record is strict JSON (no NaN or Infinity: an unbounded value is ``null`` and the metric
+definitions say why) and round-trips ``load -> validate -> equal``; writing and reading it is
+:mod:`jacolab.record.io`.
+"""
+
+from __future__ import annotations
+
+import secrets
+from datetime import UTC, datetime
+from typing import Annotated, Literal
+
+from pydantic import Field
+
+from jacolab.base import StrictModel
+from jacolab.record.crosscheck import CrossCheckSection
+from jacolab.record.servo import ServoSection
+from jacolab.spec.lab import LabSpec
+
+SCHEMA_VERSION = 1
+RECORD_FILE = "record.json"
+
+FailureCategory = Literal["perception", "state", "planning", "control", "evaluation"]
+Kind = Literal["full", "position"]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class FailureLabel(StrictModel):
+    """A structured failure case raised by a measurement, never by construction."""
+
+    category: FailureCategory
+    code: str = Field(description="Stable machine-readable code, e.g. joint_speed_over_limit.")
+    message: str = Field(description="One sentence with the measured figures.")
+    tick: int | None = Field(None, description="First tick where it was measured, if any.")
+    kind: Kind | None = Field(None, description="Jacobian kind it concerns, if any.")
+
+
+class Provenance(StrictModel):
+    """Where and with what the record was produced."""
+
+    jacolab: str
+    python: str
+    numpy: str
+    pybullet: str
+    pydantic: str
+    platform: str
+    git_commit: str | None = Field(None, description="HEAD of the checkout jacolab ran from.")
+    git_dirty: bool | None = Field(None, description="Uncommitted changes in that checkout.")
+    command: str = Field(description="The command line, or the Python call, that made the run.")
+
+
+class RobotInfo(StrictModel):
+    """The arm as loaded from its URDF; joint arrays follow ``joint_names``."""
+
+    name: str
+    urdf_source: str = Field(description="URDF source string as given in the spec.")
+    urdf_sha256: str
+    tool_link: str
+    elbow_joint: str
+    joint_names: list[str]
+    lower_rad: list[Finite]
+    upper_rad: list[Finite]
+    velocity_limit_rad_s: list[Finite | None] = Field(
+        description="URDF velocity limits; null where the URDF states none (never exceeded).")
+    effort_limit_nm: list[Finite]
+
+
+class MetricDefinition(StrictModel):
+    name: str
+    unit: str
+    definition: str
+
+
+class MetricsInfo(StrictModel):
+    """What every number in the traces means: frame, point, row and column order, tolerances."""
+
+    point: str
+    frame: str
+    row_order: dict[Kind, list[str]]
+    column_order: list[str]
+    rank_rtol: Finite
+    rank_rule: str
+    units_note: str
+    definitions: list[MetricDefinition]
+
+
+class Latency(StrictModel):
+    """Wall-clock cost of the per-tick diagnostic, measured with ``time.perf_counter_ns``."""
+
+    measured: str = Field(description="What one sample times.")
+    budget_s: Finite
+    n_samples: int
+    p50_s: Finite
+    p95_s: Finite
+    max_s: Finite
+    mean_s: Finite
+    over_budget: int = Field(description="Number of ticks whose diagnostic exceeded the budget.")
+
+
+class KindTrace(StrictModel):
+    """Per-tick columns for one Jacobian kind; row ``k`` of each is tick ``k``."""
+
+    rows: int = Field(description="Task rows m: 6 (full) or 3 (position).")
+    sigma: list[list[Finite]] = Field(description="All singular values, descending, per tick.")
+    sigma_min: list[Finite]
+    w: list[Finite]
+    kappa: list[Finite | None]
+    rank: list[int]
+    u_min: list[list[Finite]]
+    demand_rad_s: list[Finite | None]
+    saturated: list[bool]
+
+
+class Traces(StrictModel):
+    """Per-tick columns shared by all kinds, then one :class:`KindTrace` per monitored kind."""
+
+    t_s: list[Finite]
+    q_rad: list[list[Finite]] = Field(description="Arm joint positions per tick (joint_names).")
+    elbow_deg: list[Finite]
+    kinds: dict[Kind, KindTrace]
+
+
+class CrossingEvent(StrictModel):
+    """sigma_min of one kind crossing one threshold between tick-1 and tick (values at tick)."""
+
+    kind: Kind
+    threshold: Finite
+    direction: Literal["down", "up"]
+    tick: int
+    t_s: Finite
+    elbow_deg: Finite
+    sigma_min: Finite
+    w: Finite
+    kappa: Finite | None
+    demand_rad_s: Finite | None
+    saturated: bool
+    joint_speed_rad_s: list[Finite] | None = Field(
+        description="Minimum-norm joint speeds for task_speed along u_min, joint_names order."
+    )
+    u_min: list[Finite]
+    v_min: list[Finite] = Field(description="Joint-space direction that produces u_min.")
+    singularity_kind: str | None = Field(
+        None, description="Which singularity the closed form names here, where one exists."
+    )
+
+
+class ThresholdOutcome(StrictModel):
+    """What happened to one (kind, threshold) pair over the whole sweep."""
+
+    kind: Kind
+    threshold: Finite
+    outcome: Literal["crossed", "never_crossed", "below_from_start"]
+    downward: int
+    upward: int
+    first_down_elbow_deg: Finite | None = Field(
+        description="Elbow angle where a DLS fallback on this threshold would first engage."
+    )
+    first_down_tick: int | None
+
+
+class KindSummary(StrictModel):
+    """Extremes of one kind over the sweep, with the tick where each occurred."""
+
+    kind: Kind
+    min_sigma_min: Finite
+    min_sigma_min_tick: int
+    min_w: Finite
+    min_w_tick: int
+    max_kappa: Finite | None = Field(description="null when the rank dropped (kappa unbounded).")
+    max_kappa_tick: int
+    min_rank: int
+    min_rank_tick: int
+    max_demand_rad_s: Finite | None
+    first_saturated_tick: int | None
+
+
+class VelocityEllipse(StrictModel):
+    """The linear velocity ellipsoid {J_v q_dot : |q_dot| <= 1} at one tick."""
+
+    label: str
+    tick: int
+    elbow_deg: Finite
+    semi_axes_mps: list[Finite] = Field(description="Singular values of the 3xN linear block.")
+    directions: list[list[Finite]] = Field(description="Matching unit axes (world), as rows.")
+
+
+class Artifact(StrictModel):
+    name: str
+    path: str = Field(description="Relative to the record's folder.")
+    sha256: str
+    description: str
+
+
+class EvidenceRecord(StrictModel):
+    """One run of a lab, with everything needed to read, trust and rerun it."""
+
+    schema_version: int = Field(SCHEMA_VERSION)
+    record_id: str
+    lab: str
+    created_at: datetime = Field(description="UTC time the run started.")
+    seed: int
+    provenance: Provenance
+    robot: RobotInfo
+    config: LabSpec = Field(description="The fully resolved lab spec; rerunning it reproduces.")
+    metrics: MetricsInfo
+    latency: Latency
+    traces: Traces
+    summary: list[KindSummary]
+    outcomes: list[ThresholdOutcome]
+    events: list[CrossingEvent]
+    ellipses: list[VelocityEllipse]
+    failures: list[FailureLabel]
+    failures_note: str = Field(description="Says explicitly when the run is clean.")
+    artifacts: list[Artifact] = Field(default_factory=list)
+    servo: ServoSection | None = Field(
+        None, description="Closed-loop trace, events and outcome (servo labs only)."
+    )
+    crosscheck: CrossCheckSection | None = Field(
+        None, description="Independent Jacobians (PyBullet, finite differences, Pinocchio, "
+        "closed form) compared on a panel of postures, with tolerances and a verdict."
+    )
+
+
+def new_record_id(now: datetime | None = None) -> str:
+    """A unique, sortable id: UTC time to the second plus 6 random hex digits."""
+    stamp = (now or datetime.now(UTC)).strftime("%Y%m%dT%H%M%SZ")
+    return f"{stamp}-{secrets.token_hex(3)}"
+

@@ -1,0 +1,71 @@
+"""``jacolab validate``: every record found is checked against the schema and its artifacts.
+
+A record is valid when it parses as strict JSON, migrates to the current schema version, passes
+the pydantic schema and the consistency checks (:mod:`jacolab.record.consistency`), and every artifact
+it lists (a plot) exists beside it with the SHA-256 the record states: a plot edited or deleted
+after the run is reported by name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from jacolab.errors import RecordError
+from jacolab.files import file_sha256
+from jacolab.record.discover import find_record_files
+from jacolab.record.io import LoadedRecord, load_one
+
+
+@dataclass
+class ValidationResult:
+    """One file: the loaded record (if it validated) and every problem found."""
+
+    path: Path
+    loaded: LoadedRecord | None = None
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        """True when the file holds a valid record with intact artifacts."""
+        return self.loaded is not None and not self.problems
+
+
+def artifact_problems(loaded: LoadedRecord) -> list[str]:
+    """Artifacts of ``loaded`` that are missing, or whose bytes no longer hash as recorded."""
+    folder = loaded.path.parent
+    problems = []
+    for a in loaded.record.artifacts:
+        target = folder / a.path
+        if not target.is_file():
+            problems.append(f"artifact {a.name!r} ({target}) is missing: deleted or moved "
+                            "after the run")
+        elif (sha := file_sha256(target)) != a.sha256:
+            problems.append(f"artifact {a.name!r} ({target}) was modified after the run: "
+                            f"sha256 {sha[:12]}..., recorded {a.sha256[:12]}...")
+    return problems
+
+
+def validate_file(path: Path) -> ValidationResult:
+    """Validate one record file."""
+    result = ValidationResult(path)
+    try:
+        result.loaded = load_one(path)
+    except RecordError as exc:
+        result.problems.append(str(exc))
+        return result
+    result.problems += artifact_problems(result.loaded)
+    return result
+
+
+def validate_paths(paths: Sequence[str | Path]) -> list[ValidationResult]:
+    """Validate every record file under ``paths`` (files or folders, searched recursively)."""
+    files, missing = find_record_files(paths)
+    results = [ValidationResult(m.path, None, [m.message]) for m in missing]
+    results += [validate_file(p) for p in files]
+    if not files and not missing:
+        shown = ", ".join(str(p) for p in paths)
+        results.append(ValidationResult(Path(shown), None, [
+            f"No record files under {shown} (looked for record.json and golden/*.json)."]))
+    return results

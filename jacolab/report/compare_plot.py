@@ -1,0 +1,102 @@
+"""``jacolab compare --plot``: sigma_min and w against the elbow angle for every record compared.
+
+Two panels (sigma_min on top, w below), one line per record and Jacobian kind, each record's
+thresholds drawn as dashed lines in its colour. The legend names each record by id and by the
+config fields in which it differs from the others (robot, thresholds, elbow range, kind ...).
+Reads records only (matplotlib Agg).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from jacolab.errors import OutputError
+from jacolab.record.io import LoadedRecord
+
+LINESTYLE = {"full": "-", "position": ":"}
+SHOWN_FIELDS = ("lab", "robot", "jacobian", "thresholds", "elbow_from_deg", "elbow_to_deg",
+                "profile", "rate_hz", "duration_s", "seed", "task_speed_mps", "tool_link",
+                "elbow_joint", "posture_rad", "controller", "damping", "margin", "damping_max",
+                "control_jacobian", "safety_window_s", "encoder_noise_rad", "latency_ticks",
+                "velocity_limit_scale")
+
+
+def _shown_config(record: LoadedRecord) -> dict:
+    """The record's config, with the closed-loop settings (and perturbations) lifted to the top."""
+    config = {"lab": record.record.lab, **record.record.config.model_dump(mode="json")}
+    servo = config.pop("servo", None) or {}
+    return {**config, **servo.pop("perturb", {}), **servo}
+
+
+def what_differs(records: Sequence[LoadedRecord]) -> list[str]:
+    """Per record, ``field=value`` for the config fields that are not the same in all records."""
+    configs = [_shown_config(r) for r in records]
+    varying = [k for k in SHOWN_FIELDS if len({repr(c.get(k)) for c in configs}) > 1]
+    out = []
+    for c in configs:
+        parts = []
+        for k in varying:
+            v = c.get(k)
+            shown = ",".join(f"{x:g}" for x in v) if k == "thresholds" else (
+                "custom" if isinstance(v, dict) else (f"{v:g}" if isinstance(v, float) else v))
+            parts.append(f"{k}={shown}")
+        out.append(", ".join(parts) if parts else "same config")
+    return out
+
+
+def plot_overlays(records: Sequence[LoadedRecord], path: Path) -> list[Path]:
+    """Write the sigma_min / w overlay to ``path``; when every record is closed-loop, also one
+    panel per servo quantity (tool speed, joint speed / limit, sigma_min, path deviation) to
+    ``<stem>-servo<suffix>``. Return the paths written."""
+    written = [plot_overlay(records, path)]
+    if records and all(r.record.servo is not None for r in records):
+        from jacolab.report.servo_plots import plot_overlay as plot_servo_overlay
+
+        servo_path = Path(path).with_name(f"{Path(path).stem}-servo{Path(path).suffix}")
+        labels = [f"{r.record_id} ({d})" for r, d in zip(records, what_differs(records),
+                                                          strict=True)]
+        try:
+            written.append(plot_servo_overlay([r.record for r in records], servo_path, labels))
+        except OSError as exc:
+            raise OutputError(f"Cannot write the plot {servo_path}: {exc.strerror}.") from None
+    return written
+
+
+def plot_overlay(records: Sequence[LoadedRecord], path: Path) -> Path:
+    """Write the sigma_min / w overlay PNG to ``path`` and return it."""
+    if not records:
+        raise OutputError("--plot needs at least one valid record to draw.")
+    labels = what_differs(records)
+    fig, (ax_s, ax_w) = plt.subplots(2, 1, figsize=(9, 8), sharex=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (r, label) in enumerate(zip(records, labels, strict=True)):
+        color = colors[i % len(colors)]
+        elbow = r.record.traces.elbow_deg
+        for kind, trace in r.record.traces.kinds.items():
+            name = f"{r.record_id} {kind} ({label})"
+            ax_s.plot(elbow, trace.sigma_min, LINESTYLE.get(kind, "-"), color=color, label=name)
+            ax_w.plot(elbow, trace.w, LINESTYLE.get(kind, "-"), color=color, label=name)
+        for c in r.record.config.thresholds:
+            ax_s.axhline(c, color=color, linestyle="--", linewidth=0.7, alpha=0.7)
+    ax_s.set_ylabel("sigma_min [task unit/s per rad/s]")
+    ax_s.set_title("sigma_min vs elbow angle (dashed: thresholds; solid full 6xN, dotted 3xN)")
+    ax_s.grid(alpha=0.3)
+    ax_s.legend(fontsize=7, loc="best")
+    ax_w.set_ylabel("w = prod(sigma)")
+    ax_w.set_xlabel("elbow angle [deg]")
+    ax_w.grid(alpha=0.3)
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+    except OSError as exc:
+        raise OutputError(f"Cannot write the plot {path}: {exc.strerror}.") from None
+    finally:
+        plt.close(fig)
+    return path

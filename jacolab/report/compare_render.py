@@ -1,0 +1,229 @@
+"""Render a :class:`~jacolab.compare.pair.CompareReport` as a rich table, Markdown, or JSON.
+
+The three formats say the same things: invalid inputs (file and field), warnings (a URDF that
+differs), the side-by-side table with its marks, and for each compared pair the verdict, the
+tolerance, the first differing column and tick, and the max abs / rel error of every per-tick
+column.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table as RichTable
+from rich.text import Text
+
+from jacolab.compare.flatten import parent
+from jacolab.compare.pair import ColumnResult, CompareReport, PairComparison
+from jacolab.compare.table import Table
+
+MAX_LISTED = 12
+LEGEND = ("marks: ≠ differs beyond tolerance; ~ differs, informational (never decides); "
+          "n/c not comparable")
+
+
+def _e(x: float | None) -> str:
+    return "-" if x is None else ("inf" if math.isinf(x) else f"{x:.3g}")
+
+
+def _tick_where(pair: PairComparison, tick: int) -> str:
+    tr = pair.reference.record.traces
+    if 0 <= tick < len(tr.t_s):
+        return f" (t = {tr.t_s[tick]:.4g} s, elbow {tr.elbow_deg[tick]:.5g} deg in the reference)"
+    return ""
+
+
+def _grouped(columns: list[ColumnResult]) -> list[tuple[str, str]]:
+    """(path, detail) per differing column; the fields of an element present in one record only
+    collapse into one entry for the element (``outcomes[full,0.05]: absent in the other``)."""
+    out: list[tuple[str, str]] = []
+    last = ""
+    for c in columns:
+        element = parent(c.path)
+        if c.status == "missing" and element.endswith("]"):
+            if element != last:
+                where = "reference" if "reference" in c.detail else "other"
+                out.append((element, f"absent in the {where} record"))
+                last = element
+            continue
+        last = ""
+        out.append((c.path, c.detail))
+    return out
+
+
+def verdict_lines(pair: PairComparison) -> list[str]:
+    """The verdict of one pair as plain sentences (no per-tick table)."""
+    ref, other = pair.reference.record_id, pair.other.record_id
+    word = "EQUIVALENT" if pair.equivalent else "DIFFERENT"
+    lines = [f"Verdict: {other} vs reference {ref}: {word} within {pair.tol}; per-tick traces "
+             "included."]
+    max_abs, max_rel = pair.max_errors()
+    if pair.equivalent:
+        lines.append(f"Max error over every deciding numeric column: abs {_e(max_abs)}, "
+                     f"rel {_e(max_rel)}.")
+    else:
+        first = pair.first_difference
+        assert first is not None
+        lines.append(f"First differing column: {first.path}: {first.detail}.")
+        tick = pair.first_tick_difference
+        if tick is not None and tick.index is not None:
+            lines.append(f"First differing tick: tick {tick.index[0]} in {tick.path}"
+                         f"{_tick_where(pair, tick.index[0])}.")
+        differing = pair.differing
+        groups = len(_grouped(differing))
+        lines.append(f"{len(differing)} deciding column(s) differ"
+                     + (f" (first {MAX_LISTED} of {groups} entries shown)"
+                        if groups > MAX_LISTED else "") + ":")
+        lines += [f"  {path}: {detail}" for path, detail in _grouped(differing)[:MAX_LISTED]]
+    deviations = pair.largest_deviations(5)
+    if deviations:
+        lines.append("Largest deviations (error / tolerance): " + "; ".join(
+            f"{c.path} abs {_e(c.max_abs)} rel {_e(c.max_rel)} ({_e(c.excess)}x)"
+            for c in deviations) + ".")
+    if pair.not_comparable:
+        by_reason: dict[str, list[str]] = {}
+        for path, why in pair.not_comparable.items():
+            by_reason.setdefault(why, []).append(path)
+        for why, paths in by_reason.items():
+            shown = ", ".join(paths[:6]) + (f" and {len(paths) - 6} more" if len(paths) > 6 else "")
+            lines.append(f"Not comparable ({why}): {shown}.")
+    if pair.urdf_differs:
+        lines.append(f"URDF sha256 differs: {pair.reference.record.robot.urdf_sha256[:12]} vs "
+                     f"{pair.other.record.robot.urdf_sha256[:12]} (the robot model file changed).")
+    info = [c.path for c in pair.columns if c.informational and c.differs]
+    if info:
+        shown = ", ".join(info[:8]) + (f" and {len(info) - 8} more" if len(info) > 8 else "")
+        lines.append(f"Shown, never deciding (timestamps, ids, latency, provenance, plot hashes): "
+                     f"{shown} differ.")
+    return lines
+
+
+def _header_lines(report: CompareReport) -> list[str]:
+    lines = [f"{len(report.records)} valid record(s), {len(report.invalid)} invalid (skipped)."]
+    lines += [f"INVALID: {bad.message}" if str(bad.path) in bad.message
+              else f"INVALID {bad.path}: {bad.message}" for bad in report.invalid]
+    lines += [f"WARNING: {w}" for w in report.warnings]
+    return lines
+
+
+def _footer_lines(report: CompareReport) -> list[str]:
+    if len(report.records) < 2:
+        return [f"Nothing to compare: {len(report.records)} valid record(s); give at least two."]
+    if not report.pairs:
+        return [f"Report only: {len(report.records)} records and no --baseline, so no verdict "
+                "(give --baseline RECORD_ID, or exactly two records, for one)."]
+    return []
+
+
+def print_pair(pair: PairComparison, console: Console, against: str) -> None:
+    """The verdict lines of one comparison and its max error per per-tick column."""
+    lines = verdict_lines(pair)
+    console.print(lines[0], style="bold green" if pair.equivalent else "bold red",
+                  soft_wrap=True, markup=False)
+    for line in lines[1:]:
+        console.print(line, soft_wrap=True, markup=False)
+    errors = RichTable(title=f"max error per per-tick column ({against})")
+    for col in ("column", "status", "max abs", "max rel"):
+        errors.add_column(col, overflow="fold")
+    for c in pair.per_tick_errors():
+        errors.add_row(*(Text(x) for x in (c.path, c.status, _e(c.max_abs), _e(c.max_rel))))
+    console.print(errors)
+
+
+def render_rich(report: CompareReport, table: Table, console: Console) -> None:
+    """Print the report to a terminal (or a pipe) with rich."""
+    for line in _header_lines(report):
+        console.print(line, style="bold red" if line.startswith("INVALID") else None,
+                      soft_wrap=True, markup=False)
+    if report.records:
+        t = RichTable(title="jacolab compare", caption=LEGEND, show_lines=False)
+        t.add_column("", no_wrap=True)
+        t.add_column("row", overflow="fold")
+        for h in table.headers:
+            t.add_column(h, overflow="fold")
+        for row in table.rows:
+            style = "bold yellow" if row.mark in ("≠", "n/c") else ("dim" if row.mark == "~"
+                                                                     else None)
+            t.add_row(*(Text(c) for c in (row.mark, row.label, *row.cells)), style=style)
+        console.print(t)
+    for note in table.notes:
+        console.print(note, soft_wrap=True, markup=False)
+    for pair in report.pairs:
+        print_pair(pair, console, "against the reference")
+    for line in _footer_lines(report):
+        console.print(line, soft_wrap=True, markup=False)
+
+
+def _md_cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def render_markdown(report: CompareReport, table: Table) -> str:
+    """The report as GitHub Markdown."""
+    out = [f"- {line}" for line in _header_lines(report)]
+    if report.records:
+        out += ["", "| | row | " + " | ".join(_md_cell(h) for h in table.headers) + " |",
+                "|---|---|" + "---|" * len(table.headers)]
+        out += ["| " + " | ".join(_md_cell(c) for c in (row.mark, row.label, *row.cells)) + " |"
+                for row in table.rows]
+        out += ["", f"_{LEGEND}_"]
+    out += [f"- {n}" for n in table.notes]
+    for pair in report.pairs:
+        lines = verdict_lines(pair)
+        out += ["", f"**{lines[0]}**", ""] + [f"- {line.strip()}" for line in lines[1:]]
+        out += ["", "| per-tick column | status | max abs | max rel |", "|---|---|---|---|"]
+        out += [f"| {c.path} | {c.status} | {_e(c.max_abs)} | {_e(c.max_rel)} |"
+                for c in pair.per_tick_errors()]
+    out += ["", *_footer_lines(report)] if _footer_lines(report) else []
+    return "\n".join(out).strip() + "\n"
+
+
+def _finite(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else x
+
+
+def _column_json(c: Any) -> dict[str, Any] | None:
+    if c is None:
+        return None
+    return {"column": c.path, "status": c.status, "detail": c.detail,
+            "index": list(c.index) if c.index is not None else None,
+            "max_abs": _finite(c.max_abs), "max_rel": _finite(c.max_rel),
+            "max_rel_infinite": c.max_rel is not None and math.isinf(c.max_rel)}
+
+
+def report_json(report: CompareReport, table: Table) -> dict[str, Any]:
+    """The report as a JSON-ready dict (strict: an infinite relative error is null + a flag)."""
+    ids = [r.record_id for r in report.records]
+    return {
+        "tolerance": {"rtol": report.tol.rtol, "atol": report.tol.atol,
+                      "rule": "|x - ref| <= atol + rtol*|ref|"},
+        "records": [{"path": str(r.path), "record_id": r.record_id, "lab": r.record.lab,
+                     "schema_version": r.source_version} for r in report.records],
+        "reference": report.reference.record_id if report.reference else None,
+        "invalid": [{"path": str(b.path), "message": b.message} for b in report.invalid],
+        "warnings": report.warnings,
+        "rows": [{"label": row.label, "mark": row.mark, "note": row.note,
+                  "informational": row.informational,
+                  "cells": dict(zip(ids, row.cells, strict=True))} for row in table.rows],
+        "verdicts": [{
+            "reference": p.reference.record_id, "record": p.other.record_id,
+            "equivalent": p.equivalent,
+            "first_difference": _column_json(p.first_difference),
+            "first_tick_difference": _column_json(p.first_tick_difference),
+            "differing": [_column_json(c) for c in p.differing],
+            "not_comparable": p.not_comparable,
+            "urdf_differs": p.urdf_differs,
+            "max_abs": p.max_errors()[0], "max_rel": _finite(p.max_errors()[1]),
+            "per_tick_errors": [_column_json(c) for c in p.per_tick_errors()],
+            "lines": verdict_lines(p),
+        } for p in report.pairs],
+        "exit_code": report.exit_code,
+    }
+
+
+def render_json(report: CompareReport, table: Table) -> str:
+    """The report as strict JSON text."""
+    return json.dumps(report_json(report, table), indent=2, allow_nan=False) + "\n"

@@ -1,0 +1,106 @@
+"""Terminal tables of a record's crosscheck section (rich); reads the section, computes nothing."""
+
+from __future__ import annotations
+
+from rich.console import Console
+from rich.table import Table
+
+from jacolab.record.crosscheck import CrossCheckSection, PairCheck
+
+METHOD_LABEL = {"pybullet": "PyBullet", "finite_difference": "FD", "pinocchio": "Pinocchio",
+                "analytic": "analytic"}
+
+
+def _e(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2e}"
+
+
+def _pair_label(p: PairCheck) -> str:
+    text = f"{METHOD_LABEL[p.method_a]} vs {METHOD_LABEL[p.method_b]}"
+    return text + (" (det)" if p.quantity == "determinant" else "")
+
+
+def pairs_table(section: CrossCheckSection) -> Table:
+    """Per method pair: max abs error per block, tolerance, verdict."""
+    table = Table(title=f"Cross-check: {section.panel_size} postures ({section.n_random} random, "
+                  f"seed {section.seed}; {section.n_trajectory} trajectory; {section.n_crossing} "
+                  f"crossing), verdict: {section.verdict.upper()}")
+    for col in ("pair", "max |dJ| linear", "max |dJ| angular", "max |d det|", "tolerance",
+                "verdict"):
+        table.add_column(col, justify="left" if col in ("pair", "verdict") else "right")
+    for p in section.pairs:
+        if p.quantity == "determinant":
+            tol = _e(p.tolerance_det)
+        else:
+            tol = (_e(p.tolerance_linear) if p.tolerance_linear == p.tolerance_angular
+                   else f"{_e(p.tolerance_linear)} / {_e(p.tolerance_angular)}")
+        table.add_row(_pair_label(p), _e(p.max_abs_linear), _e(p.max_abs_angular),
+                      _e(p.max_abs_det), tol, "agree" if p.agree else "DISAGREE")
+    return table
+
+
+def postures_table(section: CrossCheckSection) -> Table:
+    """Per panel posture: each Jacobian pair's max abs error, linear / angular."""
+    jac_pairs = [p for p in section.pairs if p.quantity == "jacobian"]
+    det_pairs = [p for p in section.pairs if p.quantity == "determinant"]
+    table = Table(title="Cross-check per posture: max |dJ| linear / angular"
+                  + (" and |d det|" if det_pairs else ""))
+    table.add_column("#", justify="right")
+    table.add_column("posture")
+    for p in jac_pairs + det_pairs:
+        table.add_column(_pair_label(p), justify="right")
+    for i, posture in enumerate(section.panel):
+        cells = [str(i), posture.label]
+        for p in jac_pairs:
+            lin = p.per_posture_linear[i] if p.per_posture_linear else None
+            ang = p.per_posture_angular[i] if p.per_posture_angular else None
+            cells.append(f"{_e(lin)} / {_e(ang)}")
+        cells += [_e(p.per_posture_det[i] if p.per_posture_det else None) for p in det_pairs]
+        table.add_row(*cells)
+    return table
+
+
+def worked_example_table(section: CrossCheckSection) -> Table | None:
+    """The planar worked example: per elbow angle and method, w, sigmas, kappa, joint speed."""
+    ex = section.worked_example
+    if ex is None:
+        return None
+    table = Table(title=f"Planar two-link worked example (l1 = {ex.l1_m:g} m, l2 = {ex.l2_m:g} m, "
+                  f"q1 = {ex.q1_deg:g} deg; joint speed for {ex.task_speed_mps:g} m/s along "
+                  "the weakest direction)")
+    for col in ("elbow [deg]", "method", "w [m^2]", "sigma_min", "sigma_max", "kappa", "rank",
+                "joint speed [rad/s]"):
+        table.add_column(col, justify="left" if col == "method" else "right")
+    for r in ex.rows:
+        table.add_row(
+            f"{r.elbow_deg:g}", METHOD_LABEL[r.method], f"{r.w:.6g}", f"{r.sigma_min:.6g}",
+            f"{r.sigma_max:.6g}", "unbounded" if r.kappa is None else f"{r.kappa:.6g}",
+            str(r.rank),
+            "unbounded" if r.joint_speed_rad_s is None else f"{r.joint_speed_rad_s:.6g}",
+        )
+    return table
+
+
+def print_crosscheck(
+    section: CrossCheckSection, console: Console, postures: bool = False, why: bool = True
+) -> None:
+    """Print the pair table, the diagnoses, optionally every posture, the worked example, and
+    (``why``) the reasoning behind each tolerance."""
+    console.print(pairs_table(section))
+    for d in section.diagnoses:
+        console.print(f"  diagnosis: {d}", highlight=False, soft_wrap=True, markup=False)
+    if postures:
+        console.print(postures_table(section))
+    example = worked_example_table(section)
+    if example is not None:
+        console.print(example)
+    if not why:
+        console.print("Tolerances and their reasons: the record's crosscheck section, or "
+                      "`jacolab check`.", highlight=False, markup=False)
+        return
+    notes = list(dict.fromkeys(p.tolerance_note for p in section.pairs))
+    console.print("Why these tolerances:", highlight=False, markup=False)
+    for note in notes:
+        console.print(f"  - {note}", highlight=False, soft_wrap=True, markup=False)
+    console.print(f"  - {section.fd_step_note}", highlight=False, soft_wrap=True, markup=False)
+    console.print(f"Cross-check wall time {section.wall_time_s * 1e3:.0f} ms.", highlight=False)

@@ -1,0 +1,103 @@
+"""Terminal rendering of a record's outcome (rich tables): reads the record, computes nothing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich import box
+from rich.console import Console
+from rich.table import Table
+
+from jacolab.record.models import EvidenceRecord
+
+SHORT_KIND = {"full": "6xN", "position": "3xN"}
+
+
+def _table(title: str) -> Table:
+    return Table(title=title, box=box.SIMPLE_HEAD, pad_edge=False, title_justify="left")
+
+
+def _num(value: float | None, fmt: str = ".4g", none: str = "unbounded") -> str:
+    return none if value is None else format(value, fmt)
+
+
+def crossings_table(record: EvidenceRecord) -> Table:
+    """Per kind and threshold: where sigma_min first crossed it downward, and the values there."""
+    table = _table(f"{record.lab}: first downward crossing of each sigma_min threshold "
+                   f"(demand = joint speed for {record.config.task_speed_mps:g} task-unit/s "
+                   "along u_min)")
+    for col in ("J", "thresh", "elbow deg", "t s", "tick", "w", "kappa", "demand", "note"):
+        table.add_column(col, justify="left" if col in ("J", "note") else "right")
+    first_down = {(e.kind, e.threshold, e.tick): e for e in record.events if e.direction == "down"}
+    for o in record.outcomes:
+        ev = first_down.get((o.kind, o.threshold, o.first_down_tick))
+        notes = []
+        cells = [SHORT_KIND[o.kind], f"{o.threshold:g}"]
+        if ev is None:
+            cells += ["-"] * 6
+            notes.append(o.outcome.replace("_", " "))
+        else:
+            cells += [f"{ev.elbow_deg:.3f}", f"{ev.t_s:.3f}", str(ev.tick), _num(ev.w, ".3g"),
+                      _num(ev.kappa, ".3g"), _num(ev.demand_rad_s, ".3g")]
+            if ev.singularity_kind:
+                notes.append(f"{ev.singularity_kind} singularity")
+            if ev.saturated:
+                notes.append("over limit")
+        if o.upward:
+            notes.append(f"{o.upward} up")
+        cells.append(", ".join(notes))
+        table.add_row(*cells)
+    return table
+
+
+def extremes_table(record: EvidenceRecord) -> Table:
+    """Per kind: min sigma_min and w, max kappa, min rank, first tick over a joint limit."""
+    elbow = record.traces.elbow_deg
+    table = _table("Extremes over the run")
+    for col in ("J", "min sigma_min", "at elbow deg", "min w", "max kappa", "min rank",
+                "1st over-limit tick"):
+        table.add_column(col, justify="left" if col == "J" else "right")
+    for s in record.summary:
+        rows = record.traces.kinds[s.kind].rows
+        table.add_row(
+            SHORT_KIND[s.kind], f"{s.min_sigma_min:.3e}", f"{elbow[s.min_sigma_min_tick]:.3f}",
+            f"{s.min_w:.3e}", _num(s.max_kappa, ".4g", "unbounded"),
+            f"{s.min_rank} of {min(rows, len(record.robot.joint_names))}",
+            "-" if s.first_saturated_tick is None else str(s.first_saturated_tick),
+        )
+    return table
+
+
+def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | None) -> None:
+    """Print the crossing and extremes tables, failure labels, latency, and where files went."""
+    console.print("J: 6xN = full Jacobian \\[v; omega], 3xN = position rows only; units in "
+                  "`jacolab schema` and the record's metrics section.")
+    console.print(crossings_table(record))
+    console.print(extremes_table(record))
+    if record.servo is not None:
+        from jacolab.report.servo_table import servo_outcome_table
+
+        console.print(servo_outcome_table([record]))
+    if record.crosscheck is not None:
+        from jacolab.report.crosscheck_table import print_crosscheck
+
+        print_crosscheck(record.crosscheck, console, why=False)
+    if record.failures:
+        console.print("[bold]Failure labels[/bold]")
+        for f in record.failures:
+            tick = "" if f.tick is None else f" (tick {f.tick})"
+            console.print(f"  - {f.category}: {f.code}{tick}: {f.message}", highlight=False)
+    else:
+        console.print(f"Failure labels: none. {record.failures_note}")
+    lat = record.latency
+    console.print(
+        f"Per-tick latency ({lat.measured}): p50 {lat.p50_s * 1e6:.1f} us, p95 "
+        f"{lat.p95_s * 1e6:.1f} us, max {lat.max_s * 1e6:.1f} us over {lat.n_samples} ticks; "
+        f"budget {lat.budget_s * 1e3:.3g} ms ({lat.over_budget} ticks over).", highlight=False,
+    )
+    if saved is not None:
+        console.print(f"Record: {saved}", highlight=False, soft_wrap=True)
+        for a in record.artifacts:
+            console.print(f"Plot:   {saved.parent / a.path}", highlight=False, soft_wrap=True)
+    else:
+        console.print("Record not saved (--no-save).")

@@ -1,0 +1,204 @@
+"""The only module that talks to PyBullet: an arm loaded in DIRECT mode, addressed by joint name.
+
+Conventions (checked against finite differences and Pinocchio in the tests):
+
+* :meth:`KinematicArm.jacobian` is ``p.calculateJacobian`` at the **origin of the tool link's URDF
+  frame**, expressed in **world-aligned axes**, rows ``[v_x, v_y, v_z, w_x, w_y, w_z]`` (m/s and
+  rad/s per rad/s), one column per arm joint in :attr:`KinematicArm.joint_names` order.
+* The arm joints are the movable joints on the kinematic chain from the base to the tool link, in
+  chain order; other movable joints (a gripper's fingers) are held at zero and their columns
+  dropped.
+* :meth:`KinematicArm.tool_pose` is the tool link frame's world position (m) and rotation matrix,
+  which PyBullet returns in single precision (see ``../shared/FACTS.md``).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.errors import RobotModelError, UnknownNameError
+from jacolab.robot._quiet import capture_output, import_pybullet
+
+FloatArray = NDArray[np.float64]
+
+
+def _stated_or_unlimited(values: list[float]) -> FloatArray:
+    """URDF velocity limits, ``inf`` where the URDF states none (PyBullet reports 0 there, e.g.
+    for a continuous joint without a ``<limit>``): no joint speed can exceed an unstated limit."""
+    raw = np.array(values, dtype=np.float64)
+    return np.where(raw > 0.0, raw, np.inf)
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Per-arm-joint limits from the URDF: positions (rad), velocities (rad/s; ``inf`` where the
+    URDF states none), efforts (N m)."""
+
+    lower_rad: FloatArray
+    upper_rad: FloatArray
+    velocity_rad_s: FloatArray
+    effort_nm: FloatArray
+
+
+class KinematicArm:
+    """A URDF arm in its own PyBullet DIRECT client; state is set kinematically, never simulated.
+
+    Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(self, urdf_path: Path, tool_link: str) -> None:
+        self._p: Any = import_pybullet()
+        self.urdf_path = Path(urdf_path)
+        self._client = self._p.connect(self._p.DIRECT)
+        try:
+            self._body = self._load(self.urdf_path)
+            self._index_joints(tool_link)
+        except BaseException:
+            self.close()
+            raise
+
+    def _load(self, path: Path) -> int:
+        p = self._p
+        with capture_output() as importer:
+            try:
+                return p.loadURDF(
+                    str(path), useFixedBase=True, physicsClientId=self._client,
+                    flags=p.URDF_USE_INERTIA_FROM_FILE,
+                )
+            except p.error as exc:
+                failure = str(exc)
+        said = " ".join(
+            line.strip() for line in re.split(r"b3(?:Error|Warning)\[[^\]]*\]:", importer.text)
+            if line.strip()
+        )
+        detail = f"; the importer said: {said}" if said else ""
+        raise RobotModelError(
+            f"PyBullet could not parse the URDF {path} ({failure}{detail}). Check that it is a "
+            "valid URDF file (XML with <robot>, <link> and <joint> elements)."
+        )
+
+    def _index_joints(self, tool_link: str) -> None:
+        p = self._p
+        n = p.getNumJoints(self._body, physicsClientId=self._client)
+        infos = [p.getJointInfo(self._body, j, physicsClientId=self._client) for j in range(n)]
+        self.link_names: list[str] = [info[12].decode() for info in infos]
+        self.all_joint_names: list[str] = [info[1].decode() for info in infos]
+        self._movable = [j for j, info in enumerate(infos) if info[2] != p.JOINT_FIXED]
+        if tool_link not in self.link_names:
+            base = p.getBodyInfo(self._body, physicsClientId=self._client)[0].decode()
+            raise UnknownNameError("link", tool_link, self.link_names, str(self.urdf_path)) from (
+                None if tool_link != base else RobotModelError(
+                    f"{tool_link!r} is the base link; a tool link must be moved by a joint."
+                )
+            )
+        self.tool_link = tool_link
+        self._tool = self.link_names.index(tool_link)
+        chain: list[int] = []
+        j = self._tool
+        while j >= 0:
+            if infos[j][2] != p.JOINT_FIXED:
+                chain.append(j)
+            j = infos[j][16]
+        chain.reverse()
+        if not chain:
+            raise RobotModelError(
+                f"No movable joint moves the tool link {tool_link!r} in {self.urdf_path}."
+            )
+        self._arm = chain
+        self.joint_names: list[str] = [self.all_joint_names[j] for j in chain]
+        self._arm_columns = [self._movable.index(j) for j in chain]
+        self.limits = JointLimits(
+            lower_rad=np.array([infos[j][8] for j in chain], dtype=np.float64),
+            upper_rad=np.array([infos[j][9] for j in chain], dtype=np.float64),
+            velocity_rad_s=_stated_or_unlimited([infos[j][11] for j in chain]),
+            effort_nm=np.array([infos[j][10] for j in chain], dtype=np.float64),
+        )
+        self._q_all = [0.0] * len(self._movable)
+        self._zeros = [0.0] * len(self._movable)
+        self._arm_targets = [[0.0] for _ in chain]
+
+    @property
+    def dof(self) -> int:
+        """Number of arm joints (Jacobian columns)."""
+        return len(self._arm)
+
+    def joint_index(self, name: str) -> int:
+        """Return the position of arm joint ``name`` in :attr:`joint_names`."""
+        if name not in self.joint_names:
+            raise UnknownNameError(
+                "joint", name, self.joint_names, f"the arm chain to {self.tool_link!r}"
+            )
+        return self.joint_names.index(name)
+
+    def set_q(self, q_rad: FloatArray) -> None:
+        """Set the arm joints to ``q_rad`` (rad, :attr:`joint_names` order), zero velocity."""
+        for col, value in zip(self._arm_columns, q_rad, strict=True):
+            self._q_all[col] = float(value)
+        targets = self._arm_targets
+        for i, value in enumerate(q_rad):
+            targets[i][0] = float(value)
+        self._p.resetJointStatesMultiDof(
+            self._body, self._arm, targets, physicsClientId=self._client
+        )
+
+    def jacobian(self) -> FloatArray:
+        """Return the 6 x dof Jacobian at the state last set by :meth:`set_q` (module docstring)."""
+        lin, ang = self._p.calculateJacobian(
+            self._body, self._tool, [0.0, 0.0, 0.0], self._q_all, self._zeros, self._zeros,
+            physicsClientId=self._client,
+        )
+        full = np.array((lin, ang), dtype=np.float64).reshape(6, -1)
+        return full[:, self._arm_columns]
+
+    def tool_pose(self) -> tuple[FloatArray, FloatArray]:
+        """Return the tool link frame's world position (m) and 3 x 3 rotation at the set state."""
+        state = self._p.getLinkState(
+            self._body, self._tool, computeForwardKinematics=True, physicsClientId=self._client
+        )
+        pos = np.array(state[4], dtype=np.float64)
+        rot = np.array(self._p.getMatrixFromQuaternion(state[5]), dtype=np.float64).reshape(3, 3)
+        return pos, rot
+
+    def tool_com(self) -> tuple[FloatArray, FloatArray]:
+        """Return the tool link's centre of mass: world position (m), offset in the link frame (m).
+
+        The offset is the URDF ``<inertial><origin>``; the world position comes from
+        ``getLinkState`` (single precision).
+        """
+        p = self._p
+        state = p.getLinkState(
+            self._body, self._tool, computeForwardKinematics=True, physicsClientId=self._client
+        )
+        local = p.getDynamicsInfo(self._body, self._tool, physicsClientId=self._client)[3]
+        return np.array(state[0], dtype=np.float64), np.array(local, dtype=np.float64)
+
+    def jacobian_at(self, local_point_m: FloatArray) -> FloatArray:
+        """Like :meth:`jacobian`, at a point given in the tool link frame (m) instead of its origin.
+
+        Used by the cross-check to reproduce the centre-of-mass mistake on purpose.
+        """
+        lin, ang = self._p.calculateJacobian(
+            self._body, self._tool, [float(x) for x in local_point_m], self._q_all, self._zeros,
+            self._zeros, physicsClientId=self._client,
+        )
+        full = np.array((lin, ang), dtype=np.float64).reshape(6, -1)
+        return full[:, self._arm_columns]
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client (idempotent)."""
+        client = getattr(self, "_client", None)
+        if client is not None and self._p.isConnected(physicsClientId=client):
+            self._p.disconnect(physicsClientId=client)
+        self._client = None
+
+    def __enter__(self) -> KinematicArm:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

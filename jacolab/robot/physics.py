@@ -1,0 +1,117 @@
+"""Physics for the closed-loop labs: an arm stepped by PyBullet under joint velocity control.
+
+Besides :mod:`jacolab.robot.kinematic`, this is the only module that talks to PyBullet. It reuses
+:class:`~jacolab.robot.kinematic.KinematicArm`'s URDF loading and joint indexing (same joint names, limits,
+Jacobian conventions) and adds what a kinematic replay lacks:
+
+* a **fixed time step** ``time_step_s`` (the control period: one physics step per control tick),
+  gravity ``-gravity_mps2`` along world z;
+* joints in ``VELOCITY_CONTROL`` whose maximum motor force is the URDF **effort** limit (N m):
+  the drive tracks a target velocity as far as its torque allows. The caller clamps the target
+  to the URDF velocity limit, as a real drive does; :meth:`PhysicsArm.command_velocity` refuses a
+  target above ``limit * (1 + 1e-12)`` so that a missing clamp cannot go unnoticed;
+* **measured** state: :meth:`PhysicsArm.measure` returns the joint positions (rad) and
+  velocities (rad/s) the simulator integrated, and :meth:`PhysicsArm.tool_pose` the tool link
+  frame's world pose at that state (single precision, as PyBullet returns it).
+
+Joints that move but are not on the arm chain (the Panda's fingers) are held by a zero-velocity
+motor with their own effort limit.
+
+PyBullet in DIRECT mode is deterministic: the same URDF, start state and command sequence give
+bit-identical states (measured in ``tests/test_servo.py``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.robot.kinematic import KinematicArm
+
+FloatArray = NDArray[np.float64]
+
+DEFAULT_GRAVITY_MPS2 = 9.81
+
+
+class PhysicsArm(KinematicArm):
+    """A URDF arm in its own PyBullet DIRECT client, advanced by :meth:`step` (one time step).
+
+    Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(
+        self,
+        urdf_path: Path,
+        tool_link: str,
+        *,
+        time_step_s: float,
+        gravity_mps2: float = DEFAULT_GRAVITY_MPS2,
+    ) -> None:
+        if not time_step_s > 0.0:
+            raise ValueError(f"time_step_s must be positive, got {time_step_s!r}")
+        super().__init__(urdf_path, tool_link)
+        p, c = self._p, self._client
+        self.time_step_s = float(time_step_s)
+        p.setTimeStep(self.time_step_s, physicsClientId=c)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.time_step_s, physicsClientId=c)
+        p.setGravity(0.0, 0.0, -float(gravity_mps2), physicsClientId=c)
+        self._others = [j for j in self._movable if j not in self._arm]
+        infos = [p.getJointInfo(self._body, j, physicsClientId=c) for j in self._others]
+        self._other_forces = [max(float(i[10]), 0.0) for i in infos]
+        self._forces = self.limits.effort_nm.tolist()
+        self._vmax = self.limits.velocity_rad_s * (1.0 + 1e-12)
+
+    def reset(self, q_rad: FloatArray) -> None:
+        """Place the arm at ``q_rad`` (rad, :attr:`joint_names` order) at rest; others at zero."""
+        p, c = self._p, self._client
+        for j, value in zip(self._arm, q_rad, strict=True):
+            p.resetJointState(self._body, j, float(value), 0.0, physicsClientId=c)
+        for j in self._others:
+            p.resetJointState(self._body, j, 0.0, 0.0, physicsClientId=c)
+        if self._others:
+            p.setJointMotorControlArray(
+                self._body, self._others, p.VELOCITY_CONTROL,
+                targetVelocities=[0.0] * len(self._others), forces=self._other_forces,
+                physicsClientId=c,
+            )
+        self.command_velocity(np.zeros(self.dof))
+
+    def command_velocity(self, qd_rad_s: FloatArray) -> None:
+        """Set each arm drive's target velocity (rad/s); motor force capped at the effort limit."""
+        qd = np.asarray(qd_rad_s, dtype=np.float64)
+        if np.any(np.abs(qd) > self._vmax):
+            raise ValueError("command_velocity got a target above a URDF velocity limit; clamp it")
+        self._p.setJointMotorControlArray(
+            self._body, self._arm, self._p.VELOCITY_CONTROL, targetVelocities=qd.tolist(),
+            forces=self._forces, physicsClientId=self._client,
+        )
+
+    def step(self) -> None:
+        """Advance the simulation by one time step."""
+        self._p.stepSimulation(physicsClientId=self._client)
+
+    def measure(self) -> tuple[FloatArray, FloatArray]:
+        """Return the measured arm joint positions (rad) and velocities (rad/s)."""
+        states = self._p.getJointStates(self._body, self._arm, physicsClientId=self._client)
+        q = np.array([s[0] for s in states], dtype=np.float64)
+        qd = np.array([s[1] for s in states], dtype=np.float64)
+        return q, qd
+
+    def joint_link_origin(self, index: int) -> FloatArray:
+        """World position (m) of the frame of the link that arm joint ``index`` drives, now."""
+        state = self._p.getLinkState(self._body, self._arm[index], computeForwardKinematics=True,
+                                     physicsClientId=self._client)
+        return np.array(state[4], dtype=np.float64)
+
+    def set_q(self, q_rad: FloatArray) -> None:  # pragma: no cover - guard
+        """Not available: a physics arm's state comes from :meth:`step`; use :meth:`reset`."""
+        raise TypeError("PhysicsArm state is integrated by step(); use reset() to place it")
+
+    def jacobian(self) -> FloatArray:  # pragma: no cover - guard
+        """Not available here: the controller takes its Jacobian from its own kinematic model."""
+        raise TypeError("take the Jacobian from a KinematicArm model at the measured state")
+
+    def __enter__(self) -> PhysicsArm:
+        return self

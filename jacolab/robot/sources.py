@@ -1,0 +1,172 @@
+"""Where robot models come from: URDF sources and the named arm presets the labs use.
+
+A URDF source is a string:
+
+* ``example-robot-data:<path>``: a file of the installed ``example-robot-data`` distribution
+  (found through ``importlib.metadata``, never a hard-coded prefix), e.g. the UR5;
+* ``pybullet_data:<path>``: a file of PyBullet's bundled data, e.g. the KUKA iiwa;
+* ``generated:<name>``: a URDF jacolab writes itself (registered in :data:`GENERATED_URDFS`);
+* anything else: a path on disk, relative to the working directory.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+from jacolab.errors import RobotModelError
+from jacolab.robot import planar
+
+ERD_ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
+
+GENERATED_URDFS: dict[str, Callable[[], Path]] = {
+    planar.PLANAR_SOURCE_NAME: planar.write_planar_urdf,
+}
+"""Generators for ``generated:<name>`` sources: each returns the path of a URDF it has written."""
+
+
+def example_robot_data_dir() -> Path:
+    """Return the ``robots`` folder of the installed ``example-robot-data`` distribution."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise RobotModelError(
+            "The package example-robot-data is not installed, so the UR5 and Panda models are "
+            "missing. Install the project with `pip install -e .` (README, first command)."
+        ) from exc
+    return Path(str(dist.locate_file(ERD_ROBOTS)))
+
+
+def pybullet_data_dir() -> Path:
+    """Return PyBullet's bundled data folder (``pybullet_data.getDataPath()``)."""
+    import pybullet_data
+
+    return Path(pybullet_data.getDataPath())
+
+
+def resolve_urdf(source: str) -> Path:
+    """Return the absolute path of the URDF named by ``source`` (see the module docstring)."""
+    prefix, sep, rest = source.partition(":")
+    if sep and prefix == "example-robot-data":
+        path = example_robot_data_dir() / rest
+    elif sep and prefix == "pybullet_data":
+        path = pybullet_data_dir() / rest
+    elif sep and prefix == "generated":
+        if rest not in GENERATED_URDFS:
+            valid = ", ".join(sorted(GENERATED_URDFS)) or "(none)"
+            raise RobotModelError(
+                f"Unknown generated URDF {rest!r} in source {source!r}. Valid: {valid}."
+            )
+        path = GENERATED_URDFS[rest]()
+    else:
+        path = Path(source).expanduser()
+    path = path.resolve()
+    if not path.is_file():
+        raise RobotModelError(
+            f"The URDF {source!r} does not exist (looked for {path}). Give an existing .urdf file, "
+            "or one of the sources example-robot-data:<path>, pybullet_data:<path>."
+        )
+    return path
+
+
+def file_sha256(path: Path) -> str:
+    """Return the hex SHA-256 of a file's bytes."""
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@dataclass(frozen=True)
+class RobotPreset:
+    """A named arm: where its URDF is, which link is the tool, which joint is the elbow.
+
+    ``posture_rad`` holds a healthy value for every arm joint other than the elbow: away from the
+    wrist and shoulder singularities and inside the joint limits, so that along the elbow sweep the
+    elbow is the only joint that changes the Jacobian's rank. ``straight_elbow_rad`` is the elbow
+    angle at which the arm is fully extended.
+    """
+
+    name: str
+    description: str
+    urdf: str
+    tool_link: str
+    elbow_joint: str
+    posture_rad: Mapping[str, float] = field(default_factory=dict)
+    straight_elbow_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "posture_rad", MappingProxyType(dict(self.posture_rad)))
+
+
+PRESETS: dict[str, RobotPreset] = {
+    preset.name: preset
+    for preset in (
+        RobotPreset(
+            name="ur5",
+            description="Universal Robots UR5 (example-robot-data ur5_robot.urdf), tool link tool0",
+            urdf="example-robot-data:ur_description/urdf/ur5_robot.urdf",
+            tool_link="tool0",
+            elbow_joint="elbow_joint",
+            posture_rad={
+                "shoulder_pan_joint": 0.0,
+                "shoulder_lift_joint": -1.0,
+                "wrist_1_joint": -1.2,
+                "wrist_2_joint": math.pi / 2,
+                "wrist_3_joint": 0.0,
+            },
+        ),
+        RobotPreset(
+            name="kuka",
+            description="KUKA LBR iiwa (pybullet_data kuka_iiwa/model.urdf), tool lbr_iiwa_link_7",
+            urdf="pybullet_data:kuka_iiwa/model.urdf",
+            tool_link="lbr_iiwa_link_7",
+            elbow_joint="lbr_iiwa_joint_4",
+            posture_rad={
+                "lbr_iiwa_joint_1": 0.0,
+                "lbr_iiwa_joint_2": 0.6,
+                "lbr_iiwa_joint_3": 0.0,
+                "lbr_iiwa_joint_5": 0.0,
+                "lbr_iiwa_joint_6": -0.9,
+                "lbr_iiwa_joint_7": 0.0,
+            },
+        ),
+        RobotPreset(
+            name="panda",
+            description="Franka Emika Panda (example-robot-data panda.urdf), tool panda_hand_tcp",
+            urdf="example-robot-data:panda_description/urdf/panda.urdf",
+            tool_link="panda_hand_tcp",
+            elbow_joint="panda_joint4",
+            posture_rad={
+                "panda_joint1": 0.0,
+                "panda_joint2": 0.3,
+                "panda_joint3": 0.0,
+                "panda_joint5": 0.0,
+                "panda_joint6": 1.8,
+                "panda_joint7": 0.785,
+            },
+        ),
+        RobotPreset(
+            name="planar",
+            description=f"Planar two-link arm (generated URDF, l1 = {planar.PLANAR_L1_M:g} m, "
+            f"l2 = {planar.PLANAR_L2_M:g} m, joints about z), tool link at the tip",
+            urdf=f"generated:{planar.PLANAR_SOURCE_NAME}",
+            tool_link=planar.PLANAR_TOOL_LINK,
+            elbow_joint=planar.PLANAR_JOINTS[1],
+            posture_rad={planar.PLANAR_JOINTS[0]: math.radians(planar.PLANAR_Q1_DEG)},
+        ),
+    )
+}
+
+
+def get_preset(name: str) -> RobotPreset:
+    """Return the preset called ``name``; the error lists the valid names."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise RobotModelError(
+            f"Unknown robot {name!r}. Valid robots: {', '.join(sorted(PRESETS))}; "
+            "or give your own model with --urdf PATH --tool-link NAME --elbow-joint NAME."
+        ) from None

@@ -1,0 +1,260 @@
+"""The parts of an EvidenceRecord every lab shares, open-loop sweep and closed-loop servo alike.
+
+A lab runner measures (per-tick Jacobian metrics, latency samples, its own failure labels and
+sections) and hands the measurements to :func:`assemble_record`, which derives the threshold
+events, outcomes and extremes, runs the cross-check on the same arm, and fills in provenance,
+robot, metric definitions and traces. :func:`save_with_plots` then writes it atomically.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.files import file_sha256
+from jacolab.kinematics.metrics import JacobianMetrics
+from jacolab.kinematics.rows import ROW_NAMES
+from jacolab.record.models import (
+    CrossingEvent,
+    EvidenceRecord,
+    FailureLabel,
+    KindSummary,
+    KindTrace,
+    Latency,
+    MetricDefinition,
+    MetricsInfo,
+    RobotInfo,
+    ThresholdOutcome,
+    Traces,
+    VelocityEllipse,
+    new_record_id,
+)
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.run.events import find_events, summarize
+from jacolab.run.provenance import collect_provenance
+from jacolab.spec.lab import LabSpec
+
+FloatArray = NDArray[np.float64]
+MetricsByKind = Mapping[str, Sequence[JacobianMetrics]]
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """What every record of one run states about its inputs: resolved spec, arm, source, time."""
+
+    spec: LabSpec
+    arm: KinematicArm
+    urdf_source: str
+    urdf_path: Path
+    started: datetime
+    command: str
+
+    def elbow_deg(self, q_rad: FloatArray) -> FloatArray:
+        """Elbow angle (deg) per tick of ``q_rad`` (ticks x joints)."""
+        return np.degrees(q_rad[:, self.arm.joint_index(str(self.spec.elbow_joint))])
+
+
+def metric_definitions(spec: LabSpec) -> list[MetricDefinition]:
+    """Definition and unit of every per-tick metric in ``traces``."""
+    speed = spec.task_speed_mps
+    return [
+        MetricDefinition(name="sigma", unit="task unit/s per rad/s",
+                         definition="Singular values of J (m x n), descending (numpy SVD)."),
+        MetricDefinition(name="sigma_min", unit="task unit/s per rad/s",
+                         definition="Smallest singular value, sigma_{min(m,n)}."),
+        MetricDefinition(name="w", unit="product of sigma units",
+                         definition="Manipulability sqrt(det(J J^T)), computed as prod(sigma)."),
+        MetricDefinition(name="kappa", unit="1",
+                         definition="sigma_max / sigma_min; null when the numerical rank is below "
+                         "min(m, n), i.e. sigma_min is zero to working precision (unbounded)."),
+        MetricDefinition(name="rank", unit="1",
+                         definition=f"Count of sigma_i > rank_rtol * sigma_max, rank_rtol = "
+                         f"{spec.rank_rtol:g}."),
+        MetricDefinition(name="u_min", unit="1",
+                         definition="Last left singular vector (task rows order): the least-"
+                         "responsive task direction; sign: largest-magnitude entry positive."),
+        MetricDefinition(name="v_min", unit="1",
+                         definition="Last right singular vector (joint order), J v_min = "
+                         "sigma_min u_min; same sign flip as u_min."),
+        MetricDefinition(name="demand_rad_s", unit="rad/s",
+                         definition=f"Norm of the minimum-norm joint speed J^+ ({speed:g} u_min) "
+                         f"= {speed:g} / sigma_min; null when unbounded (rank loss)."),
+        MetricDefinition(name="saturated", unit="bool",
+                         definition="Some joint of (demand * v_min) exceeds its URDF velocity "
+                         "limit; true when the demand is unbounded."),
+        MetricDefinition(name="elbow_deg", unit="deg", definition="Elbow joint angle at the tick."),
+        MetricDefinition(name="t_s", unit="s", definition="Tick time k / rate_hz."),
+    ]
+
+
+def _units_note(length_m: float | None) -> str:
+    if length_m is None:
+        return ("Rows of the full 6xN Jacobian mix m/s (linear) and rad/s (angular) per rad/s "
+                "of joint speed, so its singular values, kappa and any threshold on them depend on "
+                "the length unit (metres here); the position-only 3xN rows are all m/s. A command "
+                "along a full-Jacobian u_min of magnitude task_speed mixes m/s and rad/s the same "
+                "way. The usual remedy, a characteristic length L that turns the angular rows into "
+                "m/s (L * omega; --length-scale), is not applied: these are the unscaled "
+                "Jacobian's numbers.")
+    return (f"The full Jacobian's angular rows are multiplied by the characteristic length "
+            f"L = {length_m:g} m, so all its rows are m/s per rad/s (an angular rate omega counts "
+            "as the speed L * omega): its singular values, kappa and thresholds are unit-"
+            "consistent but depend on L. [J_v; L J_omega] = L [J_v / L; J_omega], so kappa is the "
+            "same as with the linear rows divided by L. The position-only 3xN rows are "
+            "unchanged (m/s).")
+
+
+def metrics_info(spec: LabSpec, joint_names: Sequence[str]) -> MetricsInfo:
+    """Point, frame, row and column order, rank rule and units of the record's Jacobians."""
+    rows = {k: list(ROW_NAMES[k]) for k in spec.kinds}
+    if spec.characteristic_length_m is not None and "full" in rows:
+        rows["full"] = rows["full"][:3] + [f"L*{r}" for r in rows["full"][3:]]
+    return MetricsInfo(
+        point=f"origin of the URDF frame of link {spec.tool_link!r}",
+        frame="world-aligned axes (PyBullet calculateJacobian; Pinocchio LOCAL_WORLD_ALIGNED)",
+        row_order=rows,
+        column_order=list(joint_names),
+        rank_rtol=spec.rank_rtol,
+        rank_rule="rank = #{sigma_i > rank_rtol * sigma_max}",
+        units_note=_units_note(spec.characteristic_length_m),
+        definitions=metric_definitions(spec),
+    )
+
+
+def latency_summary(samples_ns: NDArray[np.int64], budget_s: float, measured: str) -> Latency:
+    """p50 / p95 / max / mean (s) of per-tick samples (ns) against ``budget_s``."""
+    s = samples_ns.astype(np.float64) * 1e-9
+    return Latency(
+        measured=measured, budget_s=budget_s, n_samples=int(s.size),
+        p50_s=float(np.percentile(s, 50)), p95_s=float(np.percentile(s, 95)),
+        max_s=float(s.max()), mean_s=float(s.mean()),
+        over_budget=int(np.count_nonzero(s > budget_s)),
+    )
+
+
+def latency_failures(latency: Latency) -> list[FailureLabel]:
+    """``control/latency_over_budget`` when the p95 of the per-tick work exceeds its budget."""
+    if latency.p95_s <= latency.budget_s:
+        return []
+    return [FailureLabel(
+        category="control", code="latency_over_budget",
+        message=f"The p95 latency {latency.p95_s * 1e3:.3g} ms of the per-tick work "
+        f"({latency.measured}) exceeds the {latency.budget_s * 1e3:.3g} ms budget.",
+    )]
+
+
+def kind_trace(metrics: Sequence[JacobianMetrics], rows: int) -> KindTrace:
+    """The per-tick columns of one Jacobian kind."""
+    return KindTrace(
+        rows=rows,
+        sigma=[m.sigma.tolist() for m in metrics],
+        sigma_min=[m.sigma_min for m in metrics],
+        w=[m.w for m in metrics],
+        kappa=[m.kappa for m in metrics],
+        rank=[m.rank for m in metrics],
+        u_min=[m.u_min.tolist() for m in metrics],
+        demand_rad_s=[m.demand_rad_s for m in metrics],
+        saturated=[m.saturated for m in metrics],
+    )
+
+
+def robot_info(ctx: RunContext) -> RobotInfo:
+    """The arm as loaded: URDF source and hash, names, limits."""
+    arm, spec = ctx.arm, ctx.spec
+    return RobotInfo(
+        name=spec.robot or ctx.urdf_path.stem, urdf_source=ctx.urdf_source,
+        urdf_sha256=file_sha256(ctx.urdf_path), tool_link=arm.tool_link,
+        elbow_joint=str(spec.elbow_joint), joint_names=list(arm.joint_names),
+        lower_rad=arm.limits.lower_rad.tolist(), upper_rad=arm.limits.upper_rad.tolist(),
+        velocity_limit_rad_s=[v if math.isfinite(v) else None
+                              for v in arm.limits.velocity_rad_s.tolist()],
+        effort_limit_nm=arm.limits.effort_nm.tolist(),
+    )
+
+
+def threshold_sections(
+    spec: LabSpec, metrics: MetricsByKind, t_s: FloatArray, elbow_deg: FloatArray
+) -> tuple[list[CrossingEvent], list[ThresholdOutcome], list[KindSummary]]:
+    """Crossing events (tick order), per-threshold outcomes and extremes of every kind."""
+    events: list[CrossingEvent] = []
+    outcomes: list[ThresholdOutcome] = []
+    summary: list[KindSummary] = []
+    for kind in spec.kinds:
+        ev, oc = find_events(kind, metrics[kind], spec.thresholds, t_s, elbow_deg)
+        events += ev
+        outcomes += oc
+        summary.append(summarize(kind, metrics[kind]))
+    events.sort(key=lambda e: (e.tick, e.kind, -e.threshold))
+    return events, outcomes, summary
+
+
+def failures_note(failures: Sequence[FailureLabel]) -> str:
+    """The sentence that says how many labels there are, or that the run is clean."""
+    if failures:
+        return f"{len(failures)} failure label(s), each raised by a measurement."
+    return "Clean run: no failure label was raised."
+
+
+def assemble_record(
+    ctx: RunContext,
+    *,
+    t_s: FloatArray,
+    q_rad: FloatArray,
+    metrics: MetricsByKind,
+    crossings: tuple[list[CrossingEvent], list[ThresholdOutcome], list[KindSummary]],
+    latency: Latency,
+    ellipses: list[VelocityEllipse],
+    failures: list[FailureLabel],
+    definitions: Sequence[MetricDefinition] = (),
+    **sections: Any,
+) -> EvidenceRecord:
+    """Build the record of one run from its measurements.
+
+    ``crossings`` is :func:`threshold_sections` of ``metrics``. ``failures`` are the runner's own
+    labels; the latency and cross-check labels are added here. ``definitions`` extend the metric
+    definitions; ``sections`` are extra record fields (such as ``servo=...``). The cross-check
+    runs on ``ctx.arm`` (which it re-poses), over a panel built from the seed, ``q_rad`` and the
+    crossing ticks, and names each event's singularity kind where a closed form exists.
+    """
+    from jacolab.crosscheck.cross_check import crosscheck_for_lab
+
+    spec = ctx.spec
+    elbow_deg = ctx.elbow_deg(q_rad)
+    events, outcomes, summary = crossings
+    crosscheck, check_failures = crosscheck_for_lab(
+        ctx.arm, q_rad, events, seed=spec.seed, task_speed_mps=spec.task_speed_mps,
+        rank_rtol=spec.rank_rtol, elbow_joint=str(spec.elbow_joint),
+    )
+    failures = [*failures, *latency_failures(latency), *check_failures]
+    info = metrics_info(spec, ctx.arm.joint_names)
+    info.definitions += list(definitions)
+    return EvidenceRecord(
+        record_id=new_record_id(ctx.started),
+        lab=spec.name,
+        created_at=ctx.started,
+        seed=spec.seed,
+        provenance=collect_provenance(ctx.command),
+        robot=robot_info(ctx),
+        config=spec,
+        metrics=info,
+        latency=latency,
+        traces=Traces(
+            t_s=t_s.tolist(), q_rad=q_rad.tolist(), elbow_deg=elbow_deg.tolist(),
+            kinds={k: kind_trace(metrics[k], len(ROW_NAMES[k])) for k in spec.kinds},
+        ),
+        summary=summary,
+        outcomes=outcomes,
+        events=events,
+        ellipses=ellipses,
+        failures=failures,
+        failures_note=failures_note(failures),
+        crosscheck=crosscheck,
+        **sections,
+    )

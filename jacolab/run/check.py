@@ -1,0 +1,125 @@
+"""``jacolab check``: cross-check one arm's Jacobians, on its lab's panel when it has a lab.
+
+A preset with a lab (``labs/*.toml`` naming ``robot = "<preset>"``; ``lab-<preset>`` first) is
+checked on exactly the panel ``jacolab run`` uses: seeded random postures inside the joint limits,
+the sweep's evenly spaced ticks and its crossing ticks (the lab is run without saving). A preset
+without a lab, or ``--urdf PATH --tool-link NAME`` without ``--elbow-joint``, gets the random
+postures only; with ``--elbow-joint`` a custom arm is swept like ``jacolab run --urdf`` and checked
+on that panel.
+
+``mistake`` makes one convention mistake on purpose (``pinocchio-local``, ``pinocchio-world``,
+``pybullet-com``) and re-checks the same panel, to show what a disagreement and its diagnosis
+look like.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from jacolab.errors import JacolabError, SpecError
+from jacolab.record.crosscheck import CrossCheckSection
+from jacolab.robot.sources import get_preset, resolve_urdf
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """The crosscheck section and a one-line account of what was checked."""
+
+    section: CrossCheckSection
+    subject: str
+
+    @property
+    def agree(self) -> bool:
+        """True when every method pair agreed within its tolerance."""
+        return self.section.verdict == "agree"
+
+
+def labs_for_robot(robot: str) -> list[str]:
+    """Names of the valid labs whose spec names preset ``robot``; ``lab-<robot>`` first."""
+    from jacolab.spec.catalog import lab_names
+    from jacolab.spec.lab import load_lab
+
+    found = []
+    for name in lab_names():
+        try:
+            spec = load_lab(name)
+        except JacolabError:
+            continue
+        if spec.robot == robot:
+            found.append(name)
+    return sorted(found, key=lambda n: (n != f"lab-{robot}", n))
+
+
+MISTAKES: dict[str, dict[str, Any]] = {
+    "pinocchio-local": {"pinocchio_reference": "LOCAL"},
+    "pinocchio-world": {"pinocchio_reference": "WORLD"},
+    "pybullet-com": {"pybullet_point": "com"},
+}
+"""Deliberate convention mistakes ``jacolab check --mistake`` can make, as cross_check options."""
+
+
+def _mistake_options(mistake: str | None) -> dict[str, Any]:
+    if mistake is None:
+        return {}
+    if mistake not in MISTAKES:
+        raise SpecError(f"--mistake {mistake!r} is not one of {', '.join(MISTAKES)}.")
+    return MISTAKES[mistake]
+
+
+def _random_only(urdf_source: str, tool_link: str, seed: int, subject: str,
+                 options: dict[str, Any]) -> CheckResult:
+    from jacolab.crosscheck.cross_check import build_panel, cross_check
+    from jacolab.robot.kinematic import KinematicArm
+
+    with KinematicArm(resolve_urdf(urdf_source), tool_link) as arm:
+        section = cross_check(arm, build_panel(arm, seed), seed=seed, **options)
+    return CheckResult(section, subject)
+
+
+def _recheck(record: Any, subject: str, options: dict[str, Any]) -> CheckResult:
+    """The lab's crosscheck, or the same panel re-checked with a deliberate mistake."""
+    section = record.crosscheck
+    assert section is not None
+    if not options:
+        return CheckResult(section, subject)
+    from jacolab.crosscheck.cross_check import cross_check
+    from jacolab.robot.kinematic import KinematicArm
+
+    with KinematicArm(resolve_urdf(record.robot.urdf_source), record.robot.tool_link) as arm:
+        redone = cross_check(arm, section.panel, seed=section.seed, **options)
+    return CheckResult(redone, subject + " (with a deliberate mistake)")
+
+
+def check_arm(
+    robot: str | None = None,
+    *,
+    urdf: str | None = None,
+    tool_link: str | None = None,
+    elbow_joint: str | None = None,
+    seed: int | None = None,
+    mistake: str | None = None,
+) -> CheckResult:
+    """Cross-check a preset (``robot``) or a URDF (``urdf`` + ``tool_link``); see the module."""
+    from jacolab.run.lab import run_lab
+
+    options = _mistake_options(mistake)
+    if robot is not None and urdf is not None:
+        raise SpecError(f"Give either a robot ({robot!r}) or --urdf ({urdf!r}), not both.")
+    if robot is not None:
+        preset = get_preset(robot)
+        labs = labs_for_robot(robot)
+        if labs:
+            record = run_lab(labs[0], out=None, seed=seed)
+            return _recheck(record, f"{robot} on the panel of lab {labs[0]}", options)
+        return _random_only(preset.urdf, preset.tool_link, seed or 0,
+                            f"{robot} on random postures (no lab names this robot)", options)
+    if urdf is None or tool_link is None:
+        raise SpecError("Name a robot preset (ur5, kuka, panda, planar), or give "
+                        "--urdf PATH --tool-link NAME (and --elbow-joint NAME to sweep it).")
+    if elbow_joint is None:
+        return _random_only(urdf, tool_link, seed or 0, f"{urdf} ({tool_link}) on random postures",
+                            options)
+    record = run_lab(None, out=None, urdf=urdf, tool_link=tool_link,
+                     elbow_joint=elbow_joint, seed=seed)
+    return _recheck(record, f"{urdf} ({tool_link}) on its {elbow_joint} sweep", options)

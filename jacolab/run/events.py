@@ -1,0 +1,126 @@
+"""Threshold crossings of sigma_min, extremes per kind, and failure labels, from measured traces.
+
+A downward crossing of threshold ``c`` is a tick ``k`` with ``sigma_min[k-1] >= c > sigma_min[k]``;
+an upward crossing has ``sigma_min[k-1] < c <= sigma_min[k]``. Values reported are those at tick
+``k``, the first tick on the new side. A sweep that starts below ``c`` reports
+``below_from_start``; one that never goes below it reports ``never_crossed``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.kinematics.metrics import JacobianMetrics
+from jacolab.record.models import CrossingEvent, FailureLabel, KindSummary, ThresholdOutcome
+
+FloatArray = NDArray[np.float64]
+
+
+def crossing_ticks(sigma_min: FloatArray, threshold: float) -> list[tuple[int, str]]:
+    """Return ``[(tick, "down" | "up"), ...]`` in tick order for one threshold."""
+    below = np.asarray(sigma_min) < threshold
+    changes = np.flatnonzero(below[1:] != below[:-1]) + 1
+    return [(int(k), "down" if below[k] else "up") for k in changes]
+
+
+def find_events(
+    kind: str,
+    metrics: Sequence[JacobianMetrics],
+    thresholds: Sequence[float],
+    t_s: FloatArray,
+    elbow_deg: FloatArray,
+) -> tuple[list[CrossingEvent], list[ThresholdOutcome]]:
+    """Every crossing of every threshold by one kind's sigma_min, and the per-threshold outcome."""
+    sigma_min = np.array([m.sigma_min for m in metrics])
+    events: list[CrossingEvent] = []
+    outcomes: list[ThresholdOutcome] = []
+    for c in thresholds:
+        ticks = crossing_ticks(sigma_min, c)
+        for k, direction in ticks:
+            m = metrics[k]
+            events.append(
+                CrossingEvent(
+                    kind=kind, threshold=c, direction=direction, tick=k, t_s=float(t_s[k]),
+                    elbow_deg=float(elbow_deg[k]), sigma_min=m.sigma_min, w=m.w, kappa=m.kappa,
+                    demand_rad_s=m.demand_rad_s, saturated=m.saturated,
+                    joint_speed_rad_s=None if m.joint_speed_rad_s is None
+                    else m.joint_speed_rad_s.tolist(),
+                    u_min=m.u_min.tolist(), v_min=m.v_min.tolist(),
+                )
+            )
+        downs = [k for k, d in ticks if d == "down"]
+        starts_below = bool(sigma_min[0] < c)
+        outcomes.append(
+            ThresholdOutcome(
+                kind=kind, threshold=c,
+                outcome="below_from_start" if starts_below
+                else ("crossed" if downs else "never_crossed"),
+                downward=len(downs), upward=len(ticks) - len(downs),
+                first_down_elbow_deg=float(elbow_deg[downs[0]]) if downs else None,
+                first_down_tick=downs[0] if downs else None,
+            )
+        )
+    return events, outcomes
+
+
+def summarize(kind: str, metrics: Sequence[JacobianMetrics]) -> KindSummary:
+    """Extremes of one kind's metrics over the sweep."""
+    sigma_min = np.array([m.sigma_min for m in metrics])
+    w = np.array([m.w for m in metrics])
+    rank = np.array([m.rank for m in metrics])
+    kappa_or_inf = np.array([np.inf if m.kappa is None else m.kappa for m in metrics])
+    demand_or_inf = np.array([np.inf if m.demand_rad_s is None else m.demand_rad_s
+                              for m in metrics])
+    saturated = np.flatnonzero([m.saturated for m in metrics])
+    k_kappa = int(np.argmax(kappa_or_inf))
+    max_demand = float(np.max(demand_or_inf))
+    return KindSummary(
+        kind=kind,
+        min_sigma_min=float(sigma_min.min()), min_sigma_min_tick=int(sigma_min.argmin()),
+        min_w=float(w.min()), min_w_tick=int(w.argmin()),
+        max_kappa=metrics[k_kappa].kappa, max_kappa_tick=k_kappa,
+        min_rank=int(rank.min()), min_rank_tick=int(rank.argmin()),
+        max_demand_rad_s=max_demand if np.isfinite(max_demand) else None,
+        first_saturated_tick=int(saturated[0]) if saturated.size else None,
+    )
+
+
+def kind_failures(
+    kind: str,
+    metrics: Sequence[JacobianMetrics],
+    joint_names: Sequence[str],
+    velocity_limits: FloatArray,
+    task_speed: float,
+    elbow_deg: FloatArray,
+) -> list[FailureLabel]:
+    """Control failures measured on one kind: a rank loss, and a demand above a joint limit."""
+    labels: list[FailureLabel] = []
+    label = "full 6xN" if kind == "full" else "position-only 3xN"
+    k_rank = next((k for k, m in enumerate(metrics) if not m.full_rank), None)
+    if k_rank is not None:
+        m = metrics[k_rank]
+        labels.append(FailureLabel(
+            category="control", code="rank_deficient", tick=k_rank, kind=kind,
+            message=f"The {label} Jacobian drops to rank {m.rank} of {m.sigma.shape[0]} at tick "
+            f"{k_rank} (elbow {elbow_deg[k_rank]:.4g} deg, sigma_min {m.sigma_min:.3g}): one task "
+            "direction cannot be commanded at any joint speed.",
+        ))
+    k_sat = next((k for k, m in enumerate(metrics) if m.saturated), None)
+    if k_sat is not None:
+        m = metrics[k_sat]
+        if m.joint_speed_rad_s is None:
+            detail = "an unbounded joint speed (rank loss)"
+        else:
+            ratio = np.abs(m.joint_speed_rad_s) / velocity_limits
+            j = int(np.argmax(ratio))
+            detail = (f"{abs(m.joint_speed_rad_s[j]):.4g} rad/s at {joint_names[j]} "
+                      f"(limit {velocity_limits[j]:.4g} rad/s)")
+        labels.append(FailureLabel(
+            category="control", code="joint_speed_over_limit", tick=k_sat, kind=kind,
+            message=f"From tick {k_sat} (elbow {elbow_deg[k_sat]:.4g} deg) a {task_speed:g} "
+            f"task-unit/s command along the {label} u_min needs {detail}.",
+        ))
+    return labels

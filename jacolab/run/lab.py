@@ -1,0 +1,164 @@
+"""run_lab: spec -> arm -> sweep -> events and failures -> EvidenceRecord (-> saved with plots).
+
+The public :func:`jacolab.run_lab` (:mod:`jacolab.api`) adds the plots; this layer never
+imports matplotlib::
+
+    from jacolab.run.lab import run_lab
+    record = run_lab("lab-ur5", thresholds=[0.05, 0.02], out=None)  # out=None: no save
+    record.outcomes[0].first_down_elbow_deg
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jacolab.kinematics.metrics import JacobianMetrics, velocity_ellipse_axes
+from jacolab.record.io import ArtifactWriter, save_record
+from jacolab.record.models import EvidenceRecord, FailureLabel, VelocityEllipse
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.sources import resolve_urdf
+from jacolab.run.assemble import (
+    RunContext,
+    assemble_record,
+    latency_summary,
+    threshold_sections,
+)
+from jacolab.run.events import kind_failures
+from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
+from jacolab.run.sweep import sweep_positions
+from jacolab.spec.lab import (
+    LabSpec,
+    build_spec,
+    custom_spec,
+    load_lab,
+    resolve_spec,
+    robot_source,
+)
+
+DEFAULT_OUT = Path("records")
+
+
+def _ellipses(sweep: SweepResult, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
+    sigma_min = np.array([m.sigma_min for m in sweep.kinds[primary]])
+    ticks = [("healthy (start of sweep)", 0),
+             (f"near-singular (min {primary} sigma_min)", int(sigma_min.argmin()))]
+    out = []
+    for label, k in ticks:
+        s, u = velocity_ellipse_axes(sweep.linear_jacobians[k])
+        out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
+                                   semi_axes_mps=s.tolist(), directions=u.T.tolist()))
+    return out
+
+
+def _limit_failure(spec: LabSpec, arm: KinematicArm) -> list[FailureLabel]:
+    """planning: the joint limit keeps the elbow from reaching full extension."""
+    e = arm.joint_index(str(spec.elbow_joint))
+    lo, hi = (math.degrees(x) for x in (arm.limits.lower_rad[e], arm.limits.upper_rad[e]))
+    straight = spec.straight_elbow_deg
+    if lo < hi and not lo <= straight <= hi:
+        end = float(spec.elbow_to_deg)  # resolved
+        return [FailureLabel(
+            category="planning", code="joint_limit_before_straight",
+            tick=None,
+            message=f"{spec.elbow_joint}'s URDF limits [{lo:.4g}, {hi:.4g}] deg exclude the "
+            f"straight elbow ({straight:g} deg): the sweep ends at {end:.4g} deg, "
+            f"{abs(straight - end):.3g} deg short of it. Where the arm actually loses rank "
+            "along the way is in the sigma_min trace and events, not at the straight angle.",
+        )]
+    return []
+
+
+def run_lab(
+    lab: str | LabSpec | None = None,
+    *,
+    out: str | Path | None = DEFAULT_OUT,
+    write_artifacts: ArtifactWriter | None = None,
+    posture: Sequence[float] | None = None,
+    progress: Progress | None = None,
+    command: str | None = None,
+    servo: Mapping[str, Any] | None = None,
+    **overrides: Any,
+) -> EvidenceRecord:
+    """Run a lab and return its EvidenceRecord; saved under ``out`` unless ``out`` is None.
+
+    ``lab`` is a lab name (``labs/<name>.toml``), a :class:`LabSpec`, or None for a custom arm
+    given by ``urdf=``, ``tool_link=``, ``elbow_joint=`` overrides. ``overrides`` are LabSpec
+    fields (``thresholds``, ``jacobian``, ``elbow_from_deg`` ...). ``posture`` gives every arm
+    joint's value (rad, chain order) for a custom arm. ``write_artifacts`` writes files (the
+    plots) into the record folder before it is renamed into place.
+    """
+    started = datetime.now(UTC)
+    spec = _initial_spec(lab, overrides)
+    if spec.mode == "servo" or servo:
+        from jacolab.run.servo_lab import (
+            run_servo_lab,  # closed loop; ``servo``: ServoSpec overrides
+        )
+
+        return run_servo_lab(spec, servo, out=out, write_artifacts=write_artifacts, posture=posture,
+                             progress=progress, command=command or _api_command(lab, overrides))
+    urdf_source, tool_link = robot_source(spec)
+    urdf_path = resolve_urdf(urdf_source)
+    with KinematicArm(urdf_path, tool_link) as arm:
+        spec = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
+                            arm.limits.upper_rad.tolist(), posture)
+        t_s, q_rad = sweep_positions(spec, arm.joint_names)
+        primary = spec.kinds[0]
+        running_min = [math.inf]
+
+        def keep(k: int, tick: Mapping[str, JacobianMetrics]) -> bool:
+            s = tick[primary].sigma_min
+            if k == 0 or s < running_min[0]:
+                running_min[0] = min(running_min[0], s)
+                return True
+            return False
+
+        sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
+                          rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
+                          characteristic_length_m=spec.characteristic_length_m)
+        ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
+                         command or _api_command(lab, overrides))
+        record = _assemble(ctx, t_s, q_rad, sweep)
+    if out is not None:
+        save_record(record, Path(out), write_artifacts)
+    return record
+
+
+def _initial_spec(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> LabSpec:
+    if isinstance(lab, LabSpec):
+        return build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}")
+    if lab is None:
+        return custom_spec(overrides)
+    return load_lab(lab, overrides)
+
+
+def _api_command(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> str:
+    name = lab.name if isinstance(lab, LabSpec) else lab
+    args = ", ".join([repr(name)] + [f"{k}={v!r}" for k, v in overrides.items() if v is not None])
+    return f"jacolab.run_lab({args})"
+
+
+def _assemble(
+    ctx: RunContext, t_s: np.ndarray, q_rad: np.ndarray, sweep: SweepResult
+) -> EvidenceRecord:
+    spec, arm = ctx.spec, ctx.arm
+    elbow_deg = ctx.elbow_deg(q_rad)
+    failures = _limit_failure(spec, arm)
+    for kind in spec.kinds:
+        failures += kind_failures(kind, sweep.kinds[kind], arm.joint_names,
+                                  arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
+    latency = latency_summary(
+        sweep.latency_ns, float(spec.latency_budget_s or 0.0),
+        f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
+        f"{LOOP_NOTE}",
+    )
+    return assemble_record(
+        ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds,
+        crossings=threshold_sections(spec, sweep.kinds, t_s, elbow_deg), latency=latency,
+        ellipses=_ellipses(sweep, elbow_deg, spec.kinds[0]), failures=failures,
+    )

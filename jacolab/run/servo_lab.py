@@ -1,0 +1,236 @@
+"""run_servo_lab: a servo LabSpec -> physics + model -> closed loop -> EvidenceRecord.
+
+Called by :func:`jacolab.run.lab.run_lab` for specs with ``mode = "servo"``::
+
+    import jacolab.run.lab
+    record = jacolab.run.lab.run_lab("lab-ur5-servo", servo={"controller": "pinv"}, out=None)
+    record.servo.outcome.faulted
+
+The record is the same :class:`~jacolab.record.models.EvidenceRecord` the sweep labs write: ``traces``
+holds the Jacobian diagnostics of the **measured** states (same columns as a sweep, so plots and
+compare work unchanged), ``events``/``outcomes``/``summary`` their sigma_min crossings, and
+``servo`` the closed-loop trace, controller events, force duals and measured outcome.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import math
+from collections.abc import Mapping, Sequence
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jacolab.errors import SpecError
+from jacolab.record.io import ArtifactWriter, save_record
+from jacolab.record.models import EvidenceRecord, FailureLabel, MetricDefinition, VelocityEllipse
+from jacolab.record.servo import ServoSection
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.physics import PhysicsArm
+from jacolab.robot.sources import resolve_urdf
+from jacolab.run.assemble import (
+    RunContext,
+    assemble_record,
+    latency_summary,
+    threshold_sections,
+)
+from jacolab.run.monitor import LOOP_NOTE, Progress, gc_paused
+from jacolab.servo.analysis import (
+    controller_events,
+    dual_ellipses,
+    force_duals,
+    servo_outcome,
+    servo_trace,
+)
+from jacolab.servo.control import ControlParams
+from jacolab.servo.loop import LoopConfig, ServoRun, run_servo_loop
+from jacolab.spec.catalog import lab_names
+from jacolab.spec.lab import LabSpec, resolve_spec, robot_source
+from jacolab.spec.servo import ServoSpec, merge_servo, window_ticks
+
+PHYSICS_NOTE = (
+    "PyBullet {version} DIRECT, fixed time step {dt:g} s (one step per control tick), gravity "
+    "{g:g} m/s^2 along -z, URDF inertias; arm joints in VELOCITY_CONTROL with the URDF effort "
+    "limit as maximum motor force, target = the clamped command; URDF joint position limits "
+    "enforced by the simulator."
+)
+CONVENTION_NOTE = (
+    "Jacobian at the tool link origin, world-aligned axes, rows [v; omega]; the controller uses "
+    "a kinematic model of the same URDF (a second PyBullet client) at the state it sees. scale "
+    "follows MoveIt Servo's law with the leaving threshold lower + multiplier (hard - lower) as "
+    "both the slope and the halt limit when moving away (MoveIt 2 main halts at hard_stop in "
+    "both directions)."
+)
+
+
+def servo_lab_names() -> list[str]:
+    """Labs whose TOML sets ``mode = "servo"``."""
+    from jacolab.spec.lab import load_lab
+
+    return [n for n in lab_names() if load_lab(n).mode == "servo"]
+
+
+def _resolve_direction(servo: ServoSpec, physics: PhysicsArm) -> np.ndarray:
+    """Unit direction: the spec's vector, or shoulder pivot -> tool at the start state."""
+    if isinstance(servo.direction, list):
+        d = np.array(servo.direction, dtype=np.float64)
+    else:
+        d = physics.tool_pose()[0] - physics.joint_link_origin(min(1, physics.dof - 1))
+    return d / np.linalg.norm(d)
+
+
+def run_servo_lab(
+    spec: LabSpec,
+    servo_overrides: Mapping[str, Any] | None = None,
+    *,
+    out: str | Path | None,
+    write_artifacts: ArtifactWriter | None = None,
+    posture: Sequence[float] | None = None,
+    progress: Progress | None = None,
+    command: str = "jacolab.run.lab.run_lab(...)",
+) -> EvidenceRecord:
+    """Run the closed-loop lab ``spec`` with ``servo_overrides`` (ServoSpec fields) applied."""
+    if spec.mode != "servo":
+        raise SpecError(
+            f"--controller, --damping, --margin, --damping-max and --perturb apply to servo labs "
+            f"only, and {spec.name!r} is a sweep lab. Servo labs: "
+            f"{', '.join(servo_lab_names()) or '(none)'}.")
+    if spec.characteristic_length_m is not None:
+        raise SpecError(
+            f"--length-scale (characteristic_length_m = {spec.characteristic_length_m:g} m) "
+            "applies to sweep labs only; the servo controllers work on the unscaled Jacobian.")
+    started = datetime.now(UTC)
+    servo = merge_servo(spec.servo, servo_overrides or {}, f"lab {spec.name}")
+    urdf_source, tool_link = robot_source(spec)
+    urdf_path = resolve_urdf(urdf_source)
+    dt = 1.0 / spec.rate_hz
+    g = servo.gravity_mps2
+    with PhysicsArm(urdf_path, tool_link, time_step_s=dt, gravity_mps2=g) as phys, \
+            KinematicArm(urdf_path, tool_link) as model:
+        spec = resolve_spec(spec, phys.joint_names, phys.limits.lower_rad.tolist(),
+                            phys.limits.upper_rad.tolist(), posture)
+        assert spec.posture_rad is not None
+        e = phys.joint_index(str(spec.elbow_joint))
+        q0 = np.array([math.radians(spec.elbow_from_deg) if i == e else spec.posture_rad[n]
+                       for i, n in enumerate(phys.joint_names)])
+        phys.reset(q0)
+        direction = _resolve_direction(servo, phys)
+        servo = servo.model_copy(update={"direction": direction.tolist()})
+        spec = spec.model_copy(update={"servo": servo})
+        unlimited = [n for n, v in zip(phys.joint_names, phys.limits.velocity_rad_s, strict=True)
+                     if not math.isfinite(v)]
+        if unlimited:
+            raise SpecError(
+                f"A servo lab clamps every joint to its URDF velocity limit, but the URDF states "
+                f"none for {', '.join(unlimited)}; add <limit velocity=...> to those joints.")
+        limits = phys.limits.velocity_rad_s * servo.perturb.velocity_limit_scale
+        cfg = LoopConfig(
+            controller=servo.controller,
+            params=ControlParams(
+                damping=servo.damping, margin=servo.margin, damping_max=servo.damping_max,
+                lower_kappa=servo.lower_kappa, hard_stop_kappa=servo.hard_stop_kappa,
+                leaving_multiplier=servo.leaving_multiplier, rcond=servo.rcond),
+            control_kind=servo.control_jacobian, direction=direction,
+            speed_mps=spec.task_speed_mps, n_ticks=spec.n_ticks, dt_s=dt,
+            velocity_limits=limits, window_ticks=window_ticks(servo.safety_window_s, spec.rate_hz),
+            kinds=spec.kinds, rank_rtol=spec.rank_rtol,
+            encoder_noise_rad=servo.perturb.encoder_noise_rad,
+            latency_ticks=servo.perturb.latency_ticks, seed=spec.seed,
+        )
+        with gc_paused():
+            run = run_servo_loop(phys, model, q0, cfg, progress)
+        ctx = RunContext(spec, model, urdf_source, urdf_path, started, command)
+        record = _assemble(ctx, servo, cfg, run)
+    if out is not None:
+        save_record(record, Path(out), write_artifacts)
+    return record
+
+
+def _servo_definitions() -> list[MetricDefinition]:
+    return [
+        MetricDefinition(name="tool_speed", unit="m/s",
+                         definition="|v| of a twist's linear part (commanded, achieved, FK)."),
+        MetricDefinition(name="line_deviation_m", unit="m",
+                         definition="Distance of the tool from the commanded line through its "
+                         "start point along servo.direction."),
+        MetricDefinition(name="saturated (servo)", unit="bool",
+                         definition="Per joint: |commanded q_dot| > velocity limit in force."),
+        MetricDefinition(name="force_ratio", unit="N (or N m) per N m",
+                         definition="Task force along u_min per unit joint-torque norm: "
+                         "1/sigma_min (square J) or |(J^+)^T v_min|."),
+        MetricDefinition(name="time_to_stop_s", unit="s",
+                         definition="From the safety stop (or controller halt) to the first tick "
+                         "where every |q_dot| < stop_speed_ratio * limit."),
+    ]
+
+
+def _failures(run: ServoRun, cfg: LoopConfig, names: Sequence[str], elbow_deg: np.ndarray,
+              servo: ServoSpec) -> list[FailureLabel]:
+    labels = []
+    sat = np.flatnonzero(run.saturated.any(axis=1))
+    if sat.size:
+        k = int(sat[0])
+        j = int(np.argmax(np.abs(run.qd_cmd[k]) / cfg.velocity_limits))
+        labels.append(FailureLabel(
+            category="control", code="joint_speed_saturated", tick=k, kind=cfg.control_kind,
+            message=f"From tick {k} (elbow {elbow_deg[k]:.4g} deg) the {cfg.controller} command "
+            f"asks {abs(run.qd_cmd[k, j]):.3g} rad/s of {names[j]} (limit "
+            f"{cfg.velocity_limits[j]:.3g} rad/s); the drive clamps it ({sat.size} saturated "
+            "ticks in all).",
+        ))
+    if run.fault_tick is not None:
+        k = run.fault_tick
+        labels.append(FailureLabel(
+            category="control", code="safety_stop", tick=k, kind=cfg.control_kind,
+            message=f"The safety monitor halted the arm at tick {k} (t = {run.t_s[k]:.3f} s, elbow "
+            f"{elbow_deg[k]:.4g} deg): a commanded joint speed stayed above its limit for more "
+            f"than {servo.safety_window_s * 1e3:g} ms ({cfg.window_ticks} ticks).",
+        ))
+    return labels
+
+
+def _assemble(
+    ctx: RunContext, servo: ServoSpec, cfg: LoopConfig, run: ServoRun
+) -> EvidenceRecord:
+    spec = ctx.spec
+    names = list(ctx.arm.joint_names)
+    elbow_deg = ctx.elbow_deg(run.q_rad)
+    crossings = threshold_sections(spec, run.metrics, run.t_s, elbow_deg)
+    events = crossings[0]
+    failures = _failures(run, cfg, names, elbow_deg, servo)
+    latency = latency_summary(
+        run.latency_ns, float(spec.latency_budget_s or 0.0),
+        "model Jacobian at the measured state + SVD metrics of "
+        f"{' and '.join(spec.kinds)} + the {cfg.controller} controller (its delayed-state "
+        f"Jacobian and direction probe included); {LOOP_NOTE}",
+    )
+    c_events, omitted = controller_events(run, elbow_deg)
+    duals = dual_ellipses(run, elbow_deg, spec.kinds[0])
+    section = ServoSection(
+        controller=cfg.controller, control_kind=cfg.control_kind,
+        direction=cfg.direction.tolist(), line_origin_m=run.tool_pos_m[0].tolist(),
+        speed_mps=cfg.speed_mps, dt_s=cfg.dt_s, velocity_limit_rad_s=cfg.velocity_limits.tolist(),
+        window_ticks=cfg.window_ticks,
+        physics=PHYSICS_NOTE.format(version=importlib.metadata.version("pybullet"), dt=cfg.dt_s,
+                                    g=servo.gravity_mps2),
+        measurement=(
+            "Joint positions and velocities as integrated by the physics at the start of each "
+            f"tick; encoder noise std {servo.perturb.encoder_noise_rad:g} rad on positions "
+            f"(seed {spec.seed}); the controller sees tick k - {servo.perturb.latency_ticks}; "
+            f"velocity limits x {servo.perturb.velocity_limit_scale:g}. traces.q_rad holds the "
+            "measured (noisy) positions; tool_pos_m the physics truth."),
+        convention_note=CONVENTION_NOTE,
+        trace=servo_trace(run, cfg.direction), events=c_events, events_omitted=omitted,
+        force_duals=force_duals(run, events, cfg.control_kind), ellipses=duals,
+        outcome=servo_outcome(run, cfg, names, elbow_deg, servo.stop_speed_ratio),
+    )
+    return assemble_record(
+        ctx, t_s=run.t_s, q_rad=run.q_rad, metrics=run.metrics, crossings=crossings,
+        latency=latency,
+        ellipses=[VelocityEllipse(label=d.label, tick=d.tick, elbow_deg=d.elbow_deg,
+                                  semi_axes_mps=d.velocity_semi_axes_mps,
+                                  directions=d.directions) for d in duals],
+        failures=failures, definitions=_servo_definitions(), servo=section,
+    )

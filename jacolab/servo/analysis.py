@@ -1,0 +1,158 @@
+"""From a closed-loop run's arrays to the record's servo section: outcome, events, force duals.
+
+Pure numpy on a :class:`~jacolab.servo.loop.ServoRun`; nothing here simulates or labels by
+construction: a controller "faults" only if the safety monitor measured it, "halts" only if its
+status said so, "stops" only when the measured joint speeds fell below the stop ratio.
+
+Line geometry, with ``p0`` the tool position at tick 0 and ``d`` the unit direction:
+``along_k = (p_k - p0) . d`` and ``deviation_k = |(p_k - p0) - along_k d|``.
+
+Force dual: with ``tau = J^T F``, the task force along ``u_min`` obtainable per unit joint-torque
+norm is ``1 / |J^T u_min| = 1 / sigma_min``; for a non-square ``J`` it is computed through the
+pseudoinverse as ``|(J^+)^T v_min|`` (the same number when ``J`` has full row rank).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.kinematics.rows import ROWS
+from jacolab.record.models import CrossingEvent
+from jacolab.record.servo import (
+    ControllerEvent,
+    DualEllipse,
+    ForceDual,
+    ServoOutcome,
+    ServoTrace,
+)
+from jacolab.servo.loop import LoopConfig, ServoRun
+
+FloatArray = NDArray[np.float64]
+
+MAX_EVENTS = 200
+"""Status changes stored per record; a chattering controller could otherwise flood it."""
+
+
+def line_geometry(tool_pos_m: FloatArray, direction: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Return ``(along_m, deviation_m)`` per tick, for the line through tick 0 along ``direction``.
+    """
+    rel = tool_pos_m - tool_pos_m[0]
+    along = rel @ direction
+    deviation = np.linalg.norm(rel - np.outer(along, direction), axis=1)
+    return along, deviation
+
+
+def stop_tick(qd_rad_s: FloatArray, limits: FloatArray, ratio: float, start: int) -> int | None:
+    """First tick ``>= start`` where every ``|q_dot_i| < ratio * limit_i``, or None."""
+    still = np.all(np.abs(qd_rad_s[start:]) < ratio * limits, axis=1)
+    hits = np.flatnonzero(still)
+    return int(start + hits[0]) if hits.size else None
+
+
+def controller_events(run: ServoRun, elbow_deg: FloatArray) -> tuple[list[ControllerEvent], int]:
+    """Every change of status between consecutive ticks (capped at :data:`MAX_EVENTS`)."""
+    events: list[ControllerEvent] = []
+    changes = [k for k in range(1, len(run.status)) if run.status[k] != run.status[k - 1]]
+    for k in changes[:MAX_EVENTS]:
+        events.append(ControllerEvent(
+            code=run.status[k], previous=run.status[k - 1], tick=k, t_s=float(run.t_s[k]),
+            elbow_deg=float(elbow_deg[k]), sigma_min=float(run.control_sigma_min[k]),
+            kappa=run.control_kappa[k],
+        ))
+    return events, max(0, len(changes) - MAX_EVENTS)
+
+
+def force_duals(run: ServoRun, crossings: Sequence[CrossingEvent], kind: str) -> list[ForceDual]:
+    """Force transmission ratio along u_min at every crossing of the control kind."""
+    out = []
+    for ev in crossings:
+        if ev.kind != kind:
+            continue
+        jac = run.jacobians[ev.tick][ROWS[kind]]
+        if jac.shape[0] == jac.shape[1]:
+            ratio, method = 1.0 / ev.sigma_min, "1/sigma_min"
+        else:
+            ratio = float(np.linalg.norm(np.linalg.pinv(jac).T @ np.array(ev.v_min)))
+            method = "pseudoinverse"
+        out.append(ForceDual(kind=ev.kind, threshold=ev.threshold, direction=ev.direction,
+                             tick=ev.tick, elbow_deg=ev.elbow_deg, sigma_min=ev.sigma_min,
+                             force_ratio=ratio, method=method))
+    return out
+
+
+def dual_ellipses(run: ServoRun, elbow_deg: FloatArray, kind: str) -> list[DualEllipse]:
+    """Linear velocity and force ellipses at tick 0 and at the minimum measured sigma_min."""
+    sigma_min = np.array([m.sigma_min for m in run.metrics[kind]])
+    picks = [("healthy (tick 0)", 0), (f"near-singular (min {kind} sigma_min)",
+                                       int(sigma_min.argmin()))]
+    out = []
+    for label, k in picks:
+        u, s, _ = np.linalg.svd(run.jacobians[k][:3], full_matrices=False)
+        out.append(DualEllipse(
+            label=label, tick=k, elbow_deg=float(elbow_deg[k]), directions=u.T.tolist(),
+            velocity_semi_axes_mps=s.tolist(),
+            force_semi_axes_n=[1.0 / max(float(x), 1e-300) for x in s],
+        ))
+    return out
+
+
+def servo_trace(run: ServoRun, direction: FloatArray) -> ServoTrace:
+    """The record's per-tick closed-loop columns."""
+    along, deviation = line_geometry(run.tool_pos_m, direction)
+    return ServoTrace(
+        tool_pos_m=run.tool_pos_m.tolist(), line_along_m=along.tolist(),
+        line_deviation_m=deviation.tolist(), twist_cmd=run.twist_cmd.tolist(),
+        twist_achieved=run.twist_achieved.tolist(), twist_fk=run.twist_fk.tolist(),
+        qd_measured_rad_s=run.qd_rad_s.tolist(), qd_cmd_rad_s=run.qd_cmd.tolist(),
+        qd_sent_rad_s=run.qd_sent.tolist(), saturated=run.saturated.tolist(),
+        control_sigma_min=run.control_sigma_min.tolist(), control_kappa=list(run.control_kappa),
+        damping=run.damping.tolist(), scale=run.scale.tolist(), status=list(run.status),
+        residual_cmd=run.residual_cmd.tolist(), residual_sent=run.residual_sent.tolist(),
+    )
+
+
+def servo_outcome(
+    run: ServoRun,
+    cfg: LoopConfig,
+    joint_names: Sequence[str],
+    elbow_deg: FloatArray,
+    stop_ratio: float,
+) -> ServoOutcome:
+    """The measured outcome of one run (see :class:`~jacolab.record.servo.ServoOutcome`)."""
+    limits = np.asarray(cfg.velocity_limits)
+    along, deviation = line_geometry(run.tool_pos_m, cfg.direction)
+    ratio = np.abs(run.qd_rad_s) / limits
+    k_peak, j_peak = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    halt = next((k for k, s in enumerate(run.status) if s == "halt_for_singularity"), None)
+    fallback = next((k for k, s in enumerate(run.status) if s == "damped"), None)
+    start = run.fault_tick if run.fault_tick is not None else halt
+    k_stop = None if start is None else stop_tick(run.qd_rad_s, limits, stop_ratio, start)
+    sigma = np.array([m.sigma_min for m in run.metrics[cfg.control_kind]])
+    fault = run.fault_tick
+    return ServoOutcome(
+        controller=cfg.controller,
+        faulted=fault is not None,
+        fault_tick=fault,
+        fault_t_s=None if fault is None else float(run.t_s[fault]),
+        fault_elbow_deg=None if fault is None else float(elbow_deg[fault]),
+        halt_tick=halt,
+        fallback_tick=fallback,
+        fallback_elbow_deg=None if fallback is None else float(elbow_deg[fallback]),
+        stop_tick=k_stop,
+        time_to_stop_s=None if k_stop is None or start is None else (k_stop - start) * cfg.dt_s,
+        peak_joint_speed_ratio=float(ratio[k_peak, j_peak]),
+        peak_joint=str(joint_names[int(j_peak)]),
+        peak_command_ratio=float(np.max(np.abs(run.qd_cmd) / limits)),
+        saturated_ticks=int(np.count_nonzero(run.saturated.any(axis=1))),
+        max_path_deviation_m=float(deviation.max()),
+        distance_along_line_m=float(along[-1]),
+        max_distance_along_line_m=float(along.max()),
+        final_speed_mps=float(np.linalg.norm(run.twist_achieved[-1][:3])),
+        final_elbow_deg=float(elbow_deg[-1]),
+        min_sigma_min=float(sigma.min()),
+        min_sigma_min_tick=int(sigma.argmin()),
+        max_residual_cmd=float(np.max(run.residual_cmd)),
+    )

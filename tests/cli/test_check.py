@@ -1,0 +1,57 @@
+"""``jacolab check``: exit 0 when the methods agree, 1 when they disagree, 2 on bad input."""
+
+from __future__ import annotations
+
+import pytest
+from typer.testing import CliRunner
+
+from jacolab.cli.app import app
+
+runner = CliRunner()
+
+
+def _invoke(*args: str):
+    result = runner.invoke(app, list(args), env={"COLUMNS": "200"})
+    print(result.output)  # shown by pytest when an assertion fails
+    return result
+
+
+def test_check_planar_agrees_and_shows_the_worked_example() -> None:
+    result = _invoke("check", "planar")
+    assert result.exit_code == 0
+    assert "verdict: AGREE" in result.output
+    assert "Planar two-link worked example" in result.output
+    assert "crossing tick" in result.output  # per-posture table, lab panel
+    assert "Why these tolerances" in result.output
+
+
+def test_check_custom_urdf_on_random_postures() -> None:
+    from jacolab.robot.sources import PRESETS, resolve_urdf
+
+    urdf = str(resolve_urdf(PRESETS["kuka"].urdf))
+    result = _invoke("check", "--urdf", urdf, "--tool-link", "lbr_iiwa_link_5", "--no-postures")
+    assert result.exit_code == 0
+    assert "on random postures" in result.output
+
+
+@pytest.mark.parametrize(("mistake", "named"), [
+    ("pinocchio-local", "mistake LOCAL"), ("pinocchio-world", "mistake WORLD"),
+])
+def test_check_exits_1_and_names_a_deliberate_mistake(mistake: str, named: str) -> None:
+    result = _invoke("check", "ur5", "--mistake", mistake, "--no-postures")
+    assert result.exit_code == 1
+    assert "DISAGREE" in result.output
+    assert named in result.output.replace("\n", " ")
+
+
+@pytest.mark.parametrize("args", [
+    ("check", "nosuchrobot"),
+    ("check",),
+    ("check", "--urdf", "/no/such/file.urdf", "--tool-link", "tool0"),
+    ("check", "ur5", "--urdf", "x.urdf"),
+    ("check", "ur5", "--mistake", "sideways"),
+])
+def test_check_bad_input_exits_2_without_traceback(args: tuple[str, ...]) -> None:
+    result = _invoke(*args)
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
