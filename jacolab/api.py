@@ -24,7 +24,7 @@ from jacolab.run.lab import run_lab as _run_lab
 from jacolab.run.monitor import Progress
 from jacolab.spec.lab import LabSpec
 
-__all__ = ["EvidenceRecord", "LabSpec", "load_record", "run_lab"]
+__all__ = ["EvidenceRecord", "LabSpec", "load_record", "run_lab", "run_motion"]
 
 
 def run_lab(
@@ -53,3 +53,26 @@ def run_lab(
         writer = write_plots
     return _run_lab(lab, out=out, write_artifacts=writer, posture=posture, progress=progress,
                     command=command, servo=servo, **overrides)
+
+
+def run_motion(
+    motion: str | Path,
+    *,
+    out: str | Path | None = DEFAULT_OUT,
+    plots: bool = True,
+    **options: Any,
+) -> EvidenceRecord:
+    """Monitor a recorded joint trajectory (CSV, .npz, .npy, ROS 2 bag) as ``jacolab monitor``.
+
+    ``options`` are those of :func:`jacolab.run.motion_lab.run_motion` (``robot=``, or ``urdf=``,
+    ``tool_link=``, ``elbow_joint=``; ``topic=``, ``rate_hz=``, ``name=``, LabSpec fields such as
+    ``thresholds=``). ``plots`` writes the PNG figures into the record folder.
+    """
+    from jacolab.run.motion_lab import run_motion as _run_motion
+
+    writer = None
+    if plots and out is not None:
+        from jacolab.report.plots import write_plots
+
+        writer = write_plots
+    return _run_motion(motion, out=out, write_artifacts=writer, **options)

@@ -55,6 +55,11 @@ class UnknownNameError(RobotModelError):
         )
 
 
+class MotionError(JacolabError):
+    """A recorded motion file that is missing, unreadable, or holds data that cannot be monitored
+    (fewer than two samples, times that do not increase, NaN positions, missing arm joints)."""
+
+
 class OutputError(JacolabError):
     """An output location that cannot be written, or a record that would be overwritten."""
 

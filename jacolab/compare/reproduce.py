@@ -80,9 +80,14 @@ def reproduce(
 
     stored = load_one(path)
     target = (out or default_out(stored.path, stored.record)) if save else None
-    new = run_lab(stored.record.config, out=target,
-                  write_artifacts=write_artifacts if save else None,
-                  command=command or f"jacolab reproduce {stored.path}")
+    writer = write_artifacts if save else None
+    command = command or f"jacolab reproduce {stored.path}"
+    if stored.record.motion is not None:  # a monitored recording: rerun from its file
+        from jacolab.run.motion_lab import rerun_motion
+
+        new = rerun_motion(stored.record, out=target, write_artifacts=writer, command=command)
+    else:
+        new = run_lab(stored.record.config, out=target, write_artifacts=writer, command=command)
     comparison = compare_pair(stored, LoadedRecord(path=Path("(rerun)"), record=new),
                               tol or Tolerance())
     saved = None if target is None else record_dir(target, new) / RECORD_FILE

@@ -24,6 +24,7 @@ RECORD_FILE = "record.json"
 FailureCategory = Literal["perception", "state", "planning", "control", "evaluation"]
 Kind = Literal["full", "position"]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
+MotionFormat = Literal["csv", "npz", "npy", "rosbag2-sqlite3", "rosbag2-mcap"]
 
 
 class FailureLabel(StrictModel):
@@ -192,6 +193,29 @@ class Artifact(StrictModel):
     description: str
 
 
+class MotionSource(StrictModel):
+    """Where a monitored joint trajectory came from (``jacolab monitor``), to rerun and trust it."""
+
+    format: MotionFormat
+    path: str = Field(description="The motion file (or bag folder) relative to the folder the "
+                      "command ran in, POSIX separators; absolute when outside it.")
+    sha256: str = Field(description="SHA-256 of the file's bytes; of a bag, of its storage files "
+                        "(.db3 / .mcap) in name order. reproduce refuses a file that differs.")
+    topic: str | None = Field(None, description="Bag topic the JointState messages came from.")
+    time_source: str = Field(description="Where t_s came from: a t column, header.stamp, --rate.")
+    rate_hz_given: Finite | None = Field(None, description="--rate, when it set the times.")
+    joint_names: list[str] = Field(description="Arm joints taken from the file, by name.")
+    ignored_joints: list[str] = Field(description="Names in the file that are not arm joints.")
+    n_ticks: int
+    duration_s: Finite
+    median_step_s: Finite
+    min_step_s: Finite
+    max_step_s: Finite
+    rate_hz: Finite = Field(description="1 / median_step_s.")
+    max_gap_factor: Finite | None = Field(
+        None, description="A step longer than this x median_step_s is a sample_gap label.")
+
+
 class EvidenceRecord(StrictModel):
     """One run of a lab, with everything needed to read, trust and rerun it."""
 
@@ -215,6 +239,10 @@ class EvidenceRecord(StrictModel):
     artifacts: list[Artifact] = Field(default_factory=list)
     servo: ServoSection | None = Field(
         None, description="Closed-loop trace, events and outcome (servo labs only)."
+    )
+    motion: MotionSource | None = Field(
+        None, description="The recorded trajectory monitored (jacolab monitor); null for a "
+        "scripted sweep or a servo lab."
     )
     crosscheck: CrossCheckSection | None = Field(
         None, description="Independent Jacobians (PyBullet, finite differences, Pinocchio, "

@@ -1,0 +1,373 @@
+"""Recorded joint trajectories read from files: CSV, NumPy (.npz / .npy) and ROS 2 bags.
+
+Every reader returns a :class:`RecordedMotion`: tick times ``t_s`` (s, starting at 0) and joint
+positions ``q_rad`` (ticks x arm joints, in the arm's :attr:`joint_names` order; radians for
+revolute joints, metres for prismatic ones), plus a :class:`~jacolab.record.models.MotionSource`
+saying where they came from. Columns are matched to the arm **by joint name**; names that are not
+arm joints (a gripper) are ignored and listed; an arm joint that is missing is an error naming it.
+
+Formats:
+
+* **CSV** (``.csv``): a header row of joint names, one row per sample; a ``t`` column gives the
+  sample time in seconds, otherwise ``--rate HZ`` gives ``t_k = k / rate``.
+* **.npz**: arrays ``q`` (samples x columns), ``joint_names`` (one name per column) and ``t``
+  (s; or ``--rate``).
+* **.npy**: a structured array whose field names are joint names (and optionally ``t``), or a
+  plain 2-D array whose columns are the arm joints in chain order (then ``--rate`` is needed).
+* **ROS 2 bag** (a bag folder with ``metadata.yaml``, or its ``.db3`` / ``.mcap`` file; sqlite3
+  and MCAP storage), read with the pure-Python ``rosbags`` package: every
+  ``sensor_msgs/msg/JointState`` message on ``topic``, in whatever joint order each message
+  lists; the time is ``header.stamp`` (the bag's receive time when every stamp is zero).
+
+Bad data raises :class:`~jacolab.errors.MotionError` (exit 2): fewer than two samples, a time that
+does not increase (duplicate or backwards), a NaN or infinite value; each message names the row.
+Limits and gaps are measured, not refused: see :func:`limit_labels` and :func:`gap_labels`.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.errors import MotionError
+from jacolab.record.models import FailureLabel, MotionFormat, MotionSource
+
+FloatArray = NDArray[np.float64]
+
+DEFAULT_TOPIC = "/joint_states"
+DEFAULT_MAX_GAP_FACTOR = 3.0
+TIME_COLUMN = "t"
+BAG_STORAGE = {".db3": "rosbag2-sqlite3", ".mcap": "rosbag2-mcap"}
+JOINT_STATE = "sensor_msgs/msg/JointState"
+
+
+@dataclass(frozen=True)
+class RecordedMotion:
+    """A joint trajectory: ``t_s`` (s, first sample at 0), ``q_rad`` (ticks x arm joints)."""
+
+    t_s: FloatArray
+    q_rad: FloatArray
+    source: MotionSource
+
+
+@dataclass(frozen=True)
+class _Raw:
+    """What a format reader found before checks: times (or None), names, values, extras."""
+
+    t_s: FloatArray | None
+    names: list[str]
+    values: FloatArray
+    fmt: MotionFormat
+    time_source: str
+    topic: str | None = None
+    extras: tuple[str, ...] | None = None
+
+
+def motion_sha256(path: Path) -> str:
+    """SHA-256 of a motion file; of a bag folder, of its storage files' bytes in name order."""
+    digest = hashlib.sha256()
+    files = _bag_storage_files(path) if path.is_dir() else [path]
+    for f in files:
+        with open(f, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
+
+
+def _bag_storage_files(folder: Path) -> list[Path]:
+    files = sorted(p for p in folder.iterdir() if p.suffix in BAG_STORAGE and p.is_file())
+    if not files:
+        raise MotionError(f"The bag folder {folder} holds no .db3 or .mcap storage file.")
+    return files
+
+
+def _display_path(path: Path) -> str:
+    """``path`` relative to the working directory when it lies below it, else absolute."""
+    absolute = path.resolve()
+    try:
+        return absolute.relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return os.path.relpath(absolute) if absolute.anchor == Path.cwd().anchor else str(absolute)
+
+
+def _times_from_rate(n: int, rate_hz: float | None, path: Path) -> FloatArray:
+    if rate_hz is None:
+        raise MotionError(
+            f"The motion file {path} has no {TIME_COLUMN!r} column or array: give its sample rate "
+            "with --rate HZ (then t_k = k / rate), or add the sample times in seconds."
+        )
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise MotionError(f"--rate {rate_hz!r} must be a positive number of samples per second.")
+    return np.arange(n, dtype=np.float64) / rate_hz
+
+
+def _read_csv(path: Path) -> _Raw:
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    if not rows:
+        raise MotionError(f"The CSV file {path} is empty; it needs a header row of joint names.")
+    header = [h.strip() for h in rows[0]]
+    body = [r for r in rows[1:] if any(cell.strip() for cell in r)]
+    values = np.empty((len(body), len(header)), dtype=np.float64)
+    for i, row in enumerate(body):
+        if len(row) != len(header):
+            raise MotionError(f"Row {i + 1} of {path} has {len(row)} values but the header names "
+                              f"{len(header)} columns ({', '.join(header)}).")
+        try:
+            values[i] = [float(x) for x in row]
+        except ValueError:
+            raise MotionError(f"Row {i + 1} of {path} holds a value that is not a number: "
+                              f"{row!r}.") from None
+    return _split_time(values, header, "csv", "t column (s)")
+
+
+def _split_time(values: FloatArray, names: Sequence[str], fmt: MotionFormat, what: str) -> _Raw:
+    names = list(names)
+    if TIME_COLUMN in names:
+        i = names.index(TIME_COLUMN)
+        return _Raw(values[:, i].copy(), names[:i] + names[i + 1:],
+                    np.delete(values, i, axis=1), fmt, what)
+    return _Raw(None, names, values, fmt, "--rate")
+
+
+def _read_npz(path: Path) -> _Raw:
+    with np.load(path, allow_pickle=False) as data:
+        missing = [k for k in ("q", "joint_names") if k not in data.files]
+        if missing:
+            raise MotionError(f"The .npz file {path} lacks the array(s) {', '.join(missing)}; it "
+                              f"needs q (samples x joints), joint_names and t (s). It has: "
+                              f"{', '.join(data.files) or '(nothing)'}.")
+        q = np.asarray(data["q"], dtype=np.float64)
+        names = [str(n) for n in np.asarray(data["joint_names"]).ravel()]
+        t = np.asarray(data["t"], dtype=np.float64).ravel() if "t" in data.files else None
+    if q.ndim == 1:
+        q = q.reshape(-1, 1)
+    if q.ndim != 2 or q.shape[1] != len(names):
+        raise MotionError(f"In {path}, q has shape {q.shape} but joint_names names {len(names)} "
+                          "joints; q must be samples x joints.")
+    if t is not None and t.shape[0] != q.shape[0]:
+        raise MotionError(f"In {path}, t has {t.shape[0]} samples but q has {q.shape[0]}.")
+    return _Raw(t, names, q, "npz", "t array (s)" if t is not None else "--rate")
+
+
+def _read_npy(path: Path, arm_joints: Sequence[str]) -> _Raw:
+    data = np.load(path, allow_pickle=False)
+    if data.dtype.names:
+        names = list(data.dtype.names)
+        values = np.column_stack([np.asarray(data[n], dtype=np.float64).ravel() for n in names])
+        return _split_time(values, names, "npy", "t field (s)")
+    q = np.asarray(data, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != len(arm_joints):
+        raise MotionError(
+            f"The .npy file {path} holds a plain array of shape {q.shape}; without joint names it "
+            f"must be samples x {len(arm_joints)} columns in the arm's joint order "
+            f"({', '.join(arm_joints)}). Or save a structured array whose fields are joint names "
+            "(and t), or an .npz with t, q, joint_names."
+        )
+    return _Raw(None, list(arm_joints), q, "npy", "--rate")
+
+
+def _bag_folder(path: Path) -> Path:
+    if path.is_dir():
+        return path
+    if (path.parent / "metadata.yaml").is_file():
+        return path.parent
+    raise MotionError(f"{path} is a {path.suffix} file without the metadata.yaml of its ROS 2 bag "
+                      f"beside it; give the bag folder (the one holding metadata.yaml).")
+
+
+def _read_bag(path: Path, topic: str, arm_joints: Sequence[str]) -> _Raw:
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    folder = _bag_folder(path)
+    suffixes = {p.suffix for p in _bag_storage_files(folder)}
+    fmt: MotionFormat = "rosbag2-mcap" if ".mcap" in suffixes else "rosbag2-sqlite3"
+    try:
+        reader = AnyReader([folder], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+        reader.open()
+    except Exception as exc:  # rosbags raises its own types for unreadable bags
+        raise MotionError(f"The ROS 2 bag {folder} cannot be read ({exc}).") from None
+    try:
+        conns = [c for c in reader.connections if c.topic == topic]
+        if not conns:
+            listed = ", ".join(f"{c.topic} ({c.msgtype})" for c in reader.connections)
+            raise MotionError(f"The bag {folder} has no topic {topic!r}; its topics: "
+                              f"{listed or '(none)'}. Choose one with --topic.")
+        wrong = [c.msgtype for c in conns if c.msgtype != JOINT_STATE]
+        if wrong:
+            raise MotionError(f"Topic {topic!r} in {folder} carries {wrong[0]}, not {JOINT_STATE}.")
+        columns = {name: i for i, name in enumerate(arm_joints)}
+        stamps: list[int] = []
+        received: list[int] = []
+        rows: list[FloatArray] = []
+        maps: dict[tuple[str, ...], tuple[NDArray[np.intp], NDArray[np.intp]]] = {}
+        extras: set[str] = set()
+        for m, (conn, timestamp, raw) in enumerate(reader.messages(connections=conns)):
+            msg: Any = reader.deserialize(raw, conn.msgtype)
+            names = tuple(msg.name)
+            if names not in maps:
+                missing = [n for n in arm_joints if n not in names]
+                if missing:
+                    raise MotionError(
+                        f"JointState message {m} on {topic} in {folder} lacks the arm joint(s) "
+                        f"{', '.join(missing)}; it lists {', '.join(names) or '(no names)'}.")
+                src = [i for i, n in enumerate(names) if n in columns]
+                maps[names] = (np.array([columns[names[i]] for i in src], dtype=np.intp),
+                               np.array(src, dtype=np.intp))
+                extras.update(n for n in names if n not in columns)
+            dst, src_idx = maps[names]
+            position = np.asarray(msg.position, dtype=np.float64)
+            if position.shape[0] != len(names):
+                raise MotionError(f"JointState message {m} on {topic} in {folder} has "
+                                  f"{position.shape[0]} positions for {len(names)} names.")
+            row = np.empty(len(arm_joints), dtype=np.float64)
+            row[dst] = position[src_idx]
+            rows.append(row)
+            stamps.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+            received.append(int(timestamp))
+    finally:
+        reader.close()
+    ns = np.array(stamps if any(stamps) else received, dtype=np.int64)
+    values = np.array(rows, dtype=np.float64).reshape(len(rows), len(arm_joints))
+    t = (ns - ns[0]).astype(np.float64) * 1e-9 if ns.size else np.empty(0)
+    what = "header.stamp" if any(stamps) else "bag receive time (every header.stamp is zero)"
+    return _Raw(t, list(arm_joints), values, fmt, what, topic, tuple(sorted(extras)))
+
+
+def read_motion(
+    path: str | Path,
+    joint_names: Sequence[str],
+    *,
+    topic: str = DEFAULT_TOPIC,
+    rate_hz: float | None = None,
+) -> RecordedMotion:
+    """Read the trajectory at ``path`` for an arm with ``joint_names`` (chain order).
+
+    ``rate_hz`` gives the sample times of files without a time column (``t_k = k / rate_hz``);
+    it is an error together with a time column, or for a bag. ``topic`` is the bag topic.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise MotionError(f"The motion file {path} does not exist; give a .csv, .npz, .npy file "
+                          "or a ROS 2 bag folder.")
+    suffix = path.suffix.lower()
+    if path.is_dir() or suffix in BAG_STORAGE:
+        raw = _read_bag(path, topic, joint_names)
+        path = _bag_folder(path)
+    elif suffix == ".csv":
+        raw = _read_csv(path)
+    elif suffix == ".npz":
+        raw = _read_npz(path)
+    elif suffix == ".npy":
+        raw = _read_npy(path, joint_names)
+    else:
+        raise MotionError(f"Unknown motion file type {path.name!r}; valid: .csv, .npz, .npy, a ROS "
+                          "2 bag folder (sqlite3 or MCAP storage), or its .db3 / .mcap file.")
+    if raw.t_s is not None and rate_hz is not None:
+        raise MotionError(f"{path} has its own sample times ({raw.time_source}); --rate "
+                          f"{rate_hz:g} would contradict them. Drop --rate.")
+    names = raw.names
+    missing = [n for n in joint_names if n not in names]
+    if missing:
+        raise MotionError(f"The motion {path} lacks the arm joint(s) {', '.join(missing)}; it "
+                          f"has {', '.join(names) or '(no joints)'}. The arm's joints: "
+                          f"{', '.join(joint_names)}.")
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise MotionError(f"The motion {path} names the joint(s) {', '.join(dup)} more than once.")
+    ignored = raw.extras if raw.extras is not None else [n for n in names if n not in joint_names]
+    q = raw.values[:, [names.index(n) for n in joint_names]]
+    n = q.shape[0]
+    if n < 2:
+        raise MotionError(f"The motion {path} has {n} sample(s); monitoring needs at least two "
+                          "(a start and an end).")
+    t = raw.t_s if raw.t_s is not None else _times_from_rate(n, rate_hz, path)
+    _check_values(path, t, q, joint_names)
+    t = t - t[0]
+    steps = np.diff(t)
+    source = MotionSource(
+        format=raw.fmt, path=_display_path(path), sha256=motion_sha256(path),
+        topic=raw.topic, time_source=raw.time_source, rate_hz_given=rate_hz,
+        joint_names=list(joint_names), ignored_joints=list(ignored), n_ticks=n,
+        duration_s=float(t[-1]), median_step_s=float(np.median(steps)),
+        min_step_s=float(steps.min()), max_step_s=float(steps.max()),
+        rate_hz=float(1.0 / np.median(steps)), max_gap_factor=None,
+    )
+    return RecordedMotion(t_s=t, q_rad=np.ascontiguousarray(q), source=source)
+
+
+def _check_values(path: Path, t: FloatArray, q: FloatArray, joint_names: Sequence[str]) -> None:
+    bad_t = np.flatnonzero(~np.isfinite(t))
+    if bad_t.size:
+        k = int(bad_t[0])
+        raise MotionError(f"Sample {k} of {path} has the time {float(t[k])!r}; every time must "
+                          "be a finite number of seconds.")
+    bad = np.argwhere(~np.isfinite(q))
+    if bad.size:
+        k, j = (int(x) for x in bad[0])
+        rows = np.unique(bad[:, 0])
+        raise MotionError(f"Sample {k} of {path} has {joint_names[j]} = {float(q[k, j])!r} "
+                          f"({rows.size} sample(s) hold NaN or infinite positions); remove or "
+                          "fill those rows.")
+    steps = np.diff(t)
+    back = np.flatnonzero(steps <= 0)
+    if back.size:
+        k = int(back[0]) + 1
+        what = "repeats" if steps[k - 1] == 0 else "goes backwards from"
+        raise MotionError(f"The time of sample {k} of {path} ({float(t[k])!r} s) {what} the time "
+                          f"of sample {k - 1} ({float(t[k - 1])!r} s); times must strictly "
+                          f"increase ({back.size} such step(s) in the file).")
+
+
+def limit_labels(
+    q_rad: FloatArray, joint_names: Sequence[str], lower: FloatArray, upper: FloatArray,
+    t_s: FloatArray,
+) -> list[FailureLabel]:
+    """One ``state/joint_outside_limits`` label per arm joint whose position leaves its limits.
+
+    Joints with ``lower >= upper`` (continuous, or unstated) have no position limit. The label
+    gives the first tick outside, the value there, the limit, and how many ticks are outside.
+    """
+    labels = []
+    limited = lower < upper
+    outside = ((q_rad < lower) | (q_rad > upper)) & limited
+    for j in (int(x) for x in np.flatnonzero(outside.any(axis=0))):
+        ticks = np.flatnonzero(outside[:, j])
+        k = int(ticks[0])
+        value = float(q_rad[k, j])
+        side, limit = ("below", lower[j]) if value < lower[j] else ("above", upper[j])
+        labels.append(FailureLabel(
+            category="state", code="joint_outside_limits", tick=k, kind=None,
+            message=f"{joint_names[j]} is {value:.6g} at tick {k} (t = {t_s[k]:.6g} s), {side} "
+            f"its URDF limit {limit:.6g} (range [{lower[j]:.6g}, {upper[j]:.6g}]); {ticks.size} "
+            "tick(s) outside. The motion cannot be executed as recorded.",
+        ))
+    return labels
+
+
+def gap_labels(t_s: FloatArray, max_gap_factor: float) -> list[FailureLabel]:
+    """``perception/sample_gap`` when a step exceeds ``max_gap_factor`` x the median step."""
+    steps = np.diff(t_s)
+    median = float(np.median(steps))
+    gaps = np.flatnonzero(steps > max_gap_factor * median)
+    if not gaps.size:
+        return []
+    k = int(gaps[0]) + 1
+    worst = int(np.argmax(steps)) + 1
+    return [FailureLabel(
+        category="perception", code="sample_gap", tick=k, kind=None,
+        message=f"{gaps.size} step(s) are longer than {max_gap_factor:g} x the median step "
+        f"{median:.4g} s; the first ends at tick {k} (t = {t_s[k]:.6g} s, {steps[k - 1]:.4g} s), "
+        f"the longest at tick {worst} ({steps[worst - 1]:.4g} s). Nothing is measured inside a "
+        "gap: a singularity passed there would be missed.",
+    )]

@@ -1,0 +1,207 @@
+"""run_motion: a recorded joint trajectory -> the per-tick monitor -> the same EvidenceRecord.
+
+A recorded motion (:mod:`jacolab.run.motion_files`) is one more source of ``(t_s, q_rad)``: it is
+replayed kinematically by the same loop as a scripted sweep (:func:`jacolab.run.monitor.run_sweep`)
+and assembled by the same :func:`jacolab.run.assemble.assemble_record`, so its traces, crossings
+(both ways), saturation, failure labels and cross-check mean what they mean for ``jacolab run``.
+The record adds a ``motion`` section (file, format, sha256, rate statistics) so that
+``jacolab reproduce`` reruns it from the same file and refuses a file that changed::
+
+    from jacolab.run.motion_lab import run_motion
+    record = run_motion("demo.csv", robot="ur5", out=None)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jacolab.errors import MotionError
+from jacolab.kinematics.metrics import JacobianMetrics, velocity_ellipse_axes
+from jacolab.record.io import ArtifactWriter, save_record
+from jacolab.record.models import EvidenceRecord, VelocityEllipse
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.sources import get_preset, resolve_urdf
+from jacolab.run.assemble import RunContext, assemble_record, latency_summary, threshold_sections
+from jacolab.run.events import kind_failures
+from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
+from jacolab.run.motion_files import (
+    DEFAULT_MAX_GAP_FACTOR,
+    DEFAULT_TOPIC,
+    RecordedMotion,
+    gap_labels,
+    limit_labels,
+    motion_sha256,
+    read_motion,
+)
+from jacolab.spec.lab import LabSpec, build_spec, robot_source
+
+DEFAULT_OUT = Path("records")
+
+#: LabSpec fields a monitored motion takes from the caller (the rest come from the motion).
+MONITOR_FIELDS = ("thresholds", "jacobian", "task_speed_mps", "seed", "rank_rtol",
+                  "characteristic_length_m", "latency_budget_s", "description")
+
+
+def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> LabSpec:
+    """The resolved spec of a monitored motion: robot fields explicit, timing from the file.
+
+    ``posture_rad`` is the first sample; ``elbow_from_deg``/``elbow_to_deg`` the elbow's first and
+    last sample; ``rate_hz`` is 1 / median step and ``duration_s`` the motion's length, so the
+    record's config states the motion's timing (the samples themselves are in ``traces``).
+    """
+    preset = get_preset(spec.robot) if spec.robot else None
+    elbow = spec.elbow_joint or (preset.elbow_joint if preset else None)
+    e = arm.joint_index(str(elbow))
+    q0, q1 = motion.q_rad[0], motion.q_rad[-1]
+    src = motion.source
+    straight = spec.straight_elbow_deg
+    if preset is not None and "straight_elbow_deg" not in spec.model_fields_set:
+        straight = math.degrees(preset.straight_elbow_rad)
+    return spec.model_copy(update={
+        "urdf": spec.urdf or (preset.urdf if preset else None),
+        "tool_link": spec.tool_link or (preset.tool_link if preset else None),
+        "elbow_joint": elbow,
+        "posture_rad": {n: float(q0[i]) for i, n in enumerate(arm.joint_names) if i != e},
+        "elbow_from_deg": math.degrees(q0[e]),
+        "elbow_to_deg": math.degrees(q1[e]),
+        "straight_elbow_deg": straight,
+        "rate_hz": src.rate_hz,
+        "duration_s": src.duration_s,
+        "latency_budget_s": spec.latency_budget_s or src.median_step_s,
+    })
+
+
+def _ellipses(sweep: SweepResult, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
+    sigma_min = np.array([m.sigma_min for m in sweep.kinds[primary]])
+    ticks = [("start of motion", 0), (f"near-singular (min {primary} sigma_min)",
+                                      int(sigma_min.argmin()))]
+    out = []
+    for label, k in ticks:
+        s, u = velocity_ellipse_axes(sweep.linear_jacobians[k])
+        out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
+                                   semi_axes_mps=s.tolist(), directions=u.T.tolist()))
+    return out
+
+
+def run_motion(
+    motion: str | Path,
+    *,
+    robot: str | None = None,
+    urdf: str | None = None,
+    tool_link: str | None = None,
+    elbow_joint: str | None = None,
+    name: str | None = None,
+    topic: str = DEFAULT_TOPIC,
+    rate_hz: float | None = None,
+    max_gap_factor: float = DEFAULT_MAX_GAP_FACTOR,
+    expect_sha256: str | None = None,
+    out: str | Path | None = DEFAULT_OUT,
+    write_artifacts: ArtifactWriter | None = None,
+    progress: Progress | None = None,
+    command: str | None = None,
+    **overrides: Any,
+) -> EvidenceRecord:
+    """Monitor the recorded trajectory ``motion`` on an arm; return (and maybe save) its record.
+
+    The arm is a preset (``robot="ur5"``) or ``urdf`` + ``tool_link`` + ``elbow_joint``. The lab
+    name is the file's stem unless ``name``. ``overrides`` are the LabSpec fields in
+    :data:`MONITOR_FIELDS`. ``max_gap_factor``: a step longer than that x the median step is a
+    ``sample_gap`` label. ``expect_sha256`` (reproduce): refuse a file whose hash differs.
+    """
+    started = datetime.now(UTC)
+    unknown = sorted(set(overrides) - set(MONITOR_FIELDS))
+    if unknown:
+        raise TypeError(f"run_motion got unexpected LabSpec field(s) {unknown}; "
+                        f"valid: {', '.join(MONITOR_FIELDS)}")
+    if not (math.isfinite(max_gap_factor) and max_gap_factor > 1):
+        raise MotionError(f"--max-gap-factor {max_gap_factor!r} must be a number above 1 (a step "
+                          "longer than that many median steps is labelled a gap).")
+    path = Path(motion)
+    if expect_sha256 is not None and path.exists():
+        found = motion_sha256(path)
+        if found != expect_sha256:
+            raise MotionError(
+                f"The motion file {path} has changed since the record was made: its sha256 is "
+                f"{found}, the record's is {expect_sha256}. Reproduce from the original file.")
+    stem = path.stem if not path.is_dir() and path.suffix not in (".db3", ".mcap") else (
+        path.name if path.is_dir() else path.parent.name)
+    spec = build_spec({"name": name or stem, "robot": robot, "urdf": urdf,
+                       "tool_link": tool_link, "elbow_joint": elbow_joint},
+                      overrides, "the command line")
+    urdf_source, tool = robot_source(spec)
+    urdf_path = resolve_urdf(urdf_source)
+    with KinematicArm(urdf_path, tool) as arm:
+        recorded = read_motion(path, arm.joint_names, topic=topic, rate_hz=rate_hz)
+        source = recorded.source.model_copy(update={"max_gap_factor": max_gap_factor})
+        spec = _motion_spec(spec, arm, recorded)
+        t_s, q_rad = recorded.t_s, recorded.q_rad
+        primary = spec.kinds[0]
+        running_min = [math.inf]
+
+        def keep(k: int, tick: Mapping[str, JacobianMetrics]) -> bool:
+            s = tick[primary].sigma_min
+            if k == 0 or s < running_min[0]:
+                running_min[0] = min(running_min[0], s)
+                return True
+            return False
+
+        sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
+                          rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
+                          characteristic_length_m=spec.characteristic_length_m)
+        ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
+                         command or f"jacolab.run_motion({str(motion)!r}, robot={robot!r})")
+        elbow_deg = ctx.elbow_deg(q_rad)
+        failures = [*limit_labels(q_rad, arm.joint_names, arm.limits.lower_rad,
+                                  arm.limits.upper_rad, t_s),
+                    *gap_labels(t_s, max_gap_factor)]
+        for kind in spec.kinds:
+            failures += kind_failures(kind, sweep.kinds[kind], arm.joint_names,
+                                      arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
+        latency = latency_summary(
+            sweep.latency_ns, float(spec.latency_budget_s or 0.0),
+            f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
+            f"{LOOP_NOTE}",
+        )
+        record = assemble_record(
+            ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds,
+            crossings=threshold_sections(spec, sweep.kinds, t_s, elbow_deg), latency=latency,
+            ellipses=_ellipses(sweep, elbow_deg, primary), failures=failures, motion=source,
+        )
+    if out is not None:
+        save_record(record, Path(out), write_artifacts)
+    return record
+
+
+def rerun_motion(
+    record: EvidenceRecord,
+    *,
+    out: str | Path | None,
+    write_artifacts: ArtifactWriter | None = None,
+    command: str | None = None,
+) -> EvidenceRecord:
+    """Rerun a monitored record from its motion file; refuse (MotionError) if the file changed."""
+    source = record.motion
+    if source is None:
+        raise MotionError(f"Record {record.record_id} has no motion section to rerun.")
+    if not Path(source.path).exists():
+        raise MotionError(
+            f"The motion file {source.path} of record {record.record_id} is not found from "
+            f"{Path.cwd()}; run reproduce from the folder the record was made in (its path is "
+            f"relative to it), or restore the file (sha256 {source.sha256}).")
+    cfg = record.config
+    kept = {k: getattr(cfg, k) for k in MONITOR_FIELDS}
+    return run_motion(
+        source.path, robot=cfg.robot, urdf=None if cfg.robot else cfg.urdf,
+        tool_link=None if cfg.robot else cfg.tool_link,
+        elbow_joint=None if cfg.robot else cfg.elbow_joint, name=cfg.name,
+        topic=source.topic or DEFAULT_TOPIC, rate_hz=source.rate_hz_given,
+        max_gap_factor=source.max_gap_factor or DEFAULT_MAX_GAP_FACTOR,
+        expect_sha256=source.sha256, out=out, write_artifacts=write_artifacts, command=command,
+        **kept,
+    )
