@@ -27,22 +27,38 @@ def _elbow_to(value: str | None) -> float | str | None:
         ) from None
 
 
+LABS_DIR_HELP = ("Folder of extra lab .toml files, added to the shipped labs; repeat for several "
+                 "(the JACOLAB_LABS environment variable adds folders too, separated by "
+                 "os.pathsep). A lab name defined twice is an error naming both files.")
+
+
+def _lab_argument(lab: str | None, labs_dir: list[Path] | None) -> str | None:
+    """A lab name found in the shipped labs, ``--labs-dir`` or $JACOLAB_LABS, as its file path."""
+    if lab is None:
+        return None
+    from jacolab.spec.catalog import find_lab
+
+    return str(find_lab(lab, labs_dir or ()))
+
+
 @app.command("labs")
 @user_errors
-def labs_command() -> None:
+def labs_command(
+    labs_dir: Annotated[list[Path] | None, typer.Option(help=LABS_DIR_HELP)] = None,
+) -> None:
     """List the labs, one line each."""
     from rich.markup import escape
     from rich.table import Table
 
-    from jacolab.spec.catalog import lab_names
-    from jacolab.spec.lab import load_lab
+    from jacolab.spec.catalog import lab_files
+    from jacolab.spec.lab import load_lab_file
 
     table = Table(title="jacolab labs (run one with `jacolab run NAME`)")
     table.add_column("lab")
     table.add_column("what it does")
-    for name in lab_names():
+    for name, path in sorted(lab_files(labs_dir or ()).items()):
         try:
-            description = load_lab(name).description
+            description = load_lab_file(path).description
         except JacolabError as exc:
             description = f"[red]invalid:[/red] {escape(str(exc))}"
         table.add_row(name, description)
@@ -52,7 +68,10 @@ def labs_command() -> None:
 @app.command("run")
 @user_errors
 def run_command(
-    lab: Annotated[str | None, typer.Argument(help="Lab name (see `jacolab labs`).")] = None,
+    lab: Annotated[
+        str | None, typer.Argument(help="Lab name (see `jacolab labs`) or a lab .toml file.")
+    ] = None,
+    labs_dir: Annotated[list[Path] | None, typer.Option(help=LABS_DIR_HELP)] = None,
     jacobian: Annotated[
         str | None, typer.Option(help="Jacobian kind to monitor: full, position or both.")
     ] = None,
@@ -114,7 +133,7 @@ def run_command(
         from jacolab.spec.catalog import lab_names
 
         raise SpecError(
-            f"Name a lab (one of: {', '.join(lab_names())}) or a custom arm with "
+            f"Name a lab (one of: {', '.join(lab_names(labs_dir or ()))}) or a custom arm with "
             "--urdf PATH --tool-link NAME --elbow-joint NAME."
         )
     overrides: dict[str, Any] = {
@@ -138,6 +157,7 @@ def run_command(
         from jacolab.errors import OutputError
 
         raise OutputError(f"--out {out} is a file, not a folder; give a folder for the records.")
+    lab = _lab_argument(lab, labs_dir)
     _run_with_progress(lab, overrides, posture_list, out if save else None, plots, quiet)
 
 
@@ -165,7 +185,8 @@ def _run_with_progress(
     def progress(done: int, total: int) -> None:
         if not tasks:  # shown from the first tick on, so input errors print on a clean line
             bar.start()
-            tasks.append(bar.add_task(f"{lab or 'custom arm'}: ticking", total=total))
+            tasks.append(bar.add_task(f"{Path(lab).stem if lab else 'custom arm'}: ticking",
+                                      total=total))
         bar.update(tasks[0], completed=done, total=total)
 
     try:
