@@ -6,7 +6,8 @@ Conventions (checked against finite differences and Pinocchio in the tests):
   frame**, expressed in **world-aligned axes**, rows ``[v_x, v_y, v_z, w_x, w_y, w_z]`` (m/s and
   rad/s per rad/s), one column per arm joint in :attr:`KinematicArm.joint_names` order.
 * The arm joints are the movable joints on the kinematic chain from the base to the tool link, in
-  chain order; other movable joints (a gripper's fingers) are held at zero and their columns
+  chain order (:attr:`KinematicArm.joint_types`: revolute, continuous or prismatic; a prismatic
+  joint's position is in m, its column in m/s and rad/s per m/s); other movable joints (a gripper's fingers) are held at zero and their columns
   dropped.
 * :meth:`KinematicArm.tool_pose` is the tool link frame's world position (m) and rotation matrix,
   which PyBullet returns in single precision (see ``../shared/FACTS.md``).
@@ -33,6 +34,16 @@ def _stated_or_unlimited(values: list[float]) -> FloatArray:
     for a continuous joint without a ``<limit>``): no joint speed can exceed an unstated limit."""
     raw = np.array(values, dtype=np.float64)
     return np.where(raw > 0.0, raw, np.inf)
+
+
+def _joint_type(p: Any, info: tuple[Any, ...]) -> str:
+    """``revolute``, ``continuous`` (revolute without position limits: PyBullet reports
+    lower > upper), ``prismatic``, or PyBullet's name for anything else."""
+    if info[2] == p.JOINT_PRISMATIC:
+        return "prismatic"
+    if info[2] == p.JOINT_REVOLUTE:
+        return "continuous" if info[8] > info[9] else "revolute"
+    return {p.JOINT_SPHERICAL: "spherical", p.JOINT_PLANAR: "planar"}.get(info[2], "other")
 
 
 @dataclass(frozen=True)
@@ -119,6 +130,7 @@ class KinematicArm:
             velocity_rad_s=_stated_or_unlimited([infos[j][11] for j in chain]),
             effort_nm=np.array([infos[j][10] for j in chain], dtype=np.float64),
         )
+        self.joint_types: list[str] = [_joint_type(p, infos[j]) for j in chain]
         self._q_all = [0.0] * len(self._movable)
         self._zeros = [0.0] * len(self._movable)
         self._arm_targets = [[0.0] for _ in chain]
@@ -164,6 +176,17 @@ class KinematicArm:
         pos = np.array(state[4], dtype=np.float64)
         rot = np.array(self._p.getMatrixFromQuaternion(state[5]), dtype=np.float64).reshape(3, 3)
         return pos, rot
+
+    def joint_frame_positions(self, arm_joints: list[int]) -> list[FloatArray]:
+        """World positions (m, single precision) of the URDF frames of the given arm joints
+        (indices into :attr:`joint_names`; a joint's frame is its child link's frame) at the set
+        state."""
+        out = []
+        for i in arm_joints:
+            state = self._p.getLinkState(self._body, self._arm[i], computeForwardKinematics=True,
+                                         physicsClientId=self._client)
+            out.append(np.array(state[4], dtype=np.float64))
+        return out
 
     def tool_com(self) -> tuple[FloatArray, FloatArray]:
         """Return the tool link's centre of mass: world position (m), offset in the link frame (m).

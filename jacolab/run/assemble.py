@@ -37,6 +37,7 @@ from jacolab.record.models import (
     new_record_id,
 )
 from jacolab.robot.kinematic import KinematicArm
+from jacolab.run.custom_arm import prismatic_note
 from jacolab.run.events import find_events, summarize
 from jacolab.run.provenance import collect_provenance
 from jacolab.spec.lab import LabSpec
@@ -234,6 +235,7 @@ def assemble_record(
     )
     failures = [*failures, *latency_failures(latency), *check_failures]
     info = metrics_info(spec, ctx.arm.joint_names)
+    info.units_note += prismatic_note(ctx.arm.joint_names, ctx.arm.joint_types)
     info.definitions += list(definitions)
     return EvidenceRecord(
         record_id=new_record_id(ctx.started),

@@ -23,6 +23,7 @@ from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import EvidenceRecord, FailureLabel, VelocityEllipse
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import resolve_urdf
+from jacolab.robot.straight_elbow import check_elbow_joint
 from jacolab.run.assemble import (
     RunContext,
     assemble_record,
@@ -105,6 +106,8 @@ def run_lab(
     urdf_source, tool_link = robot_source(spec)
     urdf_path = resolve_urdf(urdf_source)
     with KinematicArm(urdf_path, tool_link) as arm:
+        if spec.elbow_joint is not None:
+            check_elbow_joint(arm, spec.elbow_joint)  # an angle, before its limits are read
         spec = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
                             arm.limits.upper_rad.tolist(), posture)
         t_s, q_rad = sweep_positions(spec, arm.joint_names)

@@ -27,6 +27,7 @@ from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import EvidenceRecord, VelocityEllipse
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import get_preset, resolve_urdf
+from jacolab.robot.straight_elbow import check_elbow_joint
 from jacolab.run.assemble import RunContext, assemble_record, latency_summary, threshold_sections
 from jacolab.run.events import kind_failures
 from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
@@ -58,6 +59,7 @@ def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> La
     preset = get_preset(spec.robot) if spec.robot else None
     elbow = spec.elbow_joint or (preset.elbow_joint if preset else None)
     e = arm.joint_index(str(elbow))
+    check_elbow_joint(arm, str(elbow))
     q0, q1 = motion.q_rad[0], motion.q_rad[-1]
     src = motion.source
     straight = spec.straight_elbow_deg

@@ -1,0 +1,138 @@
+"""The elbow of a custom arm: which joints may be one, and the angle at which it is straight.
+
+**Joint types.** Only a revolute or continuous joint can be the elbow (its sweep is an angle);
+:func:`check_elbow_joint` refuses a prismatic one, naming its type.
+
+**Straight elbow.** Define, along the arm's chain (``KinematicArm.joint_names``), for the elbow
+joint ``e``: the *shoulder* point is the origin of the URDF frame of joint ``e - 1`` (the child
+link frame of the joint before the elbow), the *wrist* point the origin of the URDF frame of joint
+``e + 1`` (the child link frame of the joint after it). Neither depends on the elbow angle's
+neighbours' own rotation (a joint rotates about an axis through its own frame origin), so the
+shoulder-to-wrist distance ``d(q_e)`` is a function of the elbow angle alone. The elbow is
+*straight* (the arm fully extended) where ``d`` is largest. :func:`find_straight_elbow` finds that
+angle numerically on the loaded model, within the elbow's URDF limits (one turn for a continuous
+joint). Presets keep their own stated angle. The definition assumes the joint before the elbow
+sits at the shoulder: on an arm whose previous joint frame lies part-way along the upper arm (the
+Panda's joint 3) the angle found is that of the chain between those two frames, so give
+``--straight-elbow DEG`` there.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.errors import RobotModelError
+from jacolab.robot.kinematic import KinematicArm
+
+FloatArray = NDArray[np.float64]
+
+ELBOW_TYPES = ("revolute", "continuous")
+GRID_POINTS = 721
+
+
+def check_elbow_joint(arm: KinematicArm, elbow: str) -> None:
+    """Refuse an elbow joint that is not revolute or continuous (RobotModelError, exit 2)."""
+    kind = arm.joint_types[arm.joint_index(elbow)]
+    if kind not in ELBOW_TYPES:
+        revolute = [n for n, t in zip(arm.joint_names, arm.joint_types, strict=True)
+                    if t in ELBOW_TYPES]
+        raise RobotModelError(
+            f"The elbow joint {elbow!r} is {kind}, but an elbow must be revolute or continuous "
+            f"(its sweep is an angle in degrees). Revolute joints of this arm: "
+            f"{', '.join(revolute) or '(none)'}."
+        )
+
+
+@dataclass(frozen=True)
+class StraightElbow:
+    """The elbow angle of largest shoulder-to-wrist distance, and how it was found."""
+
+    angle_rad: float
+    distance_m: float
+    shoulder_frame: str
+    wrist_frame: str
+    method: str
+
+
+def shoulder_wrist_distance(
+    arm: KinematicArm, elbow: str, angles_rad: Sequence[float] | FloatArray,
+    posture_rad: FloatArray | None = None,
+) -> FloatArray:
+    """``d(q_e)`` (m) at each elbow angle, other joints at ``posture_rad`` (default zeros)."""
+    e = arm.joint_index(elbow)
+    if not 0 < e < arm.dof - 1:
+        raise RobotModelError(
+            f"The elbow {elbow!r} is joint {e + 1} of {arm.dof} on the chain; a straight elbow "
+            "needs a joint before it (shoulder) and after it (wrist). Give --straight-elbow DEG."
+        )
+    q = np.zeros(arm.dof) if posture_rad is None else np.array(posture_rad, dtype=np.float64)
+    out = np.empty(len(angles_rad))
+    for i, a in enumerate(angles_rad):
+        q[e] = a
+        arm.set_q(q)
+        shoulder, wrist = arm.joint_frame_positions([e - 1, e + 1])
+        out[i] = float(np.linalg.norm(wrist - shoulder))
+    return out
+
+
+def find_straight_elbow(
+    arm: KinematicArm, elbow: str, posture_rad: FloatArray | None = None
+) -> StraightElbow:
+    """The elbow angle (rad) maximising the shoulder-to-wrist distance (module docstring).
+
+    The wrist frame origin turns on a circle about the elbow axis while the shoulder stays put,
+    so ``d^2(q) = A + B cos q + C sin q`` exactly. ``d`` is sampled at :data:`GRID_POINTS` angles
+    over the limits (PyBullet link positions are single precision, ~1e-7 m), ``A, B, C`` fitted
+    by least squares, and the maximiser ``atan2(C, B)`` taken when it lies inside the limits
+    (else the better limit). The fit's largest residual is reported, and the grid's own argmax
+    must agree with the fit to within two grid steps, or RobotModelError is raised.
+    """
+    check_elbow_joint(arm, elbow)
+    e = arm.joint_index(elbow)
+    lo, hi = float(arm.limits.lower_rad[e]), float(arm.limits.upper_rad[e])
+    limited = lo < hi
+    if not limited:
+        lo, hi = -math.pi, math.pi
+    grid = np.linspace(lo, hi, GRID_POINTS)
+    d = shoulder_wrist_distance(arm, elbow, grid, posture_rad)
+    basis = np.column_stack([np.ones_like(grid), np.cos(grid), np.sin(grid)])
+    coef, *_ = np.linalg.lstsq(basis, d**2, rcond=None)
+    residual = float(np.max(np.abs(basis @ coef - d**2)))
+    if math.hypot(coef[1], coef[2]) <= 1e3 * max(residual, 1e-12):
+        raise RobotModelError(
+            f"The shoulder-to-wrist distance of {arm.joint_names[e - 1]} to "
+            f"{arm.joint_names[e + 1]} does not change with {elbow} (range "
+            f"{d.max() - d.min():.3g} m): it has no straight angle. Give --straight-elbow DEG.")
+    peak = math.atan2(coef[2], coef[1])
+    # the representative of the peak angle nearest the middle of the range
+    mid = (lo + hi) / 2.0
+    peak += 2.0 * math.pi * round((mid - peak) / (2.0 * math.pi))
+    inside = lo <= peak <= hi
+    if not inside:
+        ends = shoulder_wrist_distance(arm, elbow, [lo, hi], posture_rad)
+        peak = lo if ends[0] >= ends[1] else hi
+    step = (hi - lo) / (GRID_POINTS - 1)
+    k = int(np.argmax(d))
+    if abs(grid[k] - peak) > 2.0 * step and abs(abs(grid[k] - peak) - 2 * math.pi) > 2 * step:
+        raise RobotModelError(
+            f"The straight angle of {elbow} fitted at {math.degrees(peak):.4g} deg disagrees with "
+            f"the sampled maximum at {math.degrees(grid[k]):.4g} deg; give --straight-elbow DEG.")
+    names = arm.joint_names
+    where = "inside the limits" if inside else "outside the limits, so the nearer limit is used"
+    span = f"[{math.degrees(lo):.4g}, {math.degrees(hi):.4g}] deg" + (
+        "" if limited else " (continuous joint: one turn)")
+    return StraightElbow(
+        angle_rad=float(peak),
+        distance_m=float(math.sqrt(max(coef[0] + math.hypot(coef[1], coef[2]), 0.0)))
+        if inside else float(d.max()),
+        shoulder_frame=names[e - 1], wrist_frame=names[e + 1],
+        method=f"numerical on the loaded URDF: the {elbow} angle maximising the distance between "
+        f"the frame origins of {names[e - 1]} (the joint before the elbow) and {names[e + 1]} "
+        f"(the joint after it), d^2 = A + B cos q + C sin q fitted to {GRID_POINTS} samples over "
+        f"{span} (max residual {residual:.2g} m^2); maximum {where}",
+    )
