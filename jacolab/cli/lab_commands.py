@@ -41,6 +41,22 @@ def _lab_argument(lab: str | None, labs_dir: list[Path] | None) -> str | None:
     return str(find_lab(lab, labs_dir or ()))
 
 
+def parse_straight_elbow(value: str | None) -> float | None:
+    """``--straight-elbow auto`` (or unset) -> None; ``DEG`` -> float; else SpecError."""
+    if value is None or value.strip().lower() == "auto":
+        return None
+    try:
+        deg = float(value)
+    except ValueError:
+        deg = float("nan")
+    if deg != deg or deg in (float("inf"), float("-inf")):
+        from jacolab.errors import SpecError
+
+        raise SpecError(f"--straight-elbow {value!r} is neither auto nor a finite angle in "
+                        "degrees (e.g. --straight-elbow -156.6).")
+    return deg
+
+
 @app.command("labs")
 @user_errors
 def labs_command(
@@ -100,6 +116,10 @@ def run_command(
     urdf: Annotated[str | None, typer.Option(help="Your own URDF file (custom arm).")] = None,
     tool_link: Annotated[str | None, typer.Option(help="Tool link of --urdf.")] = None,
     elbow_joint: Annotated[str | None, typer.Option(help="Elbow joint of --urdf.")] = None,
+    straight_elbow: Annotated[
+        str | None, typer.Option(help="Elbow angle of full extension [deg], or auto (default for "
+                                 "--urdf: found on the model; presets keep theirs).")
+    ] = None,
     posture: Annotated[
         str | None, typer.Option(help="Comma-separated arm joint values [rad], chain order.")
     ] = None,
@@ -142,6 +162,7 @@ def run_command(
         "seed": seed, "profile": profile, "task_speed_mps": task_speed, "urdf": urdf,
         "tool_link": tool_link, "elbow_joint": elbow_joint,
         "characteristic_length_m": length_scale,
+        "straight_elbow_deg": parse_straight_elbow(straight_elbow),
     }
     posture_list = parse_posture(posture) if posture is not None else None
     if controller is not None or damping is not None or margin is not None \

@@ -10,6 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
+from jacolab.cli.lab_commands import parse_straight_elbow
 
 
 @app.command("monitor")
@@ -26,6 +27,10 @@ def monitor_command(
     tool_link: Annotated[str | None, typer.Option(help="Tool link of --urdf.")] = None,
     elbow_joint: Annotated[
         str | None, typer.Option(help="Elbow joint of --urdf (its angle is traced).")
+    ] = None,
+    straight_elbow: Annotated[
+        str | None, typer.Option(help="Elbow angle of full extension [deg], or auto (default "
+                                 "for --urdf: found on the model; presets keep theirs).")
     ] = None,
     name: Annotated[
         str | None, typer.Option(help="Lab name of the record (default: the file's stem).")
@@ -80,7 +85,9 @@ def monitor_command(
     overrides: dict[str, Any] = {
         k: v for k, v in {"jacobian": jacobian, "thresholds": threshold,
                           "task_speed_mps": task_speed,
-                          "characteristic_length_m": length_scale}.items() if v is not None
+                          "characteristic_length_m": length_scale,
+                          "straight_elbow_deg": parse_straight_elbow(straight_elbow),
+                          }.items() if v is not None
     }
     target = out if save else None
     bar = Progress(TextColumn("{task.description}"), BarColumn(),

@@ -216,6 +216,22 @@ class MotionSource(StrictModel):
         None, description="A step longer than this x median_step_s is a sample_gap label.")
 
 
+class StraightElbowInfo(StrictModel):
+    """A custom arm's straight-elbow angle: the value used, and how it was found or given."""
+
+    angle_deg: Finite = Field(description="Elbow angle of full extension used by the run (deg).")
+    source: Literal["found", "given"] = Field(
+        description="found: computed on the model (--straight-elbow auto); given: "
+        "--straight-elbow DEG / straight_elbow_deg.")
+    method: str = Field(description="How it was found, or that it was given.")
+    shoulder_frame: str | None = Field(None, description="Joint whose frame is the shoulder.")
+    wrist_frame: str | None = Field(None, description="Joint whose frame is the wrist.")
+    distance_m: Finite | None = Field(None, description="Shoulder-to-wrist distance there (m).")
+    margin_deg: Finite = Field(
+        description="A crossing within this of angle_deg is named an elbow singularity; "
+        "farther, 'unclassified' (no closed form for a custom arm says more).")
+
+
 class EvidenceRecord(StrictModel):
     """One run of a lab, with everything needed to read, trust and rerun it."""
 
@@ -239,6 +255,10 @@ class EvidenceRecord(StrictModel):
     artifacts: list[Artifact] = Field(default_factory=list)
     servo: ServoSection | None = Field(
         None, description="Closed-loop trace, events and outcome (servo labs only)."
+    )
+    straight_elbow: StraightElbowInfo | None = Field(
+        None, description="Custom arms: the straight-elbow angle and how it was found; null "
+        "for presets, whose config.straight_elbow_deg is stated by the preset."
     )
     motion: MotionSource | None = Field(
         None, description="The recorded trajectory monitored (jacolab monitor); null for a "

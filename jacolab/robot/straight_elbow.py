@@ -6,7 +6,8 @@
 **Straight elbow.** Define, along the arm's chain (``KinematicArm.joint_names``), for the elbow
 joint ``e``: the *shoulder* point is the origin of the URDF frame of joint ``e - 1`` (the child
 link frame of the joint before the elbow), the *wrist* point the origin of the URDF frame of joint
-``e + 1`` (the child link frame of the joint after it). Neither depends on the elbow angle's
+``e + 1`` (the child link frame of the joint after it; the tool link frame when the elbow is the
+last arm joint). Neither depends on the elbow angle's
 neighbours' own rotation (a joint rotates about an axis through its own frame origin), so the
 shoulder-to-wrist distance ``d(q_e)`` is a function of the elbow angle alone. The elbow is
 *straight* (the arm fully extended) where ``d`` is largest. :func:`find_straight_elbow` finds that
@@ -65,17 +66,22 @@ def shoulder_wrist_distance(
 ) -> FloatArray:
     """``d(q_e)`` (m) at each elbow angle, other joints at ``posture_rad`` (default zeros)."""
     e = arm.joint_index(elbow)
-    if not 0 < e < arm.dof - 1:
+    if e == 0:
         raise RobotModelError(
-            f"The elbow {elbow!r} is joint {e + 1} of {arm.dof} on the chain; a straight elbow "
-            "needs a joint before it (shoulder) and after it (wrist). Give --straight-elbow DEG."
+            f"The elbow {elbow!r} is the first joint of the chain; a straight elbow needs a joint "
+            "before it (the shoulder). Give --straight-elbow DEG."
         )
     q = np.zeros(arm.dof) if posture_rad is None else np.array(posture_rad, dtype=np.float64)
     out = np.empty(len(angles_rad))
+    last = e == arm.dof - 1
     for i, a in enumerate(angles_rad):
         q[e] = a
         arm.set_q(q)
-        shoulder, wrist = arm.joint_frame_positions([e - 1, e + 1])
+        if last:  # no joint after the elbow: the tool link frame is the wrist
+            [shoulder] = arm.joint_frame_positions([e - 1])
+            wrist = arm.tool_pose()[0]
+        else:
+            shoulder, wrist = arm.joint_frame_positions([e - 1, e + 1])
         out[i] = float(np.linalg.norm(wrist - shoulder))
     return out
 
@@ -123,6 +129,7 @@ def find_straight_elbow(
             f"The straight angle of {elbow} fitted at {math.degrees(peak):.4g} deg disagrees with "
             f"the sampled maximum at {math.degrees(grid[k]):.4g} deg; give --straight-elbow DEG.")
     names = arm.joint_names
+    wrist = names[e + 1] if e + 1 < arm.dof else f"tool link {arm.tool_link}"
     where = "inside the limits" if inside else "outside the limits, so the nearer limit is used"
     span = f"[{math.degrees(lo):.4g}, {math.degrees(hi):.4g}] deg" + (
         "" if limited else " (continuous joint: one turn)")
@@ -130,9 +137,10 @@ def find_straight_elbow(
         angle_rad=float(peak),
         distance_m=float(math.sqrt(max(coef[0] + math.hypot(coef[1], coef[2]), 0.0)))
         if inside else float(d.max()),
-        shoulder_frame=names[e - 1], wrist_frame=names[e + 1],
+        shoulder_frame=names[e - 1], wrist_frame=wrist,
         method=f"numerical on the loaded URDF: the {elbow} angle maximising the distance between "
-        f"the frame origins of {names[e - 1]} (the joint before the elbow) and {names[e + 1]} "
-        f"(the joint after it), d^2 = A + B cos q + C sin q fitted to {GRID_POINTS} samples over "
+        f"the frame origins of {names[e - 1]} (the joint before the elbow) and {wrist} "
+        f"(the joint after it, else the tool link), d^2 = A + B cos q + C sin q fitted to "
+        f"{GRID_POINTS} samples over "
         f"{span} (max residual {residual:.2g} m^2); maximum {where}",
     )

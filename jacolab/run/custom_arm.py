@@ -6,7 +6,13 @@ Presets state their straight-elbow angle; a custom arm's is found on its model
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+
+from jacolab.record.models import CrossingEvent, FailureLabel, StraightElbowInfo
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.straight_elbow import check_elbow_joint, find_straight_elbow
+from jacolab.spec.lab import LabSpec
 
 
 def prismatic_note(joint_names: Sequence[str], joint_types: Sequence[str]) -> str:
@@ -18,3 +24,84 @@ def prismatic_note(joint_names: Sequence[str], joint_types: Sequence[str]) -> st
             "limit distance) are in m, their velocity limits in m/s, and their Jacobian columns "
             "in m/s per m/s (linear rows; the angular rows are rad/s per m/s, zero for a pure "
             "slide); v_min and joint speeds mix rad/s and m/s accordingly.")
+
+
+ELBOW_MARGIN_DEG = 10.0
+"""A crossing whose elbow angle is within this of the straight angle is named ``elbow``."""
+
+UNCLASSIFIED = "unclassified"
+
+
+def straight_elbow_setup(
+    spec: LabSpec, arm: KinematicArm
+) -> tuple[LabSpec, StraightElbowInfo | None]:
+    """A custom arm's spec with its straight elbow, and the record's account of it.
+
+    Presets (``spec.robot``) keep their stated angle: ``(spec, None)``. Otherwise, unless
+    ``straight_elbow_deg`` is given, the angle is found on the model
+    (:func:`~jacolab.robot.straight_elbow.find_straight_elbow`); an unset ``elbow_to_deg`` then
+    defaults to it, and an unset ``elbow_from_deg`` to 90 deg from it (on the side inside the
+    limits), so the default sweep ends at full extension.
+    """
+    if spec.robot is not None or spec.elbow_joint is None:
+        return spec, None
+    elbow = spec.elbow_joint
+    check_elbow_joint(arm, elbow)
+    found = find_straight_elbow(arm, elbow)
+    straight = math.degrees(found.angle_rad)
+    if "straight_elbow_deg" in spec.model_fields_set and spec.straight_elbow_deg != straight:
+        # given (a rerun states the found value, and so stays "found")
+        info = StraightElbowInfo(
+            angle_deg=spec.straight_elbow_deg, source="given", method="given by "
+            f"--straight-elbow / straight_elbow_deg (the model's own: {straight:.6g} deg, "
+            f"{found.method})", shoulder_frame=None, wrist_frame=None, distance_m=None,
+            margin_deg=ELBOW_MARGIN_DEG)
+        return spec, info
+    update: dict[str, object] = {"straight_elbow_deg": straight}
+    e = arm.joint_index(elbow)
+    lo, hi = (math.degrees(x) for x in (arm.limits.lower_rad[e], arm.limits.upper_rad[e]))
+    if "elbow_to_deg" not in spec.model_fields_set:
+        update["elbow_to_deg"] = straight
+    if "elbow_from_deg" not in spec.model_fields_set:
+        candidates = [straight + 90.0, straight - 90.0]
+        inside = [c for c in candidates if not lo < hi or lo <= c <= hi]
+        update["elbow_from_deg"] = inside[0] if inside else (hi if hi - straight > straight - lo
+                                                             else lo)
+    info = StraightElbowInfo(
+        angle_deg=straight, source="found", method=found.method,
+        shoulder_frame=found.shoulder_frame, wrist_frame=found.wrist_frame,
+        distance_m=found.distance_m, margin_deg=ELBOW_MARGIN_DEG)
+    return spec.model_copy(update=update), info
+
+
+def straight_elbow_findings(
+    info: StraightElbowInfo | None, spec: LabSpec, events: Sequence[CrossingEvent],
+    swept_deg: tuple[float, float] | None, limits_deg: tuple[float, float] | None = None,
+) -> list[FailureLabel]:
+    """Name each crossing's singularity kind (in place) and label a sweep short of straight.
+
+    An event within ``info.margin_deg`` of the straight angle is ``elbow``, else
+    ``unclassified`` (a closed form, where the cross-check has one, overrides this later).
+    ``swept_deg`` = (start, end) of a scripted sweep; None for a recorded motion. A straight
+    angle outside ``limits_deg`` is not labelled here (``joint_limit_before_straight`` says it).
+    """
+    if info is None:
+        return []
+    for ev in events:
+        near = abs(ev.elbow_deg - info.angle_deg) <= info.margin_deg
+        ev.singularity_kind = "elbow" if near else UNCLASSIFIED
+    if swept_deg is None:
+        return []
+    start, end = swept_deg
+    if min(start, end) - 1e-9 <= info.angle_deg <= max(start, end) + 1e-9:
+        return []
+    if limits_deg is not None and limits_deg[0] < limits_deg[1] and not (
+            limits_deg[0] <= info.angle_deg <= limits_deg[1]):
+        return []
+    gap = abs(end - info.angle_deg)
+    return [FailureLabel(
+        category="planning", code="sweep_short_of_straight", tick=None, kind=None,
+        message=f"The sweep of {spec.elbow_joint} ends at {end:.4g} deg, {gap:.3g} deg short of "
+        f"its straight angle {info.angle_deg:.4g} deg ({info.source}): the elbow singularity is "
+        "not reached, so sigma_min at the end is not its minimum.",
+    )]

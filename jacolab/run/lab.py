@@ -20,16 +20,21 @@ import numpy as np
 
 from jacolab.kinematics.metrics import JacobianMetrics, velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
-from jacolab.record.models import EvidenceRecord, FailureLabel, VelocityEllipse
+from jacolab.record.models import (
+    EvidenceRecord,
+    FailureLabel,
+    StraightElbowInfo,
+    VelocityEllipse,
+)
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import resolve_urdf
-from jacolab.robot.straight_elbow import check_elbow_joint
 from jacolab.run.assemble import (
     RunContext,
     assemble_record,
     latency_summary,
     threshold_sections,
 )
+from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
 from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
 from jacolab.run.sweep import sweep_positions
@@ -106,8 +111,7 @@ def run_lab(
     urdf_source, tool_link = robot_source(spec)
     urdf_path = resolve_urdf(urdf_source)
     with KinematicArm(urdf_path, tool_link) as arm:
-        if spec.elbow_joint is not None:
-            check_elbow_joint(arm, spec.elbow_joint)  # an angle, before its limits are read
+        spec, straight = straight_elbow_setup(spec, arm)  # custom arms: found on the model
         spec = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
                             arm.limits.upper_rad.tolist(), posture)
         t_s, q_rad = sweep_positions(spec, arm.joint_names)
@@ -126,7 +130,7 @@ def run_lab(
                           characteristic_length_m=spec.characteristic_length_m)
         ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
-        record = _assemble(ctx, t_s, q_rad, sweep)
+        record = _assemble(ctx, t_s, q_rad, sweep, straight)
     if out is not None:
         save_record(record, Path(out), write_artifacts)
     return record
@@ -147,7 +151,8 @@ def _api_command(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> str
 
 
 def _assemble(
-    ctx: RunContext, t_s: np.ndarray, q_rad: np.ndarray, sweep: SweepResult
+    ctx: RunContext, t_s: np.ndarray, q_rad: np.ndarray, sweep: SweepResult,
+    straight: StraightElbowInfo | None = None,
 ) -> EvidenceRecord:
     spec, arm = ctx.spec, ctx.arm
     elbow_deg = ctx.elbow_deg(q_rad)
@@ -160,8 +165,13 @@ def _assemble(
         f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
         f"{LOOP_NOTE}",
     )
+    crossings = threshold_sections(spec, sweep.kinds, t_s, elbow_deg)
+    e = arm.joint_index(str(spec.elbow_joint))
+    failures += straight_elbow_findings(
+        straight, spec, crossings[0], (spec.elbow_from_deg, float(spec.elbow_to_deg)),
+        (math.degrees(arm.limits.lower_rad[e]), math.degrees(arm.limits.upper_rad[e])))
     return assemble_record(
-        ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds,
-        crossings=threshold_sections(spec, sweep.kinds, t_s, elbow_deg), latency=latency,
+        ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds, crossings=crossings, latency=latency,
         ellipses=_ellipses(sweep, elbow_deg, spec.kinds[0]), failures=failures,
+        straight_elbow=straight,
     )

@@ -29,6 +29,7 @@ from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import get_preset, resolve_urdf
 from jacolab.robot.straight_elbow import check_elbow_joint
 from jacolab.run.assemble import RunContext, assemble_record, latency_summary, threshold_sections
+from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
 from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
 from jacolab.run.motion_files import (
@@ -46,7 +47,8 @@ DEFAULT_OUT = Path("records")
 
 #: LabSpec fields a monitored motion takes from the caller (the rest come from the motion).
 MONITOR_FIELDS = ("thresholds", "jacobian", "task_speed_mps", "seed", "rank_rtol",
-                  "characteristic_length_m", "latency_budget_s", "description")
+                  "characteristic_length_m", "latency_budget_s", "description",
+                  "straight_elbow_deg")
 
 
 def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> LabSpec:
@@ -141,6 +143,7 @@ def run_motion(
     with KinematicArm(urdf_path, tool) as arm:
         recorded = read_motion(path, arm.joint_names, topic=topic, rate_hz=rate_hz)
         source = recorded.source.model_copy(update={"max_gap_factor": max_gap_factor})
+        spec, straight = straight_elbow_setup(spec, arm)
         spec = _motion_spec(spec, arm, recorded)
         t_s, q_rad = recorded.t_s, recorded.q_rad
         primary = spec.kinds[0]
@@ -170,10 +173,12 @@ def run_motion(
             f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
             f"{LOOP_NOTE}",
         )
+        crossings = threshold_sections(spec, sweep.kinds, t_s, elbow_deg)
+        failures += straight_elbow_findings(straight, spec, crossings[0], None)
         record = assemble_record(
-            ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds,
-            crossings=threshold_sections(spec, sweep.kinds, t_s, elbow_deg), latency=latency,
+            ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds, crossings=crossings, latency=latency,
             ellipses=_ellipses(sweep, elbow_deg, primary), failures=failures, motion=source,
+            straight_elbow=straight,
         )
     if out is not None:
         save_record(record, Path(out), write_artifacts)

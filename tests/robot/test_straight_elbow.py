@@ -3,6 +3,7 @@ the units note says so) and the straight elbow found on the model."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -67,3 +68,119 @@ def test_prismatic_joints_elsewhere_work_and_the_units_note_says_so(slider: Path
         assert arm.joint_types == ["revolute", "prismatic", "revolute", "revolute"]
         arm.set_q(np.array([0.2, 0.25, 0.4, 0.0]))
         assert np.allclose(arm.jacobian()[:, 1], [0, 0, 1, 0, 0, 0], atol=1e-12)
+
+
+# ---- the straight elbow of a custom arm: xArm6, whose elbow (joint3) is not straight at 0 -----
+
+XARM = "pybullet_data:xarm/xarm6_robot.urdf"
+
+
+def _rpy_matrix(rpy: list[float]) -> np.ndarray:
+    r, p, y = rpy
+    rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _urdf_closed_form_straight_deg(path: Path, elbow: str, after: str) -> float:
+    """From the URDF text alone: the shoulder (the elbow's parent joint frame) sees the wrist at
+    xyz_e + R_e Rot(axis, q) xyz_after, so |d|^2 = const + 2 (R_e^T xyz_e) . Rot(q) xyz_after,
+    largest at q = atan2(w x p . axis, w . p_perp) for w = R_e^T xyz_e, p = xyz_after."""
+    import xml.etree.ElementTree as ET
+
+    joints = {j.get("name"): j for j in ET.parse(path).getroot().findall("joint")}
+
+    def origin(name: str) -> tuple[np.ndarray, np.ndarray]:
+        o = joints[name].find("origin")
+        assert o is not None
+        xyz = np.array([float(x) for x in o.get("xyz", "0 0 0").split()])
+        return xyz, _rpy_matrix([float(x) for x in o.get("rpy", "0 0 0").split()])
+
+    ax = joints[elbow].find("axis")
+    assert ax is not None
+    axis = np.array([float(x) for x in ax.get("xyz", "1 0 0").split()])
+    xyz_e, rot_e = origin(elbow)
+    p = origin(after)[0]
+    w = rot_e.T @ xyz_e
+    w_perp = w - axis * (w @ axis)
+    p_perp = p - axis * (p @ axis)
+    return math.degrees(math.atan2(np.cross(p_perp, w_perp) @ axis, w_perp @ p_perp))
+
+
+def test_xarm6_straight_elbow_matches_the_urdf_geometry_and_the_sigma_min_dip() -> None:
+    from jacolab.robot.sources import resolve_urdf
+    from jacolab.robot.straight_elbow import find_straight_elbow
+
+    path = resolve_urdf(XARM)
+    with KinematicArm(path, "link6") as arm:
+        found = find_straight_elbow(arm, "joint3")
+        found_deg = math.degrees(found.angle_rad)
+        geometry_deg = _urdf_closed_form_straight_deg(path, "joint3", "joint4")
+        # an independent numerical witness: where the full Jacobian's sigma_min is smallest
+        # along a 0.001 deg sweep of joint3 over +-3 deg around the URDF angle, the other joints
+        # at the custom sweep's default posture (zeros; the xArm6 wrist is not spherical, so in
+        # other postures the dip moves by a fraction of a degree)
+        grid = np.arange(geometry_deg - 3.0, geometry_deg + 3.0, 1e-3)
+        dips = []
+        for posture in (np.zeros(6), np.array([0.3, 0.2, 0.0, 0.4, 0.7, -0.2])):
+            sigma_min = []
+            for a in grid:
+                posture[2] = math.radians(a)
+                arm.set_q(posture)
+                sigma_min.append(np.linalg.svd(arm.jacobian(), compute_uv=False)[-1])
+            dips.append(float(grid[int(np.argmin(sigma_min))]))
+    print(f"xArm6 joint3 straight: found {found_deg:.6f} deg, URDF geometry {geometry_deg:.6f} "
+          f"deg, sigma_min dip {dips[0]:.4f} deg (default posture), {dips[1]:.4f} deg (generic)")
+    assert abs(found_deg - geometry_deg) < 0.5
+    assert abs(found_deg - dips[0]) < 0.5
+    assert abs(found_deg) > 90  # not at 0: assuming 0 would sweep the wrong way
+    assert found.shoulder_frame == "joint2" and found.wrist_frame == "joint4"
+
+
+def test_xarm6_default_sweep_reaches_its_straight_elbow() -> None:
+    rec = run_lab(None, out=None, plots=False, urdf=XARM, tool_link="link6",
+                  elbow_joint="joint3", duration_s=0.3, rate_hz=500)
+    info = rec.straight_elbow
+    assert info is not None and info.source == "found" and "joint2" in info.method
+    assert rec.traces.elbow_deg[-1] == pytest.approx(info.angle_deg, abs=1e-9)
+    assert rec.config.straight_elbow_deg == info.angle_deg
+    full = rec.traces.kinds["full"]
+    assert int(np.argmin(full.sigma_min)) == len(full.sigma_min) - 1  # the dip is at the end
+    assert full.sigma_min[-1] < 1e-6 * full.sigma[-1][0]
+    assert not [f for f in rec.failures if f.code == "sweep_short_of_straight"]
+    for ev in rec.events:
+        near = abs(ev.elbow_deg - info.angle_deg) <= info.margin_deg
+        assert ev.singularity_kind == ("elbow" if near else "unclassified")
+    assert any(ev.singularity_kind == "elbow" for ev in rec.events)
+
+
+def test_a_sweep_short_of_straight_is_a_planning_label_and_a_given_angle_is_recorded() -> None:
+    rec = run_lab(None, out=None, plots=False, urdf=XARM, tool_link="link6",
+                  elbow_joint="joint3", elbow_from_deg=-60, elbow_to_deg=-120, duration_s=0.1,
+                  rate_hz=200)
+    assert rec.straight_elbow is not None
+    [label] = [f for f in rec.failures if f.code == "sweep_short_of_straight"]
+    gap = abs(-120 - rec.straight_elbow.angle_deg)
+    assert label.category == "planning" and f"{gap:.3g} deg short" in label.message
+    given = run_lab(None, out=None, plots=False, urdf=XARM, tool_link="link6",
+                    elbow_joint="joint3", straight_elbow_deg=-150.0, elbow_from_deg=-60,
+                    elbow_to_deg=-150.0, duration_s=0.1, rate_hz=200)
+    assert given.straight_elbow is not None and given.straight_elbow.source == "given"
+    assert given.straight_elbow.angle_deg == -150.0
+    assert ur5_has_no_straight_section()
+
+
+def ur5_has_no_straight_section() -> bool:
+    """Presets keep their stated angle and write no straight_elbow section (goldens unchanged)."""
+    return run_lab("lab-ur5", out=None, plots=False, duration_s=0.05).straight_elbow is None
+
+
+def test_bad_straight_elbow_flag() -> None:
+    from typer.testing import CliRunner
+
+    from jacolab.cli.app import app
+
+    result = CliRunner().invoke(app, ["run", "--urdf", XARM, "--tool-link", "link6",
+                                      "--elbow-joint", "joint3", "--straight-elbow", "flat"])
+    assert result.exit_code == 2 and "'flat'" in result.output
