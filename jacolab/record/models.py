@@ -120,6 +120,23 @@ class Traces(StrictModel):
     q_rad: list[list[Finite]] = Field(description="Arm joint positions per tick (joint_names).")
     elbow_deg: list[Finite]
     kinds: dict[Kind, KindTrace]
+    limit_distance: list[Finite] | None = Field(
+        None, description="Smallest distance to a joint position limit per tick (rad; m for a "
+        "prismatic joint): min over limited joints of min(q - lower, upper - q); negative "
+        "outside. null when not computed (preset labs, so their golden records are unchanged) "
+        "or when no joint has limits.")
+    limit_joint: list[int] | None = Field(
+        None, description="Index (joint_names) of the joint that distance belongs to, per tick.")
+
+
+class LimitApproach(StrictModel):
+    """The tick where the arm came closest to a joint position limit."""
+
+    distance: Finite = Field(description="rad (m for a prismatic joint); negative outside.")
+    joint: str
+    side: Literal["lower", "upper"]
+    tick: int
+    t_s: Finite
 
 
 class CrossingEvent(StrictModel):
@@ -255,6 +272,10 @@ class EvidenceRecord(StrictModel):
     artifacts: list[Artifact] = Field(default_factory=list)
     servo: ServoSection | None = Field(
         None, description="Closed-loop trace, events and outcome (servo labs only)."
+    )
+    limit_approach: LimitApproach | None = Field(
+        None, description="Closest approach to a joint position limit (see "
+        "traces.limit_distance); null when that trace is."
     )
     straight_elbow: StraightElbowInfo | None = Field(
         None, description="Custom arms: the straight-elbow angle and how it was found; null "

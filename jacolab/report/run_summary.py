@@ -68,6 +68,14 @@ def extremes_table(record: EvidenceRecord) -> Table:
     return table
 
 
+def _prismatic(record: EvidenceRecord) -> list[str]:
+    """The units note names the prismatic joints (if any): enough to choose the unit shown."""
+    note = record.metrics.units_note
+    if "Prismatic arm joint(s) " not in note:
+        return []
+    return note.split("Prismatic arm joint(s) ", 1)[1].split(":", 1)[0].split(", ")
+
+
 def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | None) -> None:
     """Print the crossing and extremes tables, failure labels, latency, and where files went."""
     console.print("J: 6xN = full Jacobian \\[v; omega], 3xN = position rows only; units in "
@@ -89,6 +97,12 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
             console.print(f"  - {f.category}: {f.code}{tick}: {f.message}", highlight=False)
     else:
         console.print(f"Failure labels: none. {record.failures_note}")
+    if record.limit_approach is not None:
+        near = record.limit_approach
+        unit = "m" if near.joint in _prismatic(record) else "rad"
+        console.print(f"Closest approach to a joint position limit: {near.distance:.4g} {unit} "
+                      f"from the {near.side} limit of {near.joint} at t = {near.t_s:.4g} s "
+                      f"(tick {near.tick}).", highlight=False)
     lat = record.latency
     console.print(
         f"Per-tick latency ({lat.measured}): p50 {lat.p50_s * 1e6:.1f} us, p95 "

@@ -36,6 +36,7 @@ from jacolab.run.assemble import (
 )
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
+from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
 from jacolab.run.sweep import sweep_positions
 from jacolab.spec.lab import (
@@ -131,6 +132,8 @@ def run_lab(
         ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
         record = _assemble(ctx, t_s, q_rad, sweep, straight)
+        if spec.robot is None:  # presets: not yet, so their golden records stay unchanged
+            add_limit_distance(record, q_rad, arm)
     if out is not None:
         save_record(record, Path(out), write_artifacts)
     return record

@@ -31,6 +31,7 @@ from jacolab.robot.straight_elbow import check_elbow_joint
 from jacolab.run.assemble import RunContext, assemble_record, latency_summary, threshold_sections
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
+from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
 from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
@@ -180,6 +181,7 @@ def run_motion(
             ellipses=_ellipses(sweep, elbow_deg, primary), failures=failures, motion=source,
             straight_elbow=straight,
         )
+        add_limit_distance(record, q_rad, arm)
     if out is not None:
         save_record(record, Path(out), write_artifacts)
     return record

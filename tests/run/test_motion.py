@@ -143,7 +143,7 @@ def test_monitor_cli_prints_the_run_summary_and_reproduces(lab: EvidenceRecord, 
     result = _invoke("monitor", "ur5_mcap", "--robot", "ur5", "--no-plots", "--out", "records")
     assert result.exit_code == 0
     for line in ("first downward crossing", "Extremes over the run", "Failure labels",
-                 "Per-tick latency"):
+                 "Per-tick latency", "Closest approach to a joint position limit"):
         assert line in result.output
     [saved] = Path("records").rglob(RECORD_FILE)
     stored = load_record(saved)
@@ -280,3 +280,17 @@ def test_record_without_motion_still_loads(lab: EvidenceRecord) -> None:
     data = json.loads(lab.model_dump_json())
     data.pop("motion")
     assert EvidenceRecord.model_validate(data).motion is None
+
+
+def test_limit_distance_per_tick_matches_a_plain_loop(lab: EvidenceRecord, tmp_path: Path) -> None:
+    t, q, names = _tq(lab)
+    rec = run_motion(write_csv(tmp_path / "m.csv", t, q, names), robot="ur5", out=None)
+    lo, hi = np.array(lab.robot.lower_rad), np.array(lab.robot.upper_rad)
+    assert rec.traces.limit_distance is not None and rec.traces.limit_joint is not None
+    for k in (0, 17, len(t) - 1):
+        per_joint = [min(q[k, j] - lo[j], hi[j] - q[k, j]) for j in range(len(names))]
+        assert rec.traces.limit_distance[k] == pytest.approx(min(per_joint), abs=1e-15)
+        assert rec.traces.limit_joint[k] == int(np.argmin(per_joint))
+    a = rec.limit_approach
+    assert a is not None and a.distance == min(rec.traces.limit_distance)
+    assert a.t_s == rec.traces.t_s[a.tick] and a.joint in names
