@@ -18,7 +18,7 @@ from pathlib import Path
 
 from jacolab.compare.pair import PairComparison, Tolerance, compare_pair
 from jacolab.record.discover import GOLDEN_FOLDER
-from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir
+from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir, save_record
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
 
 ENV_FIELDS = ("python", "numpy", "pybullet", "pydantic", "jacolab", "platform")
@@ -76,22 +76,42 @@ def reproduce(
 
     Raises :class:`~jacolab.errors.RecordError` (exit 2) when the stored record is invalid.
     """
+    from jacolab.robot.sources import resolve_urdf
     from jacolab.run.lab import run_lab
+    from jacolab.run.portable import attach_urdf_copy, is_file_source, urdf_for_rerun
 
     stored = load_one(path)
     target = (out or default_out(stored.path, stored.record)) if save else None
     writer = write_artifacts if save else None
     command = command or f"jacolab reproduce {stored.path}"
-    if stored.record.motion is not None:  # a monitored recording: rerun from its file
+    # a custom URDF file: the source path if it holds the recorded bytes, else the record's copy
+    urdf, urdf_note = urdf_for_rerun(stored.record, stored.path.parent)
+    rerun = stored.record
+    if urdf is not None:
+        rerun = rerun.model_copy(update={"config": rerun.config.model_copy(
+            update={"urdf": str(urdf)})})
+    if rerun.motion is not None:  # a monitored recording: rerun from its file
         from jacolab.run.motion_lab import rerun_motion
 
-        new = rerun_motion(stored.record, out=target, write_artifacts=writer, command=command)
+        new = rerun_motion(rerun, out=None, command=command)
     else:
-        new = run_lab(stored.record.config, out=target, write_artifacts=writer, command=command)
+        new = run_lab(rerun.config, out=None, command=command)
+    if urdf is not None:  # the record states the source as given, not the extracted copy
+        new.config = new.config.model_copy(update={"urdf": stored.record.config.urdf})
+        new.robot.urdf_source = stored.record.robot.urdf_source
+    if target is not None:
+        used = urdf
+        if used is None and is_file_source(new.robot.urdf_source):
+            used = resolve_urdf(new.robot.urdf_source)
+        if used is not None:
+            writer = attach_urdf_copy(new, used, writer)
+        save_record(new, target, writer)
     comparison = compare_pair(stored, LoadedRecord(path=Path("(rerun)"), record=new),
                               tol or Tolerance())
     saved = None if target is None else record_dir(target, new) / RECORD_FILE
     if saved is not None:
         comparison.other.path = saved
-    return Reproduction(stored, new, comparison, environment_differences(stored.record, new),
-                        saved)
+    environment = environment_differences(stored.record, new)
+    if urdf_note:
+        environment.append(urdf_note)
+    return Reproduction(stored, new, comparison, environment, saved)

@@ -57,6 +57,13 @@ class RobotInfo(StrictModel):
     name: str
     urdf_source: str = Field(description="URDF source string as given in the spec.")
     urdf_sha256: str
+    urdf_file: str | None = Field(
+        None, description="Custom URDF files: the file's name (the source path may not exist on "
+        "another machine).")
+    urdf_copy: str | None = Field(
+        None, description="Custom URDF files under 1 MB: a gzip copy, relative to the record's "
+        "folder (written when the record is saved), which reproduce uses when the source path is "
+        "missing; null for presets, package sources and larger files.")
     tool_link: str
     elbow_joint: str
     joint_names: list[str]

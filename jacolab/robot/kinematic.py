@@ -7,8 +7,10 @@ Conventions (checked against finite differences and Pinocchio in the tests):
   rad/s per rad/s), one column per arm joint in :attr:`KinematicArm.joint_names` order.
 * The arm joints are the movable joints on the kinematic chain from the base to the tool link, in
   chain order (:attr:`KinematicArm.joint_types`: revolute, continuous or prismatic; a prismatic
-  joint's position is in m, its column in m/s and rad/s per m/s); other movable joints (a gripper's fingers) are held at zero and their columns
-  dropped.
+  joint's position is in m, its column in m/s and rad/s per m/s); other movable joints (a
+  gripper's fingers) are held at zero and their columns dropped.
+* A URDF whose mesh files are missing (copied on its own) is loaded without its visual and
+  collision geometry, which kinematics never uses (:attr:`KinematicArm.geometry_note`).
 * :meth:`KinematicArm.tool_pose` is the tool link frame's world position (m) and rotation matrix,
   which PyBullet returns in single precision (see ``../shared/FACTS.md``).
 """
@@ -65,6 +67,7 @@ class KinematicArm:
 
     def __init__(self, urdf_path: Path, tool_link: str) -> None:
         self._p: Any = import_pybullet()
+        self.geometry_note: str | None = None
         self.urdf_path = Path(urdf_path)
         self._client = self._p.connect(self._p.DIRECT)
         try:
@@ -84,6 +87,10 @@ class KinematicArm:
                 )
             except p.error as exc:
                 failure = str(exc)
+        if "cannot find" in importer.text:  # mesh files missing (a URDF copied on its own)
+            body = self._load_without_geometry(path)
+            if body is not None:
+                return body
         said = " ".join(
             line.strip() for line in re.split(r"b3(?:Error|Warning)\[[^\]]*\]:", importer.text)
             if line.strip()
@@ -93,6 +100,39 @@ class KinematicArm:
             f"PyBullet could not parse the URDF {path} ({failure}{detail}). Check that it is a "
             "valid URDF file (XML with <robot>, <link> and <joint> elements)."
         )
+
+    def _load_without_geometry(self, path: Path) -> int | None:
+        """Load ``path`` with every ``<visual>`` and ``<collision>`` removed (a temporary copy).
+
+        Kinematics and Jacobians never use the meshes (``../shared/FACTS.md``); a URDF whose mesh
+        files are not on this machine (a record's portable copy) still has all its joints,
+        origins, axes, limits and inertials. Sets :attr:`geometry_note`; None if it fails too.
+        """
+        import tempfile
+        import xml.etree.ElementTree as ET
+
+        p = self._p
+        try:
+            tree = ET.parse(path)
+        except (ET.ParseError, OSError):
+            return None
+        for link in tree.getroot().findall("link"):
+            for tag in ("visual", "collision"):
+                for child in link.findall(tag):
+                    link.remove(child)
+        with tempfile.TemporaryDirectory(prefix="jacolab-nomesh-") as folder:
+            stripped = Path(folder) / path.name
+            tree.write(stripped, encoding="utf-8", xml_declaration=True)
+            with capture_output():
+                try:
+                    body = int(p.loadURDF(str(stripped), useFixedBase=True,
+                                          physicsClientId=self._client,
+                                          flags=p.URDF_USE_INERTIA_FROM_FILE))
+                except p.error:
+                    return None
+        self.geometry_note = (f"{path.name}: mesh files not found, loaded without its visual "
+                              "and collision geometry (kinematics unchanged)")
+        return body
 
     def _index_joints(self, tool_link: str) -> None:
         p = self._p

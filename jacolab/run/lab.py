@@ -38,6 +38,7 @@ from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
 from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
+from jacolab.run.portable import attach_urdf_copy
 from jacolab.run.sweep import sweep_positions
 from jacolab.spec.lab import (
     LabSpec,
@@ -134,6 +135,7 @@ def run_lab(
         record = _assemble(ctx, t_s, q_rad, sweep, straight)
         if spec.robot is None:  # presets: not yet, so their golden records stay unchanged
             add_limit_distance(record, q_rad, arm)
+            write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
     if out is not None:
         save_record(record, Path(out), write_artifacts)
     return record

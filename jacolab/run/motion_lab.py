@@ -42,6 +42,7 @@ from jacolab.run.motion_files import (
     motion_sha256,
     read_motion,
 )
+from jacolab.run.portable import attach_urdf_copy
 from jacolab.spec.lab import LabSpec, build_spec, robot_source
 
 DEFAULT_OUT = Path("records")
@@ -182,6 +183,7 @@ def run_motion(
             straight_elbow=straight,
         )
         add_limit_distance(record, q_rad, arm)
+        write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
     if out is not None:
         save_record(record, Path(out), write_artifacts)
     return record
