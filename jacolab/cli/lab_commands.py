@@ -57,6 +57,13 @@ def parse_straight_elbow(value: str | None) -> float | None:
     return deg
 
 
+def parse_rows(value: str | None) -> list[str] | None:
+    """``--rows vx,vy,wz`` -> ``["vx", "vy", "wz"]`` (checked by the spec); None when unset."""
+    if value is None:
+        return None
+    return [r.strip().lower() for r in value.split(",") if r.strip()]
+
+
 @app.command("labs")
 @user_errors
 def labs_command(
@@ -120,6 +127,10 @@ def run_command(
         str | None, typer.Option(help="Elbow angle of full extension [deg], or auto (default for "
                                  "--urdf: found on the model; presets keep theirs).")
     ] = None,
+    rows: Annotated[
+        str | None, typer.Option(help="Task rows to monitor, comma-separated subset of "
+                                 "vx,vy,vz,wx,wy,wz (e.g. vx,vy,wz for a planar arm).")
+    ] = None,
     posture: Annotated[
         str | None, typer.Option(help="Comma-separated arm joint values [rad], chain order.")
     ] = None,
@@ -163,6 +174,7 @@ def run_command(
         "tool_link": tool_link, "elbow_joint": elbow_joint,
         "characteristic_length_m": length_scale,
         "straight_elbow_deg": parse_straight_elbow(straight_elbow),
+        "rows": parse_rows(rows),
     }
     posture_list = parse_posture(posture) if posture is not None else None
     if controller is not None or damping is not None or margin is not None \

@@ -10,7 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
-from jacolab.cli.lab_commands import parse_straight_elbow
+from jacolab.cli.lab_commands import parse_rows, parse_straight_elbow
 
 
 @app.command("monitor")
@@ -31,6 +31,10 @@ def monitor_command(
     straight_elbow: Annotated[
         str | None, typer.Option(help="Elbow angle of full extension [deg], or auto (default "
                                  "for --urdf: found on the model; presets keep theirs).")
+    ] = None,
+    rows: Annotated[
+        str | None, typer.Option(help="Task rows to monitor, comma-separated subset of "
+                                 "vx,vy,vz,wx,wy,wz.")
     ] = None,
     name: Annotated[
         str | None, typer.Option(help="Lab name of the record (default: the file's stem).")
@@ -87,6 +91,7 @@ def monitor_command(
                           "task_speed_mps": task_speed,
                           "characteristic_length_m": length_scale,
                           "straight_elbow_deg": parse_straight_elbow(straight_elbow),
+                          "rows": parse_rows(rows),
                           }.items() if v is not None
     }
     target = out if save else None

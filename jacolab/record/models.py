@@ -175,7 +175,9 @@ class ThresholdOutcome(StrictModel):
 
     kind: Kind
     threshold: Finite
-    outcome: Literal["crossed", "never_crossed", "below_from_start"]
+    outcome: Literal["crossed", "never_crossed", "below_from_start", "zero_rows"] = Field(
+        description="zero_rows: the kind holds a Jacobian row that is zero at every tick (see "
+        "the zero_task_rows label), so sigma_min is 0 throughout and says nothing.")
     downward: int
     upward: int
     first_down_elbow_deg: Finite | None = Field(

@@ -217,17 +217,6 @@ class KinematicArm:
         rot = np.array(self._p.getMatrixFromQuaternion(state[5]), dtype=np.float64).reshape(3, 3)
         return pos, rot
 
-    def joint_frame_positions(self, arm_joints: list[int]) -> list[FloatArray]:
-        """World positions (m, single precision) of the URDF frames of the given arm joints
-        (indices into :attr:`joint_names`; a joint's frame is its child link's frame) at the set
-        state."""
-        out = []
-        for i in arm_joints:
-            state = self._p.getLinkState(self._body, self._arm[i], computeForwardKinematics=True,
-                                         physicsClientId=self._client)
-            out.append(np.array(state[4], dtype=np.float64))
-        return out
-
     def tool_com(self) -> tuple[FloatArray, FloatArray]:
         """Return the tool link's centre of mass: world position (m), offset in the link frame (m).
 

@@ -92,3 +92,17 @@ class PinocchioJacobian:
         pin.updateFramePlacements(self.model, self.data)
         full = pin.getFrameJacobian(self.model, self.data, self._frame, self._ref)
         return np.asarray(full, dtype=np.float64)[:, self._columns]
+
+    def joint_positions(self, q_rad: Sequence[float], joints: Sequence[str]) -> list[FloatArray]:
+        """World positions (m, double precision) of the named joints' frames at ``q_rad``; the
+        name of the tool link gives the tool frame's origin."""
+        pin = self._pin
+        pin.forwardKinematics(self.model, self.data, self.configuration(q_rad))
+        out = []
+        for name in joints:
+            if self.model.existJointName(name):
+                out.append(np.array(self.data.oMi[self.model.getJointId(name)].translation))
+            else:
+                pin.updateFramePlacements(self.model, self.data)
+                out.append(np.array(self.data.oMf[self.model.getFrameId(name)].translation))
+        return out

@@ -34,6 +34,9 @@ FloatArray = NDArray[np.float64]
 
 ELBOW_TYPES = ("revolute", "continuous")
 GRID_POINTS = 721
+DIGITS_DEG = 9
+"""The found angle is rounded to 1e-9 deg (the fit is exact to ~1e-12 deg in double precision),
+so an elbow straight at 0 is found at exactly 0."""
 
 
 def check_elbow_joint(arm: KinematicArm, elbow: str) -> None:
@@ -64,24 +67,26 @@ def shoulder_wrist_distance(
     arm: KinematicArm, elbow: str, angles_rad: Sequence[float] | FloatArray,
     posture_rad: FloatArray | None = None,
 ) -> FloatArray:
-    """``d(q_e)`` (m) at each elbow angle, other joints at ``posture_rad`` (default zeros)."""
+    """``d(q_e)`` (m) at each elbow angle, other joints at ``posture_rad`` (default zeros).
+
+    Frame positions come from Pinocchio's forward kinematics of the same URDF file (double
+    precision; PyBullet's link positions are single precision)."""
+    from jacolab.robot.pinocchio_model import PinocchioJacobian
+
     e = arm.joint_index(elbow)
     if e == 0:
         raise RobotModelError(
             f"The elbow {elbow!r} is the first joint of the chain; a straight elbow needs a joint "
             "before it (the shoulder). Give --straight-elbow DEG."
         )
+    model = PinocchioJacobian(arm.urdf_path, arm.tool_link, arm.joint_names)
+    frames = [arm.joint_names[e - 1],
+              arm.joint_names[e + 1] if e + 1 < arm.dof else arm.tool_link]
     q = np.zeros(arm.dof) if posture_rad is None else np.array(posture_rad, dtype=np.float64)
     out = np.empty(len(angles_rad))
-    last = e == arm.dof - 1
     for i, a in enumerate(angles_rad):
         q[e] = a
-        arm.set_q(q)
-        if last:  # no joint after the elbow: the tool link frame is the wrist
-            [shoulder] = arm.joint_frame_positions([e - 1])
-            wrist = arm.tool_pose()[0]
-        else:
-            shoulder, wrist = arm.joint_frame_positions([e - 1, e + 1])
+        shoulder, wrist = model.joint_positions(q.tolist(), frames)
         out[i] = float(np.linalg.norm(wrist - shoulder))
     return out
 
@@ -93,8 +98,8 @@ def find_straight_elbow(
 
     The wrist frame origin turns on a circle about the elbow axis while the shoulder stays put,
     so ``d^2(q) = A + B cos q + C sin q`` exactly. ``d`` is sampled at :data:`GRID_POINTS` angles
-    over the limits (PyBullet link positions are single precision, ~1e-7 m), ``A, B, C`` fitted
-    by least squares, and the maximiser ``atan2(C, B)`` taken when it lies inside the limits
+    over the limits (Pinocchio forward kinematics, double precision), ``A, B, C`` fitted by least
+    squares, and the maximiser ``atan2(C, B)`` taken when it lies inside the limits
     (else the better limit). The fit's largest residual is reported, and the grid's own argmax
     must agree with the fit to within two grid steps, or RobotModelError is raised.
     """
@@ -115,6 +120,7 @@ def find_straight_elbow(
             f"{arm.joint_names[e + 1]} does not change with {elbow} (range "
             f"{d.max() - d.min():.3g} m): it has no straight angle. Give --straight-elbow DEG.")
     peak = math.atan2(coef[2], coef[1])
+    peak = math.radians(round(math.degrees(peak), DIGITS_DEG)) + 0.0
     # the representative of the peak angle nearest the middle of the range
     mid = (lo + hi) / 2.0
     peak += 2.0 * math.pi * round((mid - peak) / (2.0 * math.pi))
@@ -138,8 +144,8 @@ def find_straight_elbow(
         distance_m=float(math.sqrt(max(coef[0] + math.hypot(coef[1], coef[2]), 0.0)))
         if inside else float(d.max()),
         shoulder_frame=names[e - 1], wrist_frame=wrist,
-        method=f"numerical on the loaded URDF: the {elbow} angle maximising the distance between "
-        f"the frame origins of {names[e - 1]} (the joint before the elbow) and {wrist} "
+        method=f"numerical on the loaded URDF (Pinocchio forward kinematics): the {elbow} angle "
+        f"maximising the distance between the frame origins of {names[e - 1]} (the joint before the elbow) and {wrist} "
         f"(the joint after it, else the tool link), d^2 = A + B cos q + C sin q fitted to "
         f"{GRID_POINTS} samples over "
         f"{span} (max residual {residual:.2g} m^2); maximum {where}",

@@ -40,6 +40,7 @@ from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
 from jacolab.run.portable import attach_urdf_copy
 from jacolab.run.sweep import sweep_positions
+from jacolab.run.task_rows import RowWatch, apply_task_rows, check_rows_spec
 from jacolab.spec.lab import (
     LabSpec,
     build_spec,
@@ -127,12 +128,17 @@ def run_lab(
                 return True
             return False
 
-        sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
+        check_rows_spec(spec)  # custom arms and --rows: rows watched (zero rows explained)
+        watch = RowWatch(arm, spec.rows) if spec.robot is None or spec.rows else None
+        sweep = run_sweep(watch.as_arm() if watch else arm, q_rad, spec.kinds,
+                          task_speed=spec.task_speed_mps,
                           rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
                           characteristic_length_m=spec.characteristic_length_m)
         ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
         record = _assemble(ctx, t_s, q_rad, sweep, straight)
+        if watch is not None:
+            apply_task_rows(record, watch, arm, q_rad)
         if spec.robot is None:  # presets: not yet, so their golden records stay unchanged
             add_limit_distance(record, q_rad, arm)
             write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)

@@ -43,6 +43,7 @@ from jacolab.run.motion_files import (
     read_motion,
 )
 from jacolab.run.portable import attach_urdf_copy
+from jacolab.run.task_rows import RowWatch, apply_task_rows, check_rows_spec
 from jacolab.spec.lab import LabSpec, build_spec, robot_source
 
 DEFAULT_OUT = Path("records")
@@ -50,7 +51,7 @@ DEFAULT_OUT = Path("records")
 #: LabSpec fields a monitored motion takes from the caller (the rest come from the motion).
 MONITOR_FIELDS = ("thresholds", "jacobian", "task_speed_mps", "seed", "rank_rtol",
                   "characteristic_length_m", "latency_budget_s", "description",
-                  "straight_elbow_deg")
+                  "straight_elbow_deg", "rows")
 
 
 def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> LabSpec:
@@ -158,7 +159,9 @@ def run_motion(
                 return True
             return False
 
-        sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
+        check_rows_spec(spec)
+        watch = RowWatch(arm, spec.rows)
+        sweep = run_sweep(watch.as_arm(), q_rad, spec.kinds, task_speed=spec.task_speed_mps,
                           rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
                           characteristic_length_m=spec.characteristic_length_m)
         ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
@@ -182,6 +185,7 @@ def run_motion(
             ellipses=_ellipses(sweep, elbow_deg, primary), failures=failures, motion=source,
             straight_elbow=straight,
         )
+        apply_task_rows(record, watch, arm, q_rad)
         add_limit_distance(record, q_rad, arm)
         write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
     if out is not None:

@@ -25,6 +25,8 @@ from jacolab.spec.servo import ServoSpec
 JacobianKind = Literal["full", "position", "both"]
 Profile = Literal["cosine", "linear", "ease-out"]
 LimitName = Literal["upper_limit", "lower_limit"]
+RowName = Literal["vx", "vy", "vz", "wx", "wy", "wz"]
+ROW_KEYS: tuple[str, ...] = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 DEFAULT_THRESHOLDS: tuple[float, ...] = (0.05, 0.02, 0.01)
 
@@ -76,6 +78,11 @@ class LabSpec(FrozenModel):
         "every row is in m/s per rad/s and its sigma, kappa and thresholds are unit-consistent; "
         "None (default) monitors the unscaled J. Sweep labs only."
     )
+    rows: list[RowName] | None = Field(
+        None, description="Task rows to monitor (any of vx vy vz wx wy wz, in that order), e.g. "
+        "[vx, vy, wz] for a planar arm; the one monitored kind, 'full', then holds those rows "
+        "only (m/s and rad/s per rad/s). None: the full 6 rows and/or the position 3 rows."
+    )
     mode: Literal["sweep", "servo"] = Field(
         "sweep", description="sweep: scripted elbow replay; servo: closed-loop Cartesian "
         "velocity control in PyBullet physics (settings in [servo], see jacolab.spec.servo)."
@@ -88,6 +95,15 @@ class LabSpec(FrozenModel):
         if not value:
             raise ValueError("give at least one threshold")
         return sorted(set(value), reverse=True)
+
+    @field_validator("rows")
+    @classmethod
+    def _rows_in_order(cls, value: list[str] | None) -> list[str] | None:
+        if value is None:
+            return None
+        if not value:
+            raise ValueError("give at least one row (vx vy vz wx wy wz)")
+        return [r for r in ROW_KEYS if r in value]
 
     @model_validator(mode="after")
     def _robot_named(self) -> LabSpec:
@@ -103,7 +119,9 @@ class LabSpec(FrozenModel):
 
     @property
     def kinds(self) -> tuple[str, ...]:
-        """The Jacobian kinds monitored, in record order."""
+        """The Jacobian kinds monitored, in record order (``rows`` given: only ``full``)."""
+        if self.rows is not None:
+            return ("full",)
         return ("full", "position") if self.jacobian == "both" else (self.jacobian,)
 
     @property
@@ -127,6 +145,7 @@ FLAG_NAMES: dict[str, str] = {
     "elbow_joint": "--elbow-joint",
     "posture_rad": "--posture",
     "characteristic_length_m": "--length-scale",
+    "rows": "--rows",
 }
 
 

@@ -1,0 +1,119 @@
+"""Which task rows a run monitors (``--rows``), and rows the arm cannot move in at all.
+
+``--rows vx,vy,wz`` monitors the sub-Jacobian of those rows of ``[J_v; J_omega]`` as the one kind
+``full`` (a planar arm moving in x, y and about z has a square 3 x 3 task Jacobian there). The
+rows of the 6 x n Jacobian are also watched over the whole run: a row whose largest magnitude over
+every tick is at most :data:`ZERO_ROW_ATOL` is *identically zero*: no joint speed moves the tool in
+that direction, so any kind that contains it has ``sigma_min = 0`` from the first tick, which
+says nothing about a singularity. Such a kind's outcomes become ``zero_rows`` and its rank and
+joint-speed labels are replaced by one ``evaluation/zero_task_rows`` label that names the rows and
+the ``--rows`` to pass instead.
+
+Both replay through the unchanged monitor loop: :class:`RowWatch` wraps the arm it is given.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.errors import SpecError
+from jacolab.kinematics.metrics import velocity_ellipse_axes
+from jacolab.kinematics.rows import ROW_NAMES
+from jacolab.record.models import EvidenceRecord, FailureLabel, VelocityEllipse
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.run.assemble import failures_note
+from jacolab.spec.lab import ROW_KEYS, LabSpec
+
+FloatArray = NDArray[np.float64]
+
+ZERO_ROW_ATOL = 1e-12
+"""A Jacobian row is identically zero when max over ticks of max |J_row| <= this (task unit/s per
+rad/s): PyBullet's Jacobian entries are exact zeros there (1e-17 at worst), a moving row >= 1e-4."""
+
+FULL_NAMES = ROW_NAMES["full"]
+KIND_ROWS = {"full": list(range(6)), "position": [0, 1, 2]}
+CONTROL_CODES = ("rank_deficient", "joint_speed_over_limit")
+
+
+class RowWatch:
+    """An arm for the monitor loop: records ``max |J|`` of each 6 x n row over the run and, with
+    ``rows``, hands the loop only those rows. Everything else is the wrapped arm's."""
+
+    def __init__(self, arm: KinematicArm, rows: Sequence[str] | None) -> None:
+        self._arm = arm
+        self.index = None if rows is None else [ROW_KEYS.index(r) for r in rows]
+        self.row_max = np.zeros(6)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._arm, name)
+
+    def set_q(self, q_rad: FloatArray) -> None:
+        self._arm.set_q(q_rad)
+
+    def jacobian(self) -> FloatArray:
+        jac = self._arm.jacobian()
+        np.maximum(self.row_max, np.abs(jac).max(axis=1), out=self.row_max)
+        return jac if self.index is None else jac[self.index]
+
+    def as_arm(self) -> KinematicArm:
+        """This watch, typed as the arm the loop expects (it has the loop's methods)."""
+        return cast(KinematicArm, self)
+
+
+def check_rows_spec(spec: LabSpec) -> None:
+    """``--rows`` with ``--length-scale`` is refused (the scale names rows 4-6 of the full J)."""
+    if spec.rows is not None and spec.characteristic_length_m is not None:
+        raise SpecError(
+            f"--rows {','.join(spec.rows)} and --length-scale "
+            f"{spec.characteristic_length_m:g} cannot be combined: choose the rows, or scale the "
+            "full 6-row Jacobian's angular rows.")
+
+
+def apply_task_rows(
+    record: EvidenceRecord, watch: RowWatch, arm: KinematicArm, q_rad: FloatArray
+) -> None:
+    """State the monitored rows in ``record`` and explain identically-zero rows (in place)."""
+    if watch.index is not None:
+        names = [FULL_NAMES[i] for i in watch.index]
+        record.metrics.row_order["full"] = names
+        record.traces.kinds["full"].rows = len(names)
+        record.metrics.units_note += (
+            f" Monitored task rows (--rows): {', '.join(names)} only; the kind 'full' holds "
+            "this sub-Jacobian, its rows in m/s (v) and rad/s (omega) per rad/s.")
+        ellipses = []
+        for e in record.ellipses:  # the linear velocity ellipse is of J_v, whatever the rows
+            arm.set_q(q_rad[e.tick])
+            s, u = velocity_ellipse_axes(arm.jacobian()[:3])
+            ellipses.append(VelocityEllipse(label=e.label, tick=e.tick, elbow_deg=e.elbow_deg,
+                                            semi_axes_mps=s.tolist(), directions=u.T.tolist()))
+        record.ellipses = ellipses
+    zero = [i for i in range(6) if watch.row_max[i] <= ZERO_ROW_ATOL]
+    if not zero:
+        return
+    moving = [ROW_KEYS[i] for i in range(6) if i not in zero]
+    for kind in record.traces.kinds:
+        rows = watch.index if (kind == "full" and watch.index is not None) else KIND_ROWS[kind]
+        dead = [i for i in zero if i in rows]
+        if not dead:
+            continue
+        for o in record.outcomes:
+            if o.kind == kind:
+                o.outcome = "zero_rows"
+        record.failures = [f for f in record.failures
+                           if not (f.kind == kind and f.code in CONTROL_CODES)]
+        shown = "the selected" if kind == "full" and watch.index is not None else (
+            "the full 6xN" if kind == "full" else "the position-only 3xN")
+        record.failures.append(FailureLabel(
+            category="evaluation", code="zero_task_rows", tick=None, kind=kind,
+            message=f"Row(s) {', '.join(FULL_NAMES[i] for i in dead)} of {shown} Jacobian are "
+            f"zero at every tick (max |J| <= {ZERO_ROW_ATOL:g}): the arm cannot move the tool in "
+            "those directions at all, so this kind's sigma_min is 0 from the start and its "
+            "threshold outcomes say nothing about a singularity (shown as zero_rows, rank and "
+            "joint-speed labels dropped). Monitor the rows it moves in: "
+            f"--rows {','.join(moving)}.",
+        ))
+    record.failures_note = failures_note(record.failures)
