@@ -145,8 +145,8 @@ def find_straight_elbow(
         if inside else float(d.max()),
         shoulder_frame=names[e - 1], wrist_frame=wrist,
         method=f"numerical on the loaded URDF (Pinocchio forward kinematics): the {elbow} angle "
-        f"maximising the distance between the frame origins of {names[e - 1]} (the joint before the elbow) and {wrist} "
-        f"(the joint after it, else the tool link), d^2 = A + B cos q + C sin q fitted to "
-        f"{GRID_POINTS} samples over "
-        f"{span} (max residual {residual:.2g} m^2); maximum {where}",
+        f"maximising the distance between the frame origins of {names[e - 1]} (the joint "
+        f"before the elbow) and {wrist} (the joint after it, else the tool link), "
+        f"d^2 = A + B cos q + C sin q fitted to {GRID_POINTS} samples over {span} "
+        f"(max residual {residual:.2g} m^2); maximum {where}",
     )
