@@ -21,6 +21,10 @@ def _length_problems(record: EvidenceRecord) -> list[str]:
     problems = []
     columns: dict[str, list[Any]] = {"traces.q_rad": traces.q_rad,
                                      "traces.elbow_deg": traces.elbow_deg}
+    if traces.limit_distance is not None:
+        columns["traces.limit_distance"] = traces.limit_distance
+    if traces.limit_joint is not None:
+        columns["traces.limit_joint"] = traces.limit_joint
     for kind, tr in traces.kinds.items():
         for name in ("sigma", "sigma_min", "w", "kappa", "rank", "u_min", "demand_rad_s",
                      "saturated"):

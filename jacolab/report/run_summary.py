@@ -112,6 +112,7 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
     if saved is not None:
         console.print(f"Record: {saved}", highlight=False, soft_wrap=True)
         for a in record.artifacts:
-            console.print(f"Plot:   {saved.parent / a.path}", highlight=False, soft_wrap=True)
+            what = "Plot:  " if a.path.endswith(".png") else "File:  "
+            console.print(f"{what} {saved.parent / a.path}", highlight=False, soft_wrap=True)
     else:
         console.print("Record not saved (--no-save).")
