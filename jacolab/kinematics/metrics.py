@@ -60,11 +60,106 @@ class JacobianMetrics:
         return self.rank == self.sigma.shape[0]
 
 
-def _fix_sign(u: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Flip ``u`` and ``v`` together so that the largest-magnitude entry of ``u`` is positive."""
-    if u[np.argmax(np.abs(u))] < 0.0:
-        return -u, -v
-    return u, v
+@dataclass(frozen=True)
+class MetricColumns:
+    """SVD diagnostics of a stack of Jacobians, one row per tick (formulas: module docstring).
+
+    Unbounded values (``kappa``, ``demand_rad_s``, ``joint_speed_rad_s`` at a rank loss) are NaN
+    here; :meth:`at` turns a row back into a :class:`JacobianMetrics` with ``None`` for them.
+    """
+
+    sigma: FloatArray
+    """(ticks, k) singular values, descending."""
+    sigma_min: FloatArray
+    sigma_max: FloatArray
+    w: FloatArray
+    kappa: FloatArray
+    rank: NDArray[np.int64]
+    u_min: FloatArray
+    """(ticks, m) least-responsive task direction per tick."""
+    v_min: FloatArray
+    """(ticks, n) joint direction producing it."""
+    demand_rad_s: FloatArray
+    joint_speed_rad_s: FloatArray
+    """(ticks, n) ``demand * v_min``; NaN rows at a rank loss."""
+    saturated: NDArray[np.bool_]
+
+    def __len__(self) -> int:
+        return int(self.sigma_min.shape[0])
+
+    @property
+    def full_rank(self) -> NDArray[np.bool_]:
+        """Per tick: the numerical rank equals ``min(m, n)``."""
+        return np.asarray(self.rank == self.sigma.shape[1])
+
+    def at(self, k: int) -> JacobianMetrics:
+        """The diagnostics of tick ``k`` as one :class:`JacobianMetrics`."""
+        bounded = bool(np.isfinite(self.kappa[k]))
+        return JacobianMetrics(
+            sigma=self.sigma[k].copy(), sigma_min=float(self.sigma_min[k]),
+            sigma_max=float(self.sigma_max[k]), w=float(self.w[k]),
+            kappa=float(self.kappa[k]) if bounded else None, rank=int(self.rank[k]),
+            u_min=self.u_min[k].copy(), v_min=self.v_min[k].copy(),
+            demand_rad_s=float(self.demand_rad_s[k]) if bounded else None,
+            joint_speed_rad_s=self.joint_speed_rad_s[k].copy() if bounded else None,
+            saturated=bool(self.saturated[k]),
+        )
+
+    def kappa_or_none(self) -> list[float | None]:
+        """``kappa`` per tick with ``None`` where unbounded (the record's strict-JSON form)."""
+        return [None if math.isnan(x) else x for x in self.kappa.tolist()]
+
+    def demand_or_none(self) -> list[float | None]:
+        """``demand_rad_s`` per tick with ``None`` where unbounded."""
+        return [None if math.isnan(x) else x for x in self.demand_rad_s.tolist()]
+
+
+def stacked_metrics(
+    jacobians: FloatArray,
+    *,
+    task_speed: float,
+    velocity_limits_rad_s: FloatArray,
+    rank_rtol: float = DEFAULT_RANK_RTOL,
+) -> MetricColumns:
+    """Return the SVD diagnostics of every Jacobian in ``jacobians`` (ticks x m x n) at once.
+
+    One stacked ``np.linalg.svd`` (LAPACK ``gesdd`` per matrix, the same call as for a single
+    matrix, so every value is bit-identical to :func:`jacobian_metrics` of that tick); everything
+    else is elementwise. ``w`` is the left-to-right product of the singular values, like
+    ``math.prod``.
+    """
+    jac = np.asarray(jacobians, dtype=np.float64)
+    if jac.ndim != 3:
+        raise ValueError(f"expected a stack of 2-D Jacobians (ticks x m x n), got {jac.shape}")
+    u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
+    k = sigma.shape[1]
+    sigma_max = sigma[:, 0].copy()
+    sigma_min = sigma[:, k - 1].copy()
+    tol = rank_rtol * sigma_max
+    rank = np.count_nonzero(sigma > tol[:, None], axis=1).astype(np.int64)
+    rank[sigma_min > tol] = k
+    u_min = u[:, :, k - 1].copy()
+    v_min = vt[:, k - 1, :].copy()
+    rows = np.arange(jac.shape[0])
+    flip = u_min[rows, np.argmax(np.abs(u_min), axis=1)] < 0.0
+    u_min[flip] = -u_min[flip]
+    v_min[flip] = -v_min[flip]
+    bounded = (rank == k) & (sigma_min > 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = np.where(bounded, sigma_max / sigma_min, np.nan)
+        demand = np.where(bounded, task_speed / sigma_min, np.nan)
+    joint_speed = demand[:, None] * v_min
+    limits = np.asarray(velocity_limits_rad_s, dtype=np.float64)
+    saturated = ~bounded | (np.abs(np.where(bounded[:, None], joint_speed, 0.0)) > limits).any(
+        axis=1)
+    w = sigma[:, 0].copy()
+    for i in range(1, k):
+        w = w * sigma[:, i]
+    return MetricColumns(
+        sigma=sigma, sigma_min=sigma_min, sigma_max=sigma_max, w=w, kappa=kappa, rank=rank,
+        u_min=u_min, v_min=v_min, demand_rad_s=demand, joint_speed_rad_s=joint_speed,
+        saturated=saturated,
+    )
 
 
 def jacobian_metrics(
@@ -78,41 +173,13 @@ def jacobian_metrics(
 
     ``task_speed`` is in the units of the task rows (m/s for linear rows; for a 6 x n Jacobian the
     unit command along ``u_min`` mixes m/s and rad/s). ``velocity_limits_rad_s`` has one entry per
-    column.
+    column. The same computation as :func:`stacked_metrics` on a stack of one.
     """
     jac = np.asarray(jacobian, dtype=np.float64)
     if jac.ndim != 2:
         raise ValueError(f"expected a 2-D Jacobian, got shape {jac.shape}")
-    u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
-    k = sigma.shape[0]
-    sigma_max = float(sigma[0])
-    sigma_min = float(sigma[-1])
-    tol = rank_rtol * sigma_max
-    rank = k if sigma_min > tol else int(np.count_nonzero(sigma > tol))  # sigma is descending
-    u_min, v_min = _fix_sign(u[:, k - 1].copy(), vt[k - 1, :].copy())
-    if rank < k or sigma_min <= 0.0:
-        kappa = None
-        demand = None
-        joint_speed = None
-        saturated = True
-    else:
-        kappa = sigma_max / sigma_min
-        demand = task_speed / sigma_min
-        joint_speed = demand * v_min
-        saturated = bool((np.abs(joint_speed) > velocity_limits_rad_s).any())
-    return JacobianMetrics(
-        sigma=sigma,
-        sigma_min=sigma_min,
-        sigma_max=sigma_max,
-        w=math.prod(sigma.tolist()),
-        kappa=kappa,
-        rank=rank,
-        u_min=u_min,
-        v_min=v_min,
-        demand_rad_s=demand,
-        joint_speed_rad_s=joint_speed,
-        saturated=saturated,
-    )
+    return stacked_metrics(jac[None], task_speed=task_speed,
+                           velocity_limits_rad_s=velocity_limits_rad_s, rank_rtol=rank_rtol).at(0)
 
 
 def velocity_ellipse_axes(linear_jacobian: FloatArray) -> tuple[FloatArray, FloatArray]:

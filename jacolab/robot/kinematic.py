@@ -124,6 +124,33 @@ class KinematicArm:
         self._arm_targets = [[0.0] for _ in chain]
 
     @property
+    def pybullet(self) -> Any:
+        """The pybullet module this arm's client belongs to."""
+        return self._p
+
+    @property
+    def client_id(self) -> int:
+        """The PyBullet physics client id of this arm."""
+        if self._client is None:
+            raise RuntimeError("the arm's PyBullet client is closed")
+        return int(self._client)
+
+    @property
+    def body_id(self) -> int:
+        """The PyBullet body id of the arm."""
+        return int(self._body)
+
+    @property
+    def arm_joint_ids(self) -> list[int]:
+        """PyBullet joint indices of the arm joints, in :attr:`joint_names` order."""
+        return list(self._arm)
+
+    @property
+    def other_movable_joint_ids(self) -> list[int]:
+        """PyBullet joint indices of movable joints not on the arm chain (a gripper's fingers)."""
+        return [j for j in self._movable if j not in self._arm]
+
+    @property
     def dof(self) -> int:
         """Number of arm joints (Jacobian columns)."""
         return len(self._arm)

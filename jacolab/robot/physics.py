@@ -1,8 +1,8 @@
 """Physics for the closed-loop labs: an arm stepped by PyBullet under joint velocity control.
 
 Besides :mod:`jacolab.robot.kinematic`, this is the only module that talks to PyBullet. It reuses
-:class:`~jacolab.robot.kinematic.KinematicArm`'s URDF loading and joint indexing (same joint names, limits,
-Jacobian conventions) and adds what a kinematic replay lacks:
+:class:`~jacolab.robot.kinematic.KinematicArm` (held, not inherited) for URDF loading and joint
+indexing (same joint names, limits, Jacobian conventions) and adds what a kinematic replay lacks:
 
 * a **fixed time step** ``time_step_s`` (the control period: one physics step per control tick),
   gravity ``-gravity_mps2`` along world z;
@@ -28,17 +28,19 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.kinematic import JointLimits, KinematicArm
 
 FloatArray = NDArray[np.float64]
 
 DEFAULT_GRAVITY_MPS2 = 9.81
 
 
-class PhysicsArm(KinematicArm):
+class PhysicsArm:
     """A URDF arm in its own PyBullet DIRECT client, advanced by :meth:`step` (one time step).
 
-    Use as a context manager, or call :meth:`close`.
+    It is built on a :class:`~jacolab.robot.kinematic.KinematicArm` (same URDF loading, joint
+    names, limits and tool frame) that it holds but never poses kinematically: its state comes
+    only from :meth:`reset` and :meth:`step`. Use as a context manager, or call :meth:`close`.
     """
 
     def __init__(
@@ -51,22 +53,51 @@ class PhysicsArm(KinematicArm):
     ) -> None:
         if not time_step_s > 0.0:
             raise ValueError(f"time_step_s must be positive, got {time_step_s!r}")
-        super().__init__(urdf_path, tool_link)
-        p, c = self._p, self._client
-        self.time_step_s = float(time_step_s)
-        p.setTimeStep(self.time_step_s, physicsClientId=c)
-        p.setPhysicsEngineParameter(fixedTimeStep=self.time_step_s, physicsClientId=c)
-        p.setGravity(0.0, 0.0, -float(gravity_mps2), physicsClientId=c)
-        self._others = [j for j in self._movable if j not in self._arm]
-        infos = [p.getJointInfo(self._body, j, physicsClientId=c) for j in self._others]
-        self._other_forces = [max(float(i[10]), 0.0) for i in infos]
-        self._forces = self.limits.effort_nm.tolist()
-        self._vmax = self.limits.velocity_rad_s * (1.0 + 1e-12)
+        self._arm = KinematicArm(urdf_path, tool_link)
+        try:
+            p, c, body = self._arm.pybullet, self._arm.client_id, self._arm.body_id
+            self._p, self._client, self._body = p, c, body
+            self.time_step_s = float(time_step_s)
+            p.setTimeStep(self.time_step_s, physicsClientId=c)
+            p.setPhysicsEngineParameter(fixedTimeStep=self.time_step_s, physicsClientId=c)
+            p.setGravity(0.0, 0.0, -float(gravity_mps2), physicsClientId=c)
+            self._joints = self._arm.arm_joint_ids
+            self._others = self._arm.other_movable_joint_ids
+            infos = [p.getJointInfo(body, j, physicsClientId=c) for j in self._others]
+            self._other_forces = [max(float(i[10]), 0.0) for i in infos]
+            self._forces = self.limits.effort_nm.tolist()
+            self._vmax = self.limits.velocity_rad_s * (1.0 + 1e-12)
+        except BaseException:
+            self._arm.close()
+            raise
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Arm joint names, chain order (as :class:`~jacolab.robot.kinematic.KinematicArm`)."""
+        return self._arm.joint_names
+
+    @property
+    def limits(self) -> JointLimits:
+        """The arm joints' URDF limits."""
+        return self._arm.limits
+
+    @property
+    def dof(self) -> int:
+        """Number of arm joints."""
+        return self._arm.dof
+
+    def joint_index(self, name: str) -> int:
+        """Return the position of arm joint ``name`` in :attr:`joint_names`."""
+        return self._arm.joint_index(name)
+
+    def tool_pose(self) -> tuple[FloatArray, FloatArray]:
+        """The tool link frame's world position (m) and 3 x 3 rotation at the simulated state."""
+        return self._arm.tool_pose()
 
     def reset(self, q_rad: FloatArray) -> None:
         """Place the arm at ``q_rad`` (rad, :attr:`joint_names` order) at rest; others at zero."""
         p, c = self._p, self._client
-        for j, value in zip(self._arm, q_rad, strict=True):
+        for j, value in zip(self._joints, q_rad, strict=True):
             p.resetJointState(self._body, j, float(value), 0.0, physicsClientId=c)
         for j in self._others:
             p.resetJointState(self._body, j, 0.0, 0.0, physicsClientId=c)
@@ -84,7 +115,7 @@ class PhysicsArm(KinematicArm):
         if np.any(np.abs(qd) > self._vmax):
             raise ValueError("command_velocity got a target above a URDF velocity limit; clamp it")
         self._p.setJointMotorControlArray(
-            self._body, self._arm, self._p.VELOCITY_CONTROL, targetVelocities=qd.tolist(),
+            self._body, self._joints, self._p.VELOCITY_CONTROL, targetVelocities=qd.tolist(),
             forces=self._forces, physicsClientId=self._client,
         )
 
@@ -94,24 +125,23 @@ class PhysicsArm(KinematicArm):
 
     def measure(self) -> tuple[FloatArray, FloatArray]:
         """Return the measured arm joint positions (rad) and velocities (rad/s)."""
-        states = self._p.getJointStates(self._body, self._arm, physicsClientId=self._client)
+        states = self._p.getJointStates(self._body, self._joints, physicsClientId=self._client)
         q = np.array([s[0] for s in states], dtype=np.float64)
         qd = np.array([s[1] for s in states], dtype=np.float64)
         return q, qd
 
     def joint_link_origin(self, index: int) -> FloatArray:
         """World position (m) of the frame of the link that arm joint ``index`` drives, now."""
-        state = self._p.getLinkState(self._body, self._arm[index], computeForwardKinematics=True,
-                                     physicsClientId=self._client)
+        state = self._p.getLinkState(self._body, self._joints[index],
+                                     computeForwardKinematics=True, physicsClientId=self._client)
         return np.array(state[4], dtype=np.float64)
 
-    def set_q(self, q_rad: FloatArray) -> None:  # pragma: no cover - guard
-        """Not available: a physics arm's state comes from :meth:`step`; use :meth:`reset`."""
-        raise TypeError("PhysicsArm state is integrated by step(); use reset() to place it")
-
-    def jacobian(self) -> FloatArray:  # pragma: no cover - guard
-        """Not available here: the controller takes its Jacobian from its own kinematic model."""
-        raise TypeError("take the Jacobian from a KinematicArm model at the measured state")
+    def close(self) -> None:
+        """Disconnect the PyBullet client (idempotent)."""
+        self._arm.close()
 
     def __enter__(self) -> PhysicsArm:
         return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

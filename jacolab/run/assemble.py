@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jacolab.files import file_sha256
-from jacolab.kinematics.metrics import JacobianMetrics
+from jacolab.kinematics.metrics import MetricColumns
 from jacolab.kinematics.rows import ROW_NAMES
 from jacolab.record.models import (
     CrossingEvent,
@@ -42,7 +42,7 @@ from jacolab.run.provenance import collect_provenance
 from jacolab.spec.lab import LabSpec
 
 FloatArray = NDArray[np.float64]
-MetricsByKind = Mapping[str, Sequence[JacobianMetrics]]
+MetricsByKind = Mapping[str, MetricColumns]
 
 
 @dataclass(frozen=True)
@@ -150,18 +150,18 @@ def latency_failures(latency: Latency) -> list[FailureLabel]:
     )]
 
 
-def kind_trace(metrics: Sequence[JacobianMetrics], rows: int) -> KindTrace:
+def kind_trace(metrics: MetricColumns, rows: int) -> KindTrace:
     """The per-tick columns of one Jacobian kind."""
     return KindTrace(
         rows=rows,
-        sigma=[m.sigma.tolist() for m in metrics],
-        sigma_min=[m.sigma_min for m in metrics],
-        w=[m.w for m in metrics],
-        kappa=[m.kappa for m in metrics],
-        rank=[m.rank for m in metrics],
-        u_min=[m.u_min.tolist() for m in metrics],
-        demand_rad_s=[m.demand_rad_s for m in metrics],
-        saturated=[m.saturated for m in metrics],
+        sigma=metrics.sigma.tolist(),
+        sigma_min=metrics.sigma_min.tolist(),
+        w=metrics.w.tolist(),
+        kappa=metrics.kappa_or_none(),
+        rank=metrics.rank.tolist(),
+        u_min=metrics.u_min.tolist(),
+        demand_rad_s=metrics.demand_or_none(),
+        saturated=metrics.saturated.tolist(),
     )
 
 

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from jacolab.kinematics.metrics import JacobianMetrics
+from jacolab.kinematics.metrics import MetricColumns
 from jacolab.record.models import CrossingEvent, FailureLabel, KindSummary, ThresholdOutcome
 
 FloatArray = NDArray[np.float64]
@@ -28,19 +28,19 @@ def crossing_ticks(sigma_min: FloatArray, threshold: float) -> list[tuple[int, s
 
 def find_events(
     kind: str,
-    metrics: Sequence[JacobianMetrics],
+    metrics: MetricColumns,
     thresholds: Sequence[float],
     t_s: FloatArray,
     elbow_deg: FloatArray,
 ) -> tuple[list[CrossingEvent], list[ThresholdOutcome]]:
     """Every crossing of every threshold by one kind's sigma_min, and the per-threshold outcome."""
-    sigma_min = np.array([m.sigma_min for m in metrics])
+    sigma_min = metrics.sigma_min
     events: list[CrossingEvent] = []
     outcomes: list[ThresholdOutcome] = []
     for c in thresholds:
         ticks = crossing_ticks(sigma_min, c)
         for k, direction in ticks:
-            m = metrics[k]
+            m = metrics.at(k)
             events.append(
                 CrossingEvent(
                     kind=kind, threshold=c, direction=direction, tick=k, t_s=float(t_s[k]),
@@ -66,31 +66,34 @@ def find_events(
     return events, outcomes
 
 
-def summarize(kind: str, metrics: Sequence[JacobianMetrics]) -> KindSummary:
+def summarize(kind: str, metrics: MetricColumns) -> KindSummary:
     """Extremes of one kind's metrics over the sweep."""
-    sigma_min = np.array([m.sigma_min for m in metrics])
-    w = np.array([m.w for m in metrics])
-    rank = np.array([m.rank for m in metrics])
-    kappa_or_inf = np.array([np.inf if m.kappa is None else m.kappa for m in metrics])
-    demand_or_inf = np.array([np.inf if m.demand_rad_s is None else m.demand_rad_s
-                              for m in metrics])
-    saturated = np.flatnonzero([m.saturated for m in metrics])
+    sigma_min, w, rank = metrics.sigma_min, metrics.w, metrics.rank
+    kappa_or_inf = np.where(np.isnan(metrics.kappa), np.inf, metrics.kappa)
+    demand_or_inf = np.where(np.isnan(metrics.demand_rad_s), np.inf, metrics.demand_rad_s)
+    saturated = np.flatnonzero(metrics.saturated)
     k_kappa = int(np.argmax(kappa_or_inf))
     max_demand = float(np.max(demand_or_inf))
     return KindSummary(
         kind=kind,
         min_sigma_min=float(sigma_min.min()), min_sigma_min_tick=int(sigma_min.argmin()),
         min_w=float(w.min()), min_w_tick=int(w.argmin()),
-        max_kappa=metrics[k_kappa].kappa, max_kappa_tick=k_kappa,
+        max_kappa=metrics.at(k_kappa).kappa, max_kappa_tick=k_kappa,
         min_rank=int(rank.min()), min_rank_tick=int(rank.argmin()),
         max_demand_rad_s=max_demand if np.isfinite(max_demand) else None,
         first_saturated_tick=int(saturated[0]) if saturated.size else None,
     )
 
 
+def _first(flags: NDArray[np.bool_]) -> int | None:
+    """The first tick where ``flags`` is true, or None."""
+    hits = np.flatnonzero(flags)
+    return int(hits[0]) if hits.size else None
+
+
 def kind_failures(
     kind: str,
-    metrics: Sequence[JacobianMetrics],
+    metrics: MetricColumns,
     joint_names: Sequence[str],
     velocity_limits: FloatArray,
     task_speed: float,
@@ -99,18 +102,18 @@ def kind_failures(
     """Control failures measured on one kind: a rank loss, and a demand above a joint limit."""
     labels: list[FailureLabel] = []
     label = "full 6xN" if kind == "full" else "position-only 3xN"
-    k_rank = next((k for k, m in enumerate(metrics) if not m.full_rank), None)
+    k_rank = _first(~metrics.full_rank)
     if k_rank is not None:
-        m = metrics[k_rank]
+        m = metrics.at(k_rank)
         labels.append(FailureLabel(
             category="control", code="rank_deficient", tick=k_rank, kind=kind,
             message=f"The {label} Jacobian drops to rank {m.rank} of {m.sigma.shape[0]} at tick "
             f"{k_rank} (elbow {elbow_deg[k_rank]:.4g} deg, sigma_min {m.sigma_min:.3g}): one task "
             "direction cannot be commanded at any joint speed.",
         ))
-    k_sat = next((k for k, m in enumerate(metrics) if m.saturated), None)
+    k_sat = _first(metrics.saturated)
     if k_sat is not None:
-        m = metrics[k_sat]
+        m = metrics.at(k_sat)
         if m.joint_speed_rad_s is None:
             detail = "an unbounded joint speed (rank loss)"
         else:

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from jacolab.kinematics.metrics import JacobianMetrics, velocity_ellipse_axes
+from jacolab.kinematics.metrics import velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import EvidenceRecord, FailureLabel, VelocityEllipse
 from jacolab.robot.kinematic import KinematicArm
@@ -30,7 +30,7 @@ from jacolab.run.assemble import (
     threshold_sections,
 )
 from jacolab.run.events import kind_failures
-from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
+from jacolab.run.monitor import LOOP_NOTE, Measurements, Progress, run_sweep
 from jacolab.run.sweep import sweep_positions
 from jacolab.spec.lab import (
     LabSpec,
@@ -44,13 +44,13 @@ from jacolab.spec.lab import (
 DEFAULT_OUT = Path("records")
 
 
-def _ellipses(sweep: SweepResult, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
-    sigma_min = np.array([m.sigma_min for m in sweep.kinds[primary]])
+def _ellipses(sweep: Measurements, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
     ticks = [("healthy (start of sweep)", 0),
-             (f"near-singular (min {primary} sigma_min)", int(sigma_min.argmin()))]
+             (f"near-singular (min {primary} sigma_min)",
+              int(sweep.kinds[primary].sigma_min.argmin()))]
     out = []
     for label, k in ticks:
-        s, u = velocity_ellipse_axes(sweep.linear_jacobians[k])
+        s, u = velocity_ellipse_axes(sweep.jacobians[k, :3])
         out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
                                    semi_axes_mps=s.tolist(), directions=u.T.tolist()))
     return out
@@ -108,18 +108,8 @@ def run_lab(
         spec = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
                             arm.limits.upper_rad.tolist(), posture)
         t_s, q_rad = sweep_positions(spec, arm.joint_names)
-        primary = spec.kinds[0]
-        running_min = [math.inf]
-
-        def keep(k: int, tick: Mapping[str, JacobianMetrics]) -> bool:
-            s = tick[primary].sigma_min
-            if k == 0 or s < running_min[0]:
-                running_min[0] = min(running_min[0], s)
-                return True
-            return False
-
         sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
-                          rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
+                          rank_rtol=spec.rank_rtol, progress=progress,
                           characteristic_length_m=spec.characteristic_length_m)
         ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
@@ -144,7 +134,7 @@ def _api_command(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> str
 
 
 def _assemble(
-    ctx: RunContext, t_s: np.ndarray, q_rad: np.ndarray, sweep: SweepResult
+    ctx: RunContext, t_s: np.ndarray, q_rad: np.ndarray, sweep: Measurements
 ) -> EvidenceRecord:
     spec, arm = ctx.spec, ctx.arm
     elbow_deg = ctx.elbow_deg(q_rad)
@@ -154,7 +144,7 @@ def _assemble(
                                   arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
     latency = latency_summary(
         sweep.latency_ns, float(spec.latency_budget_s or 0.0),
-        f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
+        f"set arm state + calculateJacobian + singular values of {' and '.join(spec.kinds)}; "
         f"{LOOP_NOTE}",
     )
     return assemble_record(

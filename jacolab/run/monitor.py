@@ -1,8 +1,26 @@
-"""Per-tick diagnostics of a kinematic replay, with the latency of each tick measured.
+"""The one monitor loop: every motion source is measured tick by tick the same way.
 
-One tick = set the arm state, take the 6 x n Jacobian, and compute the SVD metrics of every
-monitored kind (``full``: all 6 rows; ``position``: the 3 linear rows). The time of exactly that
-work is one latency sample (``time.perf_counter_ns``); storing the results is not timed.
+A **motion source** says, tick by tick, which arm state to measure (:class:`MotionSource`): a
+scripted or recorded replay (:class:`Replay`) just hands out its joint positions; the closed-loop
+servo (:class:`jacolab.servo.loop.ClosedLoop`) measures its physics, and after the Jacobian is
+taken it commands the arm and steps the simulation.
+
+One tick of :func:`monitor`:
+
+1. ``q = source.state(k)`` (rad, arm joint order): the state to measure (not timed: reading
+   sensors is not the diagnostic's work);
+2. timed with ``time.perf_counter_ns``: set the kinematic model to ``q``, take the 6 x n Jacobian
+   ``[J_v; J_omega]`` at the tool link origin in world axes (``[J_v; L J_omega]`` with a
+   characteristic length ``L``), the singular values of every monitored kind (the decision a
+   monitor makes on the tick: sigma_min against the thresholds), and ``source.act(k, J)`` (the
+   closed loop's controller and safety monitor);
+3. ``source.advance(k)`` (not timed: the physics step).
+
+After the loop, the stored Jacobians go through one stacked SVD per kind
+(:func:`jacolab.kinematics.metrics.stacked_metrics`) for the singular vectors, demand and
+saturation; it is the same LAPACK call per matrix, so every value is identical to computing it on
+the tick. Peak memory: ``6 n + n + 1`` float64 plus the kinds' results, about 1.5 KB per tick for
+a 6-joint arm with both kinds.
 """
 
 from __future__ import annotations
@@ -10,21 +28,90 @@ from __future__ import annotations
 import contextlib
 import gc
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from jacolab.kinematics.metrics import JacobianMetrics, jacobian_metrics
+from jacolab.kinematics.metrics import MetricColumns, stacked_metrics
 from jacolab.kinematics.rows import ROWS
 from jacolab.robot.kinematic import KinematicArm
 
 FloatArray = NDArray[np.float64]
 
 Progress = Callable[[int, int], None]
+"""``progress(done, total)``: called every 100 ticks and at the end."""
 
-LOOP_NOTE = "Python's cyclic garbage collector is paused during the loop, as in a real-time loop"
+LOOP_NOTE = (
+    "singular vectors, demand and saturation are computed after the loop from the stored "
+    "Jacobians (one stacked SVD per kind, values identical to the per-tick SVD); Python's cyclic "
+    "garbage collector is paused during the loop, as in a real-time loop"
+)
+
+
+class KinematicModel(Protocol):
+    """What the monitor needs of an arm model: set a state, take its Jacobian."""
+
+    def set_q(self, q_rad: FloatArray) -> None:
+        """Set the arm joints to ``q_rad`` (rad, arm joint order)."""
+
+    def jacobian(self) -> FloatArray:
+        """The 6 x n Jacobian at the state last set (rows [v; omega], world axes)."""
+        ...
+
+
+class MotionSource(Protocol):
+    """Where the states come from: one per tick, ``n_ticks`` of them."""
+
+    n_ticks: int
+
+    def state(self, k: int) -> FloatArray:
+        """The arm state (rad, arm joint order) to measure at tick ``k``."""
+        ...
+
+    def act(self, k: int, jacobian: FloatArray) -> None:
+        """React to tick ``k``'s Jacobian (timed with the tick); a replay does nothing."""
+
+    def advance(self, k: int) -> None:
+        """Move on after tick ``k`` (not timed), e.g. step the physics."""
+
+
+@dataclass
+class Replay:
+    """A motion source that replays joint positions ``q_rad`` (ticks x joints, rad)."""
+
+    q_rad: FloatArray
+
+    @property
+    def n_ticks(self) -> int:
+        """Number of ticks: rows of ``q_rad``."""
+        return int(self.q_rad.shape[0])
+
+    def state(self, k: int) -> FloatArray:
+        """Row ``k`` of ``q_rad``."""
+        return self.q_rad[k]
+
+    def act(self, k: int, jacobian: FloatArray) -> None:
+        """Nothing: a replay does not react."""
+
+    def advance(self, k: int) -> None:
+        """Nothing: the next row is the next state."""
+
+
+@dataclass
+class Measurements:
+    """Everything the monitor measured, per tick (row ``k`` is tick ``k``)."""
+
+    q_rad: FloatArray
+    """(ticks, n) the states measured (rad)."""
+    jacobians: FloatArray
+    """(ticks, 6, n) the monitored Jacobians (angular rows times L when a length scale is set)."""
+    kinds: dict[str, MetricColumns]
+    latency_ns: NDArray[np.int64]
+    decision_sigma: dict[str, FloatArray]
+    """Per kind (ticks, k): the singular values computed on the tick."""
 
 
 @contextlib.contextmanager
@@ -44,13 +131,59 @@ def gc_paused() -> Iterator[None]:
             gc.enable()
 
 
-@dataclass
-class SweepResult:
-    """Everything measured along a sweep: per-kind metrics per tick and latency samples (ns)."""
+def monitor(
+    model: KinematicModel,
+    source: MotionSource,
+    kinds: Sequence[str],
+    *,
+    task_speed: float,
+    velocity_limits_rad_s: FloatArray,
+    rank_rtol: float,
+    characteristic_length_m: float | None = None,
+    progress: Progress | None = None,
+) -> Measurements:
+    """Measure every tick of ``source`` on ``model`` (module docstring); the one per-tick loop.
 
-    kinds: dict[str, list[JacobianMetrics]]
-    latency_ns: NDArray[np.int64]
-    linear_jacobians: dict[int, FloatArray]
+    ``task_speed`` (task units/s) sets the joint-speed demand, compared with
+    ``velocity_limits_rad_s`` (one per joint) for saturation; ``rank_rtol`` is the relative rank
+    tolerance.
+    """
+    n = source.n_ticks
+    first = np.asarray(source.state(0), dtype=np.float64)
+    dof = first.shape[0]
+    q_all = np.empty((n, dof))
+    jac_all = np.empty((n, 6, dof))
+    rows = [(kind, ROWS[kind]) for kind in kinds]
+    decision = {kind: np.empty((n, min(r.stop - r.start, dof))) for kind, r in rows}
+    latency = np.empty(n, dtype=np.int64)
+    clock = time.perf_counter_ns
+    svd = np.linalg.svd
+    scale = characteristic_length_m
+    with gc_paused():
+        for k in range(n):
+            q = first if k == 0 else source.state(k)
+            start = clock()
+            model.set_q(q)
+            jac = model.jacobian()
+            if scale is not None:
+                jac[3:] *= scale
+            for kind, r in rows:
+                decision[kind][k] = svd(jac[r], compute_uv=False)
+            source.act(k, jac)
+            latency[k] = clock() - start
+            q_all[k] = q
+            jac_all[k] = jac
+            source.advance(k)
+            if progress is not None and (k % 100 == 0 or k == n - 1):
+                progress(k + 1, n)
+        columns = {
+            kind: stacked_metrics(jac_all[:, r], task_speed=task_speed,
+                                  velocity_limits_rad_s=velocity_limits_rad_s,
+                                  rank_rtol=rank_rtol)
+            for kind, r in rows
+        }
+    return Measurements(q_rad=q_all, jacobians=jac_all, kinds=columns, latency_ns=latency,
+                        decision_sigma=decision)
 
 
 def run_sweep(
@@ -60,44 +193,15 @@ def run_sweep(
     *,
     task_speed: float,
     rank_rtol: float,
-    keep_linear_at: Callable[[int, dict[str, JacobianMetrics]], bool] | None = None,
     progress: Progress | None = None,
     characteristic_length_m: float | None = None,
-) -> SweepResult:
-    """Replay ``q_rad`` (ticks x joints) on ``arm`` and measure every tick.
+) -> Measurements:
+    """Replay ``q_rad`` (ticks x joints) on ``arm`` and measure every tick (:func:`monitor`),
+    with saturation against the arm's URDF velocity limits."""
+    return monitor(arm, Replay(np.asarray(q_rad, dtype=np.float64)), kinds,
+                   task_speed=task_speed, velocity_limits_rad_s=arm.limits.velocity_rad_s,
+                   rank_rtol=rank_rtol, characteristic_length_m=characteristic_length_m,
+                   progress=progress)
 
-    With ``characteristic_length_m = L`` the full kind monitors ``[J_v; L J_omega]`` (every row
-    in m/s per rad/s); the position kind is the same either way.
 
-    ``keep_linear_at(tick, metrics)`` may ask for the linear 3 x n block of a tick to be kept
-    (for velocity-ellipse plots); ``progress(done, total)`` is called every 100 ticks and at the
-    end.
-    """
-    n = q_rad.shape[0]
-    limits = arm.limits.velocity_rad_s
-    out: dict[str, list[JacobianMetrics]] = {k: [] for k in kinds}
-    latency = np.empty(n, dtype=np.int64)
-    kept: dict[int, FloatArray] = {}
-    clock = time.perf_counter_ns
-    with gc_paused():
-        for k in range(n):
-            start = clock()
-            arm.set_q(q_rad[k])
-            jac = arm.jacobian()
-            if characteristic_length_m is not None:
-                jac[3:] *= characteristic_length_m
-            tick = {
-                kind: jacobian_metrics(
-                    jac[ROWS[kind]], task_speed=task_speed, velocity_limits_rad_s=limits,
-                    rank_rtol=rank_rtol,
-                )
-                for kind in kinds
-            }
-            latency[k] = clock() - start
-            for kind, m in tick.items():
-                out[kind].append(m)
-            if keep_linear_at is not None and keep_linear_at(k, tick):
-                kept[k] = jac[:3].copy()
-            if progress is not None and (k % 100 == 0 or k == n - 1):
-                progress(k + 1, n)
-    return SweepResult(kinds=out, latency_ns=latency, linear_jacobians=kept)
+MetricsByKind = Mapping[str, MetricColumns]

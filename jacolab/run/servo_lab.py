@@ -36,7 +36,7 @@ from jacolab.run.assemble import (
     latency_summary,
     threshold_sections,
 )
-from jacolab.run.monitor import LOOP_NOTE, Progress, gc_paused
+from jacolab.run.monitor import LOOP_NOTE, Progress, monitor
 from jacolab.servo.analysis import (
     controller_events,
     dual_ellipses,
@@ -45,7 +45,7 @@ from jacolab.servo.analysis import (
     servo_trace,
 )
 from jacolab.servo.control import ControlParams
-from jacolab.servo.loop import LoopConfig, ServoRun, run_servo_loop
+from jacolab.servo.loop import ClosedLoop, LoopConfig, ServoRun
 from jacolab.spec.catalog import lab_names
 from jacolab.spec.lab import LabSpec, resolve_spec, robot_source
 from jacolab.spec.servo import ServoSpec, merge_servo, window_ticks
@@ -139,8 +139,11 @@ def run_servo_lab(
             encoder_noise_rad=servo.perturb.encoder_noise_rad,
             latency_ticks=servo.perturb.latency_ticks, seed=spec.seed,
         )
-        with gc_paused():
-            run = run_servo_loop(phys, model, q0, cfg, progress)
+        loop = ClosedLoop(phys, model, q0, cfg)
+        measured = monitor(model, loop, cfg.kinds, task_speed=cfg.speed_mps,
+                           velocity_limits_rad_s=limits, rank_rtol=cfg.rank_rtol,
+                           progress=progress)
+        run = loop.result(measured.jacobians, measured.kinds, measured.latency_ns)
         ctx = RunContext(spec, model, urdf_source, urdf_path, started, command)
         record = _assemble(ctx, servo, cfg, run)
     if out is not None:
@@ -202,9 +205,9 @@ def _assemble(
     failures = _failures(run, cfg, names, elbow_deg, servo)
     latency = latency_summary(
         run.latency_ns, float(spec.latency_budget_s or 0.0),
-        "model Jacobian at the measured state + SVD metrics of "
+        "model Jacobian at the measured state + singular values of "
         f"{' and '.join(spec.kinds)} + the {cfg.controller} controller (its delayed-state "
-        f"Jacobian and direction probe included); {LOOP_NOTE}",
+        f"Jacobian and direction probe included) + sending the clamped command; {LOOP_NOTE}",
     )
     c_events, omitted = controller_events(run, elbow_deg)
     duals = dual_ellipses(run, elbow_deg, spec.kinds[0])

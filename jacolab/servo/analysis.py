@@ -85,7 +85,7 @@ def force_duals(run: ServoRun, crossings: Sequence[CrossingEvent], kind: str) ->
 
 def dual_ellipses(run: ServoRun, elbow_deg: FloatArray, kind: str) -> list[DualEllipse]:
     """Linear velocity and force ellipses at tick 0 and at the minimum measured sigma_min."""
-    sigma_min = np.array([m.sigma_min for m in run.metrics[kind]])
+    sigma_min = run.metrics[kind].sigma_min
     picks = [("healthy (tick 0)", 0), (f"near-singular (min {kind} sigma_min)",
                                        int(sigma_min.argmin()))]
     out = []
@@ -130,7 +130,7 @@ def servo_outcome(
     fallback = next((k for k, s in enumerate(run.status) if s == "damped"), None)
     start = run.fault_tick if run.fault_tick is not None else halt
     k_stop = None if start is None else stop_tick(run.qd_rad_s, limits, stop_ratio, start)
-    sigma = np.array([m.sigma_min for m in run.metrics[cfg.control_kind]])
+    sigma = run.metrics[cfg.control_kind].sigma_min
     fault = run.fault_tick
     return ServoOutcome(
         controller=cfg.controller,

@@ -5,9 +5,10 @@ Tick ``k`` (time ``k * dt``) runs, in this order:
 1. **measure**: joint positions and velocities from the physics (:class:`~jacolab.robot.physics.
    PhysicsArm`), plus Gaussian encoder noise on the positions when perturbed; the tool pose comes
    from the physics state;
-2. **diagnose**: the Jacobian of the controller's kinematic model at the measured positions and
-   its SVD metrics for every monitored kind (the ``traces`` of the record); the achieved twist
-   ``J(q) q_dot``;
+2. **diagnose** (done by the one monitor loop, :func:`jacolab.run.monitor.monitor`, which drives
+   :class:`ClosedLoop` as a motion source): the Jacobian of the controller's kinematic model at
+   the measured positions and its SVD metrics for every monitored kind (the ``traces`` of the
+   record); the achieved twist ``J(q) q_dot``;
 3. **control**: the controller sees the measurement of tick ``max(k - latency, 0)`` and turns the
    nominal twist ``speed * [d; 0]`` into joint velocities (:mod:`jacolab.servo.control`);
 4. **guard**: a joint whose commanded ``|q_dot_i|`` exceeds its limit is *saturated*; when some
@@ -16,20 +17,20 @@ Tick ``k`` (time ``k * dt``) runs, in this order:
 5. **clamp and send**: each command is clipped to ``[-limit_i, limit_i]`` and sent to the drive;
    then the physics advances one step of ``dt``.
 
-The per-tick cost of steps 2 and 3 (model Jacobians, SVDs, controller) is timed with
-``time.perf_counter_ns``: it is what a real controller would have to fit in one period.
+The per-tick cost of steps 2 to 5 without the physics step (model Jacobians, singular values,
+controller, guard, send) is timed with ``time.perf_counter_ns``: it is what a real controller
+would have to fit in one period.
 """
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from jacolab.kinematics.metrics import JacobianMetrics, jacobian_metrics
+from jacolab.kinematics.metrics import MetricColumns
 from jacolab.kinematics.rows import ROWS
 from jacolab.kinematics.so3 import so3_log
 from jacolab.robot.kinematic import KinematicArm
@@ -91,118 +92,146 @@ class ServoRun:
     residual_sent: FloatArray
     jacobians: FloatArray
     """Full 6 x n Jacobian at each measured state (kept in memory, not in the record)."""
-    metrics: dict[str, list[JacobianMetrics]]
+    metrics: dict[str, MetricColumns]
     latency_ns: NDArray[np.int64]
     fault_tick: int | None = None
     line_origin_m: FloatArray = field(default_factory=lambda: np.zeros(3))
 
 
-def safety_trips(over: Sequence[bool], window_ticks: int) -> int | None:
-    """Return the first tick where the over-limit streak is longer than ``window_ticks``.
+class SafetyMonitor:
+    """Halts the arm when a commanded joint speed stays over its limit too long.
 
-    ``over[k]`` says some commanded joint speed exceeded its limit at tick ``k``. The streak at
-    tick ``k`` counts consecutive over-limit ticks ending at ``k``; the monitor trips when it
-    reaches ``window_ticks + 1`` (e.g. 51 ticks = 51 ms at 1 kHz for a 50 ms window).
+    ``update(over)`` is called once per tick with "some commanded joint speed exceeds its limit";
+    the streak counts consecutive such ticks, and the monitor trips at the tick where the streak
+    exceeds ``window_ticks`` (e.g. the 51st tick = 51 ms at 1 kHz for a 50 ms window).
     """
-    streak = 0
-    for k, flag in enumerate(over):
-        streak = streak + 1 if flag else 0
-        if streak > window_ticks:
-            return k
-    return None
+
+    def __init__(self, window_ticks: int) -> None:
+        self.window_ticks = window_ticks
+        self.streak = 0
+
+    def update(self, over_limit: bool) -> bool:
+        """Count tick ``over_limit``; return True when the arm must halt now."""
+        self.streak = self.streak + 1 if over_limit else 0
+        return self.streak > self.window_ticks
 
 
-def run_servo_loop(
-    physics: PhysicsArm,
-    model: KinematicArm,
-    q0_rad: FloatArray,
-    cfg: LoopConfig,
-    progress: Progress | None = None,
-) -> ServoRun:
-    """Run the closed loop from rest at ``q0_rad`` for ``cfg.n_ticks`` ticks (module docstring)."""
-    n, dof = cfg.n_ticks, physics.dof
-    rows = ROWS[cfg.control_kind]
-    m = rows.stop - rows.start
-    limits = np.asarray(cfg.velocity_limits, dtype=np.float64)
-    rng = np.random.default_rng(cfg.seed)
-    nominal = cfg.twist
+class ClosedLoop:
+    """The closed loop as a motion source for :func:`jacolab.run.monitor.monitor`.
 
-    run = ServoRun(
-        t_s=np.arange(n, dtype=np.float64) * cfg.dt_s,
-        q_rad=np.empty((n, dof)), qd_rad_s=np.empty((n, dof)), tool_pos_m=np.empty((n, 3)),
-        twist_cmd=np.empty((n, m)), twist_achieved=np.empty((n, m)), twist_fk=np.zeros((n, m)),
-        qd_cmd=np.empty((n, dof)), qd_sent=np.empty((n, dof)),
-        saturated=np.zeros((n, dof), dtype=bool), control_sigma_min=np.empty(n),
-        control_kappa=[], damping=np.empty(n), scale=np.empty(n), status=[],
-        residual_cmd=np.empty(n), residual_sent=np.empty(n), jacobians=np.empty((n, 6, dof)),
-        metrics={k: [] for k in cfg.kinds}, latency_ns=np.empty(n, dtype=np.int64),
-    )
+    ``state(k)`` measures the physics (step 1 of the module docstring), ``act(k, J)`` runs steps
+    3 to 5 on the monitor's Jacobian ``J`` of the measured state (step 2 is the monitor's), and
+    ``advance(k)`` steps the physics. :meth:`result` joins the loop's arrays with the monitor's
+    :class:`~jacolab.run.monitor.Measurements` into a :class:`ServoRun`.
+    """
 
-    def jacobian_at(q: FloatArray) -> FloatArray:
-        model.set_q(q)
-        return model.jacobian()
+    def __init__(
+        self, physics: PhysicsArm, model: KinematicArm, q0_rad: FloatArray, cfg: LoopConfig
+    ) -> None:
+        n, dof = cfg.n_ticks, physics.dof
+        self.n_ticks = n
+        self._physics, self._model, self._cfg = physics, model, cfg
+        self._rows = ROWS[cfg.control_kind]
+        m = self._rows.stop - self._rows.start
+        self._limits = np.asarray(cfg.velocity_limits, dtype=np.float64)
+        self._rng = np.random.default_rng(cfg.seed)
+        self._nominal = cfg.twist
+        self._safety = SafetyMonitor(cfg.window_ticks)
+        self._halted = False
+        self._prev: tuple[FloatArray, FloatArray] | None = None
+        self._qd = np.zeros(dof)
+        self.q_rad = np.empty((n, dof))
+        self.qd_rad_s = np.empty((n, dof))
+        self.tool_pos_m = np.empty((n, 3))
+        self.twist_cmd = np.empty((n, m))
+        self.twist_achieved = np.empty((n, m))
+        self.twist_fk = np.zeros((n, m))
+        self.qd_cmd = np.empty((n, dof))
+        self.qd_sent = np.empty((n, dof))
+        self.saturated = np.zeros((n, dof), dtype=bool)
+        self.control_sigma_min = np.empty(n)
+        self.control_kappa: list[float | None] = []
+        self.damping = np.empty(n)
+        self.scale = np.empty(n)
+        self.status: list[str] = []
+        self.residual_cmd = np.empty(n)
+        self.residual_sent = np.empty(n)
+        self.fault_tick: int | None = None
+        physics.reset(q0_rad)
 
-    physics.reset(q0_rad)
-    streak = 0
-    halted = False
-    prev_pos = prev_rot = None
-    clock = time.perf_counter_ns
-    for k in range(n):
-        q_true, qd = physics.measure()
-        pos, rot = physics.tool_pose()
-        q = q_true + rng.normal(0.0, cfg.encoder_noise_rad, dof) if cfg.encoder_noise_rad \
-            else q_true
-        run.q_rad[k], run.qd_rad_s[k], run.tool_pos_m[k] = q, qd, pos
-        if prev_pos is not None and prev_rot is not None:
+    def _jacobian_at(self, q: FloatArray) -> FloatArray:
+        self._model.set_q(q)
+        return self._model.jacobian()
+
+    def state(self, k: int) -> FloatArray:
+        """Step 1: the measured joint positions (plus encoder noise) at tick ``k``."""
+        cfg = self._cfg
+        q_true, qd = self._physics.measure()
+        pos, rot = self._physics.tool_pose()
+        q = q_true + self._rng.normal(0.0, cfg.encoder_noise_rad, q_true.shape[0]) \
+            if cfg.encoder_noise_rad else q_true
+        self.q_rad[k], self.qd_rad_s[k], self.tool_pos_m[k] = q, qd, pos
+        self._qd = qd
+        if self._prev is not None:
+            prev_pos, prev_rot = self._prev
             fk = np.concatenate([(pos - prev_pos) / cfg.dt_s,
                                  so3_log(rot @ prev_rot.T) / cfg.dt_s])
-            run.twist_fk[k] = fk[rows]
-        prev_pos, prev_rot = pos, rot
+            self.twist_fk[k] = fk[self._rows]
+        self._prev = (pos, rot)
+        return q
 
-        start = clock()
-        jac = jacobian_at(q)
-        tick_metrics = {
-            kind: jacobian_metrics(jac[ROWS[kind]], task_speed=cfg.speed_mps,
-                                   velocity_limits_rad_s=limits, rank_rtol=cfg.rank_rtol)
-            for kind in cfg.kinds
-        }
+    def act(self, k: int, jacobian: FloatArray) -> None:
+        """Steps 3 to 5: control on the (possibly delayed) state, guard, clamp and send."""
+        cfg, rows, dof = self._cfg, self._rows, self._limits.shape[0]
         k_obs = max(k - cfg.latency_ticks, 0)
-        jac_c = jac if k_obs == k else jacobian_at(run.q_rad[k_obs])
-        q_obs = run.q_rad[k_obs]
-        out = control(cfg.controller, jac_c[rows], nominal, cfg.params,
-                      next_jacobian=lambda dq, q_obs=q_obs: jacobian_at(q_obs + dq)[rows])
-        run.latency_ns[k] = clock() - start
-
-        for kind, metric in tick_metrics.items():
-            run.metrics[kind].append(metric)
-        run.jacobians[k] = jac
-        run.twist_achieved[k] = jac[rows] @ qd
-
-        if halted:
+        jac_c = jacobian if k_obs == k else self._jacobian_at(self.q_rad[k_obs])
+        q_obs = self.q_rad[k_obs]
+        out = control(cfg.controller, jac_c[rows], self._nominal, cfg.params,
+                      next_jacobian=lambda dq: self._jacobian_at(q_obs + dq)[rows])
+        self.twist_achieved[k] = jacobian[rows] @ self._qd
+        m = rows.stop - rows.start
+        if self._halted:
             twist_cmd, qd_cmd, status = np.zeros(m), np.zeros(dof), SAFETY_STOP
             over = np.zeros(dof, dtype=bool)
             sent = np.zeros(dof)
         else:
             twist_cmd, qd_cmd, status = out.twist, out.qd_rad_s, out.status
-            over = np.abs(qd_cmd) > limits
-            streak = streak + 1 if over.any() else 0
-            if streak > cfg.window_ticks:
-                halted, run.fault_tick, status = True, k, SAFETY_STOP
+            over = np.abs(qd_cmd) > self._limits
+            if self._safety.update(bool(over.any())):
+                self._halted, self.fault_tick, status = True, k, SAFETY_STOP
                 sent = np.zeros(dof)
             else:
-                sent = np.clip(qd_cmd, -limits, limits)
-        physics.command_velocity(sent)
-        physics.step()
+                sent = np.clip(qd_cmd, -self._limits, self._limits)
+        self._physics.command_velocity(sent)
+        self.twist_cmd[k], self.qd_cmd[k], self.qd_sent[k] = twist_cmd, qd_cmd, sent
+        self.saturated[k] = over
+        self.control_sigma_min[k] = out.sigma_min
+        self.control_kappa.append(out.kappa)
+        self.damping[k], self.scale[k] = out.damping, out.scale
+        self.status.append(status)
+        self.residual_cmd[k] = float(np.linalg.norm(twist_cmd - jac_c[rows] @ qd_cmd))
+        self.residual_sent[k] = float(np.linalg.norm(twist_cmd - jac_c[rows] @ sent))
 
-        run.twist_cmd[k], run.qd_cmd[k], run.qd_sent[k] = twist_cmd, qd_cmd, sent
-        run.saturated[k] = over
-        run.control_sigma_min[k] = out.sigma_min
-        run.control_kappa.append(out.kappa)
-        run.damping[k], run.scale[k] = out.damping, out.scale
-        run.status.append(status)
-        run.residual_cmd[k] = float(np.linalg.norm(twist_cmd - jac_c[rows] @ qd_cmd))
-        run.residual_sent[k] = float(np.linalg.norm(twist_cmd - jac_c[rows] @ sent))
-        if progress is not None and (k % 100 == 0 or k == n - 1):
-            progress(k + 1, n)
-    run.line_origin_m = run.tool_pos_m[0].copy()
-    return run
+    def advance(self, k: int) -> None:
+        """Advance the physics one time step."""
+        self._physics.step()
+
+    def result(
+        self,
+        jacobians: FloatArray,
+        metrics: dict[str, MetricColumns],
+        latency_ns: NDArray[np.int64],
+    ) -> ServoRun:
+        """The run's per-tick arrays, with the monitor's Jacobians, metrics and latency samples
+        (:class:`jacolab.run.monitor.Measurements`)."""
+        return ServoRun(
+            t_s=np.arange(self.n_ticks, dtype=np.float64) * self._cfg.dt_s,
+            q_rad=self.q_rad, qd_rad_s=self.qd_rad_s, tool_pos_m=self.tool_pos_m,
+            twist_cmd=self.twist_cmd, twist_achieved=self.twist_achieved, twist_fk=self.twist_fk,
+            qd_cmd=self.qd_cmd, qd_sent=self.qd_sent, saturated=self.saturated,
+            control_sigma_min=self.control_sigma_min, control_kappa=self.control_kappa,
+            damping=self.damping, scale=self.scale, status=self.status,
+            residual_cmd=self.residual_cmd, residual_sent=self.residual_sent,
+            jacobians=jacobians, metrics=metrics, latency_ns=latency_ns,
+            fault_tick=self.fault_tick, line_origin_m=self.tool_pos_m[0].copy(),
+        )

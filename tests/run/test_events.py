@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from jacolab.kinematics.metrics import jacobian_metrics
+from jacolab.kinematics.metrics import MetricColumns, stacked_metrics
 from jacolab.run.events import crossing_ticks, find_events, kind_failures, summarize
 
 
-def _metrics(sigma_mins: list[float]) -> list:
+def _metrics(sigma_mins: list[float]) -> MetricColumns:
     """Metrics of 2x2 diagonal Jacobians diag(1, s) for each s."""
-    return [jacobian_metrics(np.diag([1.0, s]), task_speed=0.1,
-                             velocity_limits_rad_s=np.array([3.0, 3.0])) for s in sigma_mins]
+    return stacked_metrics(np.stack([np.diag([1.0, s]) for s in sigma_mins]), task_speed=0.1,
+                           velocity_limits_rad_s=np.array([3.0, 3.0]))
 
 
 def test_crossings_are_found_downward_and_upward() -> None:

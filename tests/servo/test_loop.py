@@ -14,7 +14,7 @@ import pytest
 from jacolab.api import run_lab
 from jacolab.record.io import parse_record, to_json
 from jacolab.record.models import EvidenceRecord
-from jacolab.servo.loop import safety_trips
+from jacolab.servo.loop import SafetyMonitor
 
 UR5 = "lab-ur5-servo"
 
@@ -33,12 +33,17 @@ def dls() -> EvidenceRecord:
     return _run("dls")
 
 
+def _first_trip(over: list[bool], window: int) -> int | None:
+    monitor = SafetyMonitor(window)  # the counter the closed loop itself halts the arm with
+    return next((k for k, flag in enumerate(over) if monitor.update(flag)), None)
+
+
 def test_safety_window_counts_consecutive_ticks() -> None:
     window = 50
-    assert safety_trips([True] * window, window) is None           # 50 ticks = 50 ms: not longer
-    assert safety_trips([True] * (window + 1), window) == window    # the 51st tick trips
+    assert _first_trip([True] * window, window) is None           # 50 ticks = 50 ms: not longer
+    assert _first_trip([True] * (window + 1), window) == window    # the 51st tick trips
     broken = [True] * 30 + [False] + [True] * 51
-    assert safety_trips(broken, window) == 31 + window              # the streak restarts
+    assert _first_trip(broken, window) == 31 + window              # the streak restarts
 
 
 def test_pinv_faults_at_the_elbow_singularity(pinv: EvidenceRecord) -> None:
