@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 from jacolab.compare.flatten import flatten, leaf_key, section
@@ -23,6 +24,7 @@ from jacolab.compare.pair import (
     is_informational,
 )
 from jacolab.compare.pair import TIMING_FAILURE_CODES as TIMING
+from jacolab.formatting import Notation, number
 from jacolab.record.io import LoadedRecord
 
 CORE_SECTIONS = frozenset({
@@ -59,15 +61,17 @@ class Table:
     notes: list[str] = field(default_factory=list)
 
 
-def _g(value: Any, fmt: str = ".6g", none: str = "null") -> str:
+def _g(value: Any, digits: int = 6, notation: Notation = "g", none: str = "null") -> str:
+    """A cell: floats through :func:`~jacolab.formatting.number`, lists comma-joined, ints and
+    strings as they are, null as ``none``, a value the record does not have as ``-``."""
     if value is ABSENT:
         return "-"
     if value is None:
         return none
     if isinstance(value, float):
-        return format(value, fmt)
+        return number(value, digits, notation)
     if isinstance(value, list):
-        return ", ".join(_g(v, fmt, none) for v in value)
+        return ", ".join(_g(v, digits, notation, none) for v in value)
     return str(value)
 
 
@@ -110,6 +114,10 @@ def _summary(r: LoadedRecord, kind: str, attr: str) -> Any:
     return getattr(next(s for s in r.record.summary if s.kind == kind), attr)
 
 
+def _provenance(r: LoadedRecord, name: str) -> Any:
+    return getattr(r.record.provenance, name)
+
+
 def _failures(r: LoadedRecord, timing: bool) -> list[str]:
     return sorted(f"{f.code}" + (f" ({f.kind})" if f.kind else "") for f in r.record.failures
                   if (f.code in TIMING) == timing)
@@ -150,8 +158,7 @@ def _setup_rows(records: list[LoadedRecord]) -> list[Row]:
         _row("ticks", records, lambda r: len(r.record.traces.t_s), columns=("traces.t_s",)),
         _row("task speed [m/s]", records, lambda r: r.record.config.task_speed_mps,
              columns=("config.task_speed_mps",)),
-        *[_row(f"version: {name}", records, lambda r, n=name: getattr(r.record.provenance, n),
-               info=True)
+        *[_row(f"version: {name}", records, partial(_provenance, name=name), info=True)
           for name in ("jacolab", "python", "numpy", "pybullet", "platform")],
         _row("git commit", records, lambda r: (r.record.provenance.git_commit or "-")[:10]
              + (" (dirty)" if r.record.provenance.git_dirty else ""), info=True),
@@ -162,24 +169,23 @@ def _outcome_rows(records: list[LoadedRecord]) -> list[Row]:
     rows = []
     for kind, c in _pairs(records):
         row = _row(f"{kind}: sigma_min < {c:g} at elbow [deg]", records,
-                   lambda r, k=kind, t=c: _crossings(r, k, t),
+                   partial(_crossings, kind=kind, c=c),
                    columns=(f"outcomes[{kind},{c!r}]", f"events[{kind},{c!r}"))
         row.cells = [_crossing_cell(r, kind, c) for r in records]
         rows.append(row)
     for kind in _kinds(records):
-        for label, attr, fmt in (("min sigma_min", "min_sigma_min", ".6e"),
-                                 ("min w", "min_w", ".6e"),
-                                 ("max kappa", "max_kappa", ".6g"),
-                                 ("min rank", "min_rank", "d")):
-            rows.append(_row(f"{kind}: {label}", records,
-                             lambda r, k=kind, a=attr: _summary(r, k, a),
-                             lambda v, f=fmt: _g(v, f, "unbounded"),
+        summary: tuple[tuple[str, str, int, Notation], ...] = (
+            ("min sigma_min", "min_sigma_min", 7, "e"), ("min w", "min_w", 7, "e"),
+            ("max kappa", "max_kappa", 6, "g"), ("min rank", "min_rank", 6, "g"))  # rank: an int
+        for label, attr, digits, notation in summary:
+            rows.append(_row(f"{kind}: {label}", records, partial(_summary, kind=kind, attr=attr),
+                             partial(_g, digits=digits, notation=notation, none="unbounded"),
                              columns=(f"summary[{kind}].{attr}",)))
     rows += [
         _row("latency p50 [us]", records, lambda r: r.record.latency.p50_s * 1e6,
-             lambda v: _g(v, ".1f"), info=True),
+             lambda v: _g(v, 1, "f"), info=True),
         _row("latency p95 [us]", records, lambda r: r.record.latency.p95_s * 1e6,
-             lambda v: _g(v, ".1f"), info=True),
+             lambda v: _g(v, 1, "f"), info=True),
         _row("failure labels", records, lambda r: _failures(r, False),
              lambda v: _g(v) if v else "none", columns=("failures",)),
         _row("timing failure labels", records, lambda r: _failures(r, True),
@@ -221,8 +227,8 @@ def _delta(value: Any, ref: Any) -> str:
             value, bool) or value == ref:
         return ""
     d = value - ref
-    rel = f", {d / abs(ref):+.3g} rel" if ref else ""
-    return f" (Δ {d:+.3g}{rel})"
+    rel = f", {number(d / abs(ref), plus=True)} rel" if ref else ""
+    return f" (Δ {number(d, plus=True)}{rel})"
 
 
 def _mark(rows: Iterable[Row], reference: int, report: CompareReport, tol: Tolerance) -> None:

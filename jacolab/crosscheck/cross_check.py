@@ -59,6 +59,7 @@ from jacolab.crosscheck.finite_diff import EPS32, FD_STEP_RAD, fd_jacobian
 from jacolab.crosscheck.frame_mistakes import MISTAKES
 from jacolab.crosscheck.worked_example import worked_example
 from jacolab.files import file_sha256
+from jacolab.formatting import number
 from jacolab.kinematics.closed_forms import UR5_CLOSED_FORM, ClosedForm, planar_closed_form
 from jacolab.record.crosscheck import (
     CheckMethod,
@@ -315,7 +316,7 @@ def diagnose(pairs: list[PairCheck], values: PanelValues) -> list[str]:
     odd = _odd_one_out(pairs)
     if odd is None:
         text = ("No single method is the odd one out (" + "; ".join(
-            f"{p.pair}: linear {_fmt(p.max_abs_linear)}, angular {_fmt(p.max_abs_angular)}"
+            f"{p.pair}: linear {number(p.max_abs_linear)}, angular {number(p.max_abs_angular)}"
             for p in bad) + "): more than one method is wrong, or the tolerances are.")
         for p in bad:
             p.diagnosis = text
@@ -347,10 +348,6 @@ def diagnose(pairs: list[PairCheck], values: PanelValues) -> list[str]:
     for p in bad:
         p.diagnosis = text
     return [text]
-
-
-def _fmt(x: float | None) -> str:
-    return "-" if x is None else f"{x:.3g}"
 
 
 # --------------------------------------------------------------------------------- entry points
@@ -414,8 +411,8 @@ def cross_check(
 
 def _worst(p: PairCheck) -> str:
     if p.quantity == "determinant":
-        return f"det {_fmt(p.max_abs_det)}"
-    return f"lin {_fmt(p.max_abs_linear)} / ang {_fmt(p.max_abs_angular)}"
+        return f"det {number(p.max_abs_det)}"
+    return f"lin {number(p.max_abs_linear)} / ang {number(p.max_abs_angular)}"
 
 
 def _methods(

@@ -19,14 +19,11 @@ from rich.text import Text
 from jacolab.compare.flatten import parent
 from jacolab.compare.pair import ColumnResult, CompareReport, PairComparison
 from jacolab.compare.table import Table
+from jacolab.formatting import markdown_table, number
 
 MAX_LISTED = 12
 LEGEND = ("marks: ≠ differs beyond tolerance; ~ differs, informational (never decides); "
           "n/c not comparable")
-
-
-def _e(x: float | None) -> str:
-    return "-" if x is None else ("inf" if math.isinf(x) else f"{x:.3g}")
 
 
 def _tick_where(pair: PairComparison, tick: int) -> str:
@@ -62,8 +59,8 @@ def verdict_lines(pair: PairComparison) -> list[str]:
              "included."]
     max_abs, max_rel = pair.max_errors()
     if pair.equivalent:
-        lines.append(f"Max error over every deciding numeric column: abs {_e(max_abs)}, "
-                     f"rel {_e(max_rel)}.")
+        lines.append(f"Max error over every deciding numeric column: abs {number(max_abs)}, "
+                     f"rel {number(max_rel)}.")
     else:
         first = pair.first_difference
         assert first is not None
@@ -81,7 +78,7 @@ def verdict_lines(pair: PairComparison) -> list[str]:
     deviations = pair.largest_deviations(5)
     if deviations:
         lines.append("Largest deviations (error / tolerance): " + "; ".join(
-            f"{c.path} abs {_e(c.max_abs)} rel {_e(c.max_rel)} ({_e(c.excess)}x)"
+            f"{c.path} abs {number(c.max_abs)} rel {number(c.max_rel)} ({number(c.excess)}x)"
             for c in deviations) + ".")
     if pair.not_comparable:
         by_reason: dict[str, list[str]] = {}
@@ -129,7 +126,7 @@ def print_pair(pair: PairComparison, console: Console, against: str) -> None:
     for col in ("column", "status", "max abs", "max rel"):
         errors.add_column(col, overflow="fold")
     for c in pair.per_tick_errors():
-        errors.add_row(*(Text(x) for x in (c.path, c.status, _e(c.max_abs), _e(c.max_rel))))
+        errors.add_row(*(Text(x) for x in (c.path, c.status, number(c.max_abs), number(c.max_rel))))
     console.print(errors)
 
 
@@ -157,26 +154,21 @@ def render_rich(report: CompareReport, table: Table, console: Console) -> None:
         console.print(line, soft_wrap=True, markup=False)
 
 
-def _md_cell(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
-
-
 def render_markdown(report: CompareReport, table: Table) -> str:
     """The report as GitHub Markdown."""
     out = [f"- {line}" for line in _header_lines(report)]
     if report.records:
-        out += ["", "| | row | " + " | ".join(_md_cell(h) for h in table.headers) + " |",
-                "|---|---|" + "---|" * len(table.headers)]
-        out += ["| " + " | ".join(_md_cell(c) for c in (row.mark, row.label, *row.cells)) + " |"
-                for row in table.rows]
+        out += ["", markdown_table(["", "row", *table.headers],
+                                   [[row.mark, row.label, *row.cells] for row in table.rows])]
         out += ["", f"_{LEGEND}_"]
     out += [f"- {n}" for n in table.notes]
     for pair in report.pairs:
         lines = verdict_lines(pair)
         out += ["", f"**{lines[0]}**", ""] + [f"- {line.strip()}" for line in lines[1:]]
-        out += ["", "| per-tick column | status | max abs | max rel |", "|---|---|---|---|"]
-        out += [f"| {c.path} | {c.status} | {_e(c.max_abs)} | {_e(c.max_rel)} |"
-                for c in pair.per_tick_errors()]
+        out += ["", markdown_table(
+            ["per-tick column", "status", "max abs", "max rel"],
+            [[c.path, c.status, number(c.max_abs), number(c.max_rel)]
+             for c in pair.per_tick_errors()])]
     out += ["", *_footer_lines(report)] if _footer_lines(report) else []
     return "\n".join(out).strip() + "\n"
 

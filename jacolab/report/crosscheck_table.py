@@ -5,6 +5,7 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
+from jacolab.formatting import number
 from jacolab.record.crosscheck import CrossCheckSection, PairCheck
 
 METHOD_LABEL = {"pybullet": "PyBullet", "finite_difference": "FD", "pinocchio": "Pinocchio",
@@ -12,7 +13,7 @@ METHOD_LABEL = {"pybullet": "PyBullet", "finite_difference": "FD", "pinocchio": 
 
 
 def _e(x: float | None) -> str:
-    return "-" if x is None else f"{x:.2e}"
+    return number(x, 3, "e")
 
 
 def _pair_label(p: PairCheck) -> str:
@@ -74,9 +75,9 @@ def worked_example_table(section: CrossCheckSection) -> Table | None:
     for r in ex.rows:
         table.add_row(
             f"{r.elbow_deg:g}", METHOD_LABEL[r.method], f"{r.w:.6g}", f"{r.sigma_min:.6g}",
-            f"{r.sigma_max:.6g}", "unbounded" if r.kappa is None else f"{r.kappa:.6g}",
+            f"{r.sigma_max:.6g}", number(r.kappa, 6, none="unbounded"),
             str(r.rank),
-            "unbounded" if r.joint_speed_rad_s is None else f"{r.joint_speed_rad_s:.6g}",
+            number(r.joint_speed_rad_s, 6, none="unbounded"),
         )
     return table
 

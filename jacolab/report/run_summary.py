@@ -8,6 +8,7 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
+from jacolab.formatting import number
 from jacolab.record.models import EvidenceRecord
 
 SHORT_KIND = {"full": "6xN", "position": "3xN"}
@@ -15,10 +16,6 @@ SHORT_KIND = {"full": "6xN", "position": "3xN"}
 
 def _table(title: str) -> Table:
     return Table(title=title, box=box.SIMPLE_HEAD, pad_edge=False, title_justify="left")
-
-
-def _num(value: float | None, fmt: str = ".4g", none: str = "unbounded") -> str:
-    return none if value is None else format(value, fmt)
 
 
 def crossings_table(record: EvidenceRecord) -> Table:
@@ -30,15 +27,17 @@ def crossings_table(record: EvidenceRecord) -> Table:
         table.add_column(col, justify="left" if col in ("J", "note") else "right")
     first_down = {(e.kind, e.threshold, e.tick): e for e in record.events if e.direction == "down"}
     for o in record.outcomes:
-        ev = first_down.get((o.kind, o.threshold, o.first_down_tick))
+        tick = o.first_down_tick
+        ev = None if tick is None else first_down.get((o.kind, o.threshold, tick))
         notes = []
         cells = [SHORT_KIND[o.kind], f"{o.threshold:g}"]
         if ev is None:
             cells += ["-"] * 6
             notes.append(o.outcome.replace("_", " "))
         else:
-            cells += [f"{ev.elbow_deg:.3f}", f"{ev.t_s:.3f}", str(ev.tick), _num(ev.w, ".3g"),
-                      _num(ev.kappa, ".3g"), _num(ev.demand_rad_s, ".3g")]
+            cells += [f"{ev.elbow_deg:.3f}", f"{ev.t_s:.3f}", str(ev.tick), number(ev.w, 3),
+                      number(ev.kappa, 3, none="unbounded"),
+                      number(ev.demand_rad_s, 3, none="unbounded")]
             if ev.singularity_kind:
                 notes.append(f"{ev.singularity_kind} singularity")
             if ev.saturated:
@@ -61,7 +60,7 @@ def extremes_table(record: EvidenceRecord) -> Table:
         rows = record.traces.kinds[s.kind].rows
         table.add_row(
             SHORT_KIND[s.kind], f"{s.min_sigma_min:.3e}", f"{elbow[s.min_sigma_min_tick]:.3f}",
-            f"{s.min_w:.3e}", _num(s.max_kappa, ".4g", "unbounded"),
+            f"{s.min_w:.3e}", number(s.max_kappa, 4, none="unbounded"),
             f"{s.min_rank} of {min(rows, len(record.robot.joint_names))}",
             "-" if s.first_saturated_tick is None else str(s.first_saturated_tick),
         )

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from rich.markup import escape
 from rich.table import Table
 
+from jacolab.formatting import markdown_table, number
 from jacolab.record.models import EvidenceRecord
 
 COLUMNS: tuple[str, ...] = (
@@ -52,7 +53,7 @@ def outcome_row(record: EvidenceRecord) -> list[str]:
         marks.append(f"slows {first_slow}")
     return [
         o.controller, perturbation_label(record), fault, ", ".join(marks) or "-",
-        "-" if o.time_to_stop_s is None else f"{o.time_to_stop_s:.3f}",
+        number(o.time_to_stop_s, 3, "f"),
         f"{o.peak_joint_speed_ratio:.3f} ({o.peak_joint})", f"{o.peak_command_ratio:.3g}",
         f"{o.max_path_deviation_m * 1e3:.2f}", f"{o.distance_along_line_m * 1e3:.1f}",
         f"{o.final_speed_mps:.4f}", f"{o.final_elbow_deg:.2f}", f"{o.min_sigma_min:.2e}",
@@ -74,6 +75,4 @@ def servo_outcome_table(records: Sequence[EvidenceRecord]) -> Table:
 
 def servo_outcome_markdown(records: Sequence[EvidenceRecord]) -> str:
     """The same table as GitHub Markdown."""
-    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    lines += ["| " + " | ".join(outcome_row(r)) + " |" for r in records]
-    return "\n".join(lines)
+    return markdown_table(COLUMNS, [outcome_row(r) for r in records])
