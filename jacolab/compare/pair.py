@@ -195,9 +195,9 @@ def _compare_lists(ref: list[Any], other: list[Any], tol: Tolerance, path: str) 
         try:
             a = np.array(ref, dtype=np.float64)
             b = np.array(other, dtype=np.float64)
-        except ValueError:  # ragged
-            a = b = None
-        if a is not None and b is not None:
+        except ValueError:  # ragged: compared element by element below
+            pass
+        else:
             return _compare_arrays(a, b, tol, path)
     if ref == other and _types_match(ref, other):
         return ColumnResult(path, "same")
@@ -427,7 +427,7 @@ def build_report(
     if report.reference is not None:
         report.pairs = [compare_pair(report.reference, r, tol) for r in records
                         if r is not report.reference]
-    shas = {r.record.robot.name: set() for r in records}
+    shas: dict[str, set[str]] = {r.record.robot.name: set() for r in records}
     for r in records:
         shas[r.record.robot.name].add(r.record.robot.urdf_sha256)
     for robot, found in shas.items():

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -27,7 +28,7 @@ SHOWN_FIELDS = ("lab", "robot", "jacobian", "thresholds", "elbow_from_deg", "elb
                 "velocity_limit_scale")
 
 
-def _shown_config(record: LoadedRecord) -> dict:
+def _shown_config(record: LoadedRecord) -> dict[str, Any]:
     """The record's config, with the closed-loop settings (and perturbations) lifted to the top."""
     config = {"lab": record.record.lab, **record.record.config.model_dump(mode="json")}
     servo = config.pop("servo", None) or {}
@@ -43,8 +44,12 @@ def what_differs(records: Sequence[LoadedRecord]) -> list[str]:
         parts = []
         for k in varying:
             v = c.get(k)
-            shown = ",".join(f"{x:g}" for x in v) if k == "thresholds" else (
-                "custom" if isinstance(v, dict) else (f"{v:g}" if isinstance(v, float) else v))
+            if k == "thresholds" and isinstance(v, list):
+                shown = ",".join(f"{x:g}" for x in v)
+            elif isinstance(v, dict):
+                shown = "custom"
+            else:
+                shown = f"{v:g}" if isinstance(v, float) else str(v)
             parts.append(f"{k}={shown}")
         out.append(", ".join(parts) if parts else "same config")
     return out

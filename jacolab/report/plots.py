@@ -8,6 +8,7 @@ the simulator: a plot shows exactly what the record holds.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -25,7 +26,7 @@ KIND_STYLE = {
     "full": {"color": "tab:red", "label": "full 6xN"},
     "position": {"color": "tab:blue", "label": "position 3xN"},
 }
-THRESHOLD_STYLE = {"color": "0.35", "linestyle": "--", "linewidth": 0.8}
+THRESHOLD_STYLE: dict[str, Any] = {"color": "0.35", "linestyle": "--", "linewidth": 0.8}
 
 
 def _save(fig: Figure, folder: Path, name: str, description: str) -> Artifact:
