@@ -1,7 +1,7 @@
 """The record commands of ``jacolab``: compare, reproduce, validate, golden (thin Typer wrappers).
 
-Registered on :data:`jacolab.cli.app.app` when :mod:`jacolab.cli.app` is imported. Exit codes, the same
-for every command here: 0 equivalent (or valid), 1 different, 2 invalid input.
+Registered on :data:`jacolab.cli.app.app` when :mod:`jacolab.cli.app` is imported. Exit codes, the
+same for every command here: 0 equivalent (or valid), 1 different, 2 invalid input.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Compare records column by column: tolerance verdicts, comparability, and what differs.
 
-Each record is flattened (:mod:`jacolab.compare.flatten`) into named columns; every column of a record is
-compared with the same column of a reference record (the ``--baseline``, or the first of two):
+Each record is flattened (:mod:`jacolab.compare.flatten`) into named columns; every column of a
+record is compared with the same column of a reference record (the ``--baseline``, or the first
+of two):
 
 * numbers (scalars or whole per-tick columns) are *close* when ``|x - ref| <= atol + rtol |ref|``
   element-wise; the max absolute and relative errors are kept; ``null`` (an unbounded kappa)

@@ -2,8 +2,8 @@
 
 Methods (all at the **tool link frame origin, world-aligned axes, rows [v; omega]**):
 
-* ``pybullet``: ``p.calculateJacobian`` (:meth:`jacolab.robot.kinematic.KinematicArm.jacobian`), what labs
-  monitor;
+* ``pybullet``: ``p.calculateJacobian`` (:meth:`jacolab.robot.kinematic.KinematicArm.jacobian`),
+  what labs monitor;
 * ``finite_difference``: central differences of PyBullet forward kinematics, column ``i``::
 
       J_v[:, i] = (p(q + h e_i) - p(q - h e_i)) / 2h
@@ -14,10 +14,10 @@ Methods (all at the **tool link frame origin, world-aligned axes, rows [v; omega
   ``r_i h^2 / 6`` with ``r_i = |J_v[:, i]|`` (the tool point moves on a circle of radius r_i).
   PyBullet returns poses in float32, so each coordinate carries a rounding error of about one
   float32 ulp ``eps32 |x|`` (``eps32 = 2^-23``), which a difference divides by ``h``;
-* ``pinocchio``: :class:`jacolab.robot.pinocchio_model.PinocchioJacobian`, ``LOCAL_WORLD_ALIGNED``, on the
-  very same URDF file, joints and tool frame matched by name;
-* ``analytic``: the closed form of :mod:`jacolab.kinematics.closed_forms` where one exists (the planar arm's
-  whole Jacobian; the UR5's determinant).
+* ``pinocchio``: :class:`jacolab.robot.pinocchio_model.PinocchioJacobian`, ``LOCAL_WORLD_ALIGNED``,
+  on the very same URDF file, joints and tool frame matched by name;
+* ``analytic``: the closed form of :mod:`jacolab.kinematics.closed_forms` where one exists (the
+  planar arm's whole Jacobian; the UR5's determinant).
 
 Tolerances (absolute, per Jacobian entry):
 

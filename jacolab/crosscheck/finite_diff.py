@@ -6,8 +6,8 @@ Column ``i`` of the 6 x n Jacobian at the tool link frame origin, world-aligned 
     J_w[:, i] = log(R(q + h e_i) R(q - h e_i)^T) / 2h     (log: SO(3) -> axis * angle)
 
 PyBullet returns poses in float32 (``EPS32 = 2^-23``), so the step is a trade between rounding
-(``eps32 |p| / h``) and truncation (``r h^2 / 6``); :mod:`jacolab.crosscheck.cross_check` states the resulting
-tolerances. ``FD_STEP_RAD = 1e-2`` balances them for metre-sized arms.
+(``eps32 |p| / h``) and truncation (``r h^2 / 6``); :mod:`jacolab.crosscheck.cross_check` states the
+resulting tolerances. ``FD_STEP_RAD = 1e-2`` balances them for metre-sized arms.
 """
 
 from __future__ import annotations

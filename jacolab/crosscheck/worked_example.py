@@ -1,7 +1,7 @@
 """The planar two-link worked example: w, sigma, kappa and joint speed by three methods.
 
-At the elbow angles of :data:`jacolab.robot.planar.WORKED_EXAMPLE_ELBOW_DEG`, the closed form, central
-finite differences of PyBullet FK and PyBullet's Jacobian are evaluated side by side.
+At the elbow angles of :data:`jacolab.robot.planar.WORKED_EXAMPLE_ELBOW_DEG`, the closed form,
+central finite differences of PyBullet FK and PyBullet's Jacobian are evaluated side by side.
 """
 
 from __future__ import annotations

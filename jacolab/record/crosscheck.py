@@ -1,10 +1,10 @@
 """The record's ``crosscheck`` section: typed pydantic models, strict JSON (no NaN, no Infinity).
 
-Built by :mod:`jacolab.crosscheck.cross_check`; held by :class:`jacolab.record.models.EvidenceRecord` as
-``crosscheck``. Errors are maximum absolute differences of Jacobian entries over the panel, per
-block: ``linear`` = rows v_x, v_y, v_z (m/s per rad/s, i.e. m per rad), ``angular`` = rows
-omega_x, omega_y, omega_z (rad/s per rad/s); ``det`` = |det(A) - det(B)| of the square block named
-by the closed form.
+Built by :mod:`jacolab.crosscheck.cross_check`; held by
+:class:`jacolab.record.models.EvidenceRecord` as ``crosscheck``. Errors are maximum absolute
+differences of Jacobian entries over the panel, per block: ``linear`` = rows v_x, v_y, v_z (m/s per
+rad/s, i.e. m per rad), ``angular`` = rows omega_x, omega_y, omega_z (rad/s per rad/s);
+``det`` = |det(A) - det(B)| of the square block named by the closed form.
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@ A folder is searched recursively for ``record.json`` files and for ``*.json`` fi
 folder named ``golden`` (committed reference records); hidden entries (e.g. the ``.partial``
 staging folders of an interrupted save) are skipped. A file named explicitly is always taken.
 Loading is strict: JSON without NaN/Infinity, migrated to the current schema, validated, and
-checked for internal consistency (:mod:`jacolab.record.consistency`). A JSON error names the field it
-happened in, so a truncated file says where it was cut.
+checked for internal consistency (:mod:`jacolab.record.consistency`). A JSON error names the field
+it happened in, so a truncated file says where it was cut.
 """
 
 from __future__ import annotations

@@ -10,8 +10,8 @@ satisfy (a field renamed, a required field added, a unit changed), bump
         return data
 
 Loading a version-``k`` record then applies the steps ``k -> k+1 -> ... -> N`` in order. The
-``changed`` paths (dotted prefixes of flattened column names, see :mod:`jacolab.compare.flatten`) say
-which values a migration rewrote or synthesised: ``jacolab compare`` marks those columns
+``changed`` paths (dotted prefixes of flattened column names, see :mod:`jacolab.compare.flatten`)
+say which values a migration rewrote or synthesised: ``jacolab compare`` marks those columns
 "not comparable" between records of different source versions instead of comparing numbers
 that were never measured. A record newer than this jacolab, or one with no migration path,
 fails with a message naming both versions.

@@ -1,7 +1,7 @@
 """The closed-loop part of an EvidenceRecord (``record.servo``): per-tick trace, events, outcome.
 
-Pure pydantic, importing nothing from jacolab, so :mod:`jacolab.record.models` can nest it. Row ``k`` of
-every per-tick list is control tick ``k`` (``record.traces.t_s[k]``). Joint arrays follow
+Pure pydantic, importing nothing from jacolab, so :mod:`jacolab.record.models` can nest it. Row
+``k`` of every per-tick list is control tick ``k`` (``record.traces.t_s[k]``). Joint arrays follow
 ``record.robot.joint_names``; twists are ``[v_x, v_y, v_z, omega_x, omega_y, omega_z]`` (m/s,
 rad/s, world axes) or the first three for a position-only task.
 """

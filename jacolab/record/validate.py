@@ -1,9 +1,9 @@
 """``jacolab validate``: every record found is checked against the schema and its artifacts.
 
 A record is valid when it parses as strict JSON, migrates to the current schema version, passes
-the pydantic schema and the consistency checks (:mod:`jacolab.record.consistency`), and every artifact
-it lists (a plot) exists beside it with the SHA-256 the record states: a plot edited or deleted
-after the run is reported by name.
+the pydantic schema and the consistency checks (:mod:`jacolab.record.consistency`), and every
+artifact it lists (a plot) exists beside it with the SHA-256 the record states: a plot edited or
+deleted after the run is reported by name.
 """
 
 from __future__ import annotations

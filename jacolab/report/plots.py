@@ -1,8 +1,8 @@
 """Figures drawn from an EvidenceRecord alone (matplotlib, headless Agg backend).
 
 Each writer takes a record and a folder, writes PNG files, and returns their
-:class:`~jacolab.record.models.Artifact` entries (relative path and SHA-256). Nothing is recomputed from
-the simulator: a plot shows exactly what the record holds.
+:class:`~jacolab.record.models.Artifact` entries (relative path and SHA-256). Nothing is recomputed
+from the simulator: a plot shows exactly what the record holds.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Physics for the closed-loop labs: an arm stepped by PyBullet under joint velocity control.
 
 Besides :mod:`jacolab.robot.kinematic`, this is the only module that talks to PyBullet. It reuses
-:class:`~jacolab.robot.kinematic.KinematicArm`'s URDF loading and joint indexing (same joint names, limits,
-Jacobian conventions) and adds what a kinematic replay lacks:
+:class:`~jacolab.robot.kinematic.KinematicArm`'s URDF loading and joint indexing (same joint names,
+limits, Jacobian conventions) and adds what a kinematic replay lacks:
 
 * a **fixed time step** ``time_step_s`` (the control period: one physics step per control tick),
   gravity ``-gravity_mps2`` along world z;

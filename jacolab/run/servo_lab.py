@@ -6,10 +6,10 @@ Called by :func:`jacolab.run.lab.run_lab` for specs with ``mode = "servo"``::
     record = jacolab.run.lab.run_lab("lab-ur5-servo", servo={"controller": "pinv"}, out=None)
     record.servo.outcome.faulted
 
-The record is the same :class:`~jacolab.record.models.EvidenceRecord` the sweep labs write: ``traces``
-holds the Jacobian diagnostics of the **measured** states (same columns as a sweep, so plots and
-compare work unchanged), ``events``/``outcomes``/``summary`` their sigma_min crossings, and
-``servo`` the closed-loop trace, controller events, force duals and measured outcome.
+The record is the same :class:`~jacolab.record.models.EvidenceRecord` the sweep labs write:
+``traces`` holds the Jacobian diagnostics of the **measured** states (same columns as a sweep, so
+plots and compare work unchanged), ``events``/``outcomes``/``summary`` their sigma_min crossings,
+and ``servo`` the closed-loop trace, controller events, force duals and measured outcome.
 """
 
 from __future__ import annotations

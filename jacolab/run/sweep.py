@@ -43,7 +43,8 @@ def sweep_times(spec: LabSpec) -> FloatArray:
 def sweep_positions(spec: LabSpec, joint_names: list[str]) -> tuple[FloatArray, FloatArray]:
     """Return ``(t_s, q_rad)`` of the sweep of a resolved spec; ``q_rad`` is ticks x joints."""
     if spec.posture_rad is None or not isinstance(spec.elbow_to_deg, float):
-        raise ValueError("sweep_positions needs a resolved spec (see jacolab.spec.lab.resolve_spec)")
+        raise ValueError("sweep_positions needs a resolved spec "
+                         "(see jacolab.spec.lab.resolve_spec)")
     t = sweep_times(spec)
     x = np.clip(t / t[-1], 0.0, 1.0)
     start, end = math.radians(spec.elbow_from_deg), math.radians(spec.elbow_to_deg)

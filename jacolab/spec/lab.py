@@ -38,7 +38,8 @@ class LabSpec(FrozenModel):
     name: str = Field(description="Lab name, e.g. lab-ur5; records go to records/<name>/.")
     description: str = Field("", description="One line shown by `jacolab labs`.")
     robot: str | None = Field(None, description="Robot preset (ur5, kuka, panda), or None.")
-    urdf: str | None = Field(None, description="URDF source; see jacolab.robot.sources.resolve_urdf.")
+    urdf: str | None = Field(
+        None, description="URDF source; see jacolab.robot.sources.resolve_urdf.")
     tool_link: str | None = Field(None, description="Link whose frame origin the Jacobian is at.")
     elbow_joint: str | None = Field(None, description="Joint the sweep drives.")
     posture_rad: dict[str, float] | None = Field(

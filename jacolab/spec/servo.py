@@ -4,7 +4,8 @@ A servo lab (``mode = "servo"``) keeps the LabSpec fields it shares with a sweep
 ``posture_rad`` and ``elbow_from_deg`` give the start posture, ``task_speed_mps`` the commanded
 tool speed, ``duration_s`` and ``rate_hz`` the run (one physics step per control tick),
 ``thresholds`` the sigma_min crossings, ``seed`` the encoder noise. This module holds the rest.
-It imports nothing from the rest of jacolab except the errors, so :mod:`jacolab.spec.lab` can nest it.
+It imports nothing from the rest of jacolab except the errors, so :mod:`jacolab.spec.lab` can
+nest it.
 """
 
 from __future__ import annotations
