@@ -2,8 +2,8 @@
 
 Methods (all at the **tool link frame origin, world-aligned axes, rows [v; omega]**):
 
-* ``pybullet``: ``p.calculateJacobian`` (:meth:`jacolab.robot.kinematic.KinematicArm.jacobian`), what labs
-  monitor;
+* ``pybullet``: ``p.calculateJacobian`` (:meth:`jacolab.robot.kinematic.KinematicArm.jacobian`),
+  what labs monitor;
 * ``finite_difference``: central differences of PyBullet forward kinematics, column ``i``::
 
       J_v[:, i] = (p(q + h e_i) - p(q - h e_i)) / 2h
@@ -14,10 +14,10 @@ Methods (all at the **tool link frame origin, world-aligned axes, rows [v; omega
   ``r_i h^2 / 6`` with ``r_i = |J_v[:, i]|`` (the tool point moves on a circle of radius r_i).
   PyBullet returns poses in float32, so each coordinate carries a rounding error of about one
   float32 ulp ``eps32 |x|`` (``eps32 = 2^-23``), which a difference divides by ``h``;
-* ``pinocchio``: :class:`jacolab.robot.pinocchio_model.PinocchioJacobian`, ``LOCAL_WORLD_ALIGNED``, on the
-  very same URDF file, joints and tool frame matched by name;
-* ``analytic``: the closed form of :mod:`jacolab.kinematics.closed_forms` where one exists (the planar arm's
-  whole Jacobian; the UR5's determinant).
+* ``pinocchio``: :class:`jacolab.robot.pinocchio_model.PinocchioJacobian`, ``LOCAL_WORLD_ALIGNED``,
+  on the very same URDF file, joints and tool frame matched by name;
+* ``analytic``: the closed form of :mod:`jacolab.kinematics.closed_forms` where one exists (the
+  planar arm's whole Jacobian; the UR5's determinant).
 
 Tolerances (absolute, per Jacobian entry):
 
@@ -59,6 +59,7 @@ from jacolab.crosscheck.finite_diff import EPS32, FD_STEP_RAD, fd_jacobian
 from jacolab.crosscheck.frame_mistakes import MISTAKES
 from jacolab.crosscheck.worked_example import worked_example
 from jacolab.files import file_sha256
+from jacolab.formatting import number
 from jacolab.kinematics.closed_forms import UR5_CLOSED_FORM, ClosedForm, planar_closed_form
 from jacolab.record.crosscheck import (
     CheckMethod,
@@ -315,7 +316,7 @@ def diagnose(pairs: list[PairCheck], values: PanelValues) -> list[str]:
     odd = _odd_one_out(pairs)
     if odd is None:
         text = ("No single method is the odd one out (" + "; ".join(
-            f"{p.pair}: linear {_fmt(p.max_abs_linear)}, angular {_fmt(p.max_abs_angular)}"
+            f"{p.pair}: linear {number(p.max_abs_linear)}, angular {number(p.max_abs_angular)}"
             for p in bad) + "): more than one method is wrong, or the tolerances are.")
         for p in bad:
             p.diagnosis = text
@@ -347,10 +348,6 @@ def diagnose(pairs: list[PairCheck], values: PanelValues) -> list[str]:
     for p in bad:
         p.diagnosis = text
     return [text]
-
-
-def _fmt(x: float | None) -> str:
-    return "-" if x is None else f"{x:.3g}"
 
 
 # --------------------------------------------------------------------------------- entry points
@@ -414,8 +411,8 @@ def cross_check(
 
 def _worst(p: PairCheck) -> str:
     if p.quantity == "determinant":
-        return f"det {_fmt(p.max_abs_det)}"
-    return f"lin {_fmt(p.max_abs_linear)} / ang {_fmt(p.max_abs_angular)}"
+        return f"det {number(p.max_abs_det)}"
+    return f"lin {number(p.max_abs_linear)} / ang {number(p.max_abs_angular)}"
 
 
 def _methods(
