@@ -1,10 +1,12 @@
-"""Regenerate the README's pasted outputs and figures from real runs (never typed by hand).
+"""Regenerate the documentation's pasted outputs and figures from real runs (never typed by hand).
 
 Run:  .venv/bin/python docs/make_assets.py
 
-* copies the plots of a fresh ``jacolab run lab-ur5`` into ``docs/``;
-* replaces every README block between ``<!-- begin output: CMD -->`` and
-  ``<!-- end output -->`` with the stdout of ``CMD`` run in a wide terminal.
+* copies the plots of a fresh ``jacolab run lab-ur5`` into ``docs/`` (the README shows
+  ``docs/lab-ur5-sigma_w.png``);
+* in every page ``docs/*.md``, replaces each block between ``<!-- begin output: CMD -->`` and
+  ``<!-- end output -->`` with the stdout of ``CMD`` run in a wide terminal (today in
+  ``labs.md`` and ``crosscheck.md``).
 """
 
 from __future__ import annotations
@@ -44,21 +46,22 @@ def update_plots(work: Path) -> None:
         shutil.copyfile(folder / name, ROOT / "docs" / f"lab-ur5-{name}")
 
 
-def update_readme(work: Path) -> None:
-    readme = ROOT / "README.md"
-    text = readme.read_text()
-
+def update_pages() -> None:
     def fill(match: re.Match[str]) -> str:
         body = _run(match["cmd"], ROOT)
         return f"{match.group(1)}```text\n$ {match['cmd']}\n{body}```\n{match.group(4)}"
 
-    readme.write_text(BLOCK.sub(fill, text))
+    for page in sorted((ROOT / "docs").glob("*.md")):
+        text = page.read_text(encoding="utf-8")
+        if BLOCK.search(text):
+            page.write_text(BLOCK.sub(fill, text), encoding="utf-8")
+            print(f"{page.relative_to(ROOT)}: pasted outputs regenerated")
 
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         update_plots(Path(tmp))
-        update_readme(Path(tmp))
+    update_pages()
 
 
 if __name__ == "__main__":

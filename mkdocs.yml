@@ -1,0 +1,41 @@
+site_name: jacolab
+site_description: Jacobian singularity labs on real arm models, saved as reproducible evidence records
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - content.code.copy
+    - navigation.sections
+exclude_docs: |
+  *.py
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: ["."]
+          options:
+            show_source: false
+            show_root_heading: false
+            heading_level: 3
+            members_order: source
+            docstring_style: sphinx
+nav:
+  - Overview: index.md
+  - Getting started: getting-started.md
+  - Labs: labs.md
+  - The EvidenceRecord: record.md
+  - Cross-checks: crosscheck.md
+  - Compare, reproduce, validate, golden: compare.md
+  - Servo labs: servo.md
+  - Architecture: architecture.md
+  - API reference: api.md
