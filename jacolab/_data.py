@@ -2,9 +2,10 @@
 
 In a wheel (or an editable install) they are the package data ``jacolab._labs`` and
 ``jacolab._golden``, mapped by ``pyproject.toml`` from the source tree's ``labs/`` and
-``records/golden/`` and located through the import system (:func:`importlib.util.find_spec`). When the source tree itself is
-first on ``sys.path`` (running from a checkout), the import system finds ``jacolab`` there, where
-those two packages do not exist under ``jacolab/``: then the same folders are read from the tree.
+``records/golden/`` and located through the import system (:func:`importlib.util.find_spec`).
+When the source tree itself is first on ``sys.path`` (running from a checkout), the import system
+finds ``jacolab`` there, where those two packages do not exist under ``jacolab/``: then the same
+folders are read from the tree.
 
 Bottom layer: imports nothing of jacolab.
 """

@@ -64,7 +64,7 @@ def test_the_wheel_lists_and_runs_its_labs_outside_the_checkout(
     assert done.returncode == 0, done.stderr
     record = tmp_path / done.stdout.strip()  # printed relative to the folder it ran in
     assert record.is_file() and record.parent.parent.parent == tmp_path / "records"
-    code = (f"import jacolab, pathlib; print(pathlib.Path(jacolab.__file__).resolve())")
+    code = ("import jacolab, pathlib; print(pathlib.Path(jacolab.__file__).resolve())")
     module = subprocess.run([str(installed / "bin" / "python"), "-c", code], cwd=tmp_path,
                             capture_output=True, text=True, check=True).stdout.strip()
     assert ROOT not in Path(module).parents, "the run must use the installed wheel"

@@ -248,7 +248,7 @@ def _jacobian_pair(
     lin, ang = _block_errors(values.jacobians[a], values.jacobians[b])
     ratio = np.maximum(lin / tol[0], ang / tol[1])
     return PairCheck(
-        pair=f"{a} vs {b}", method_a=a, method_b=b, quantity="jacobian",  # type: ignore[arg-type]
+        pair=f"{a} vs {b}", method_a=a, method_b=b, quantity="jacobian",
         max_abs_linear=float(lin.max()), max_abs_angular=float(ang.max()),
         per_posture_linear=lin.tolist(), per_posture_angular=ang.tolist(),
         worst_posture=int(ratio.argmax()), tolerance_linear=tol[0], tolerance_angular=tol[1],
@@ -327,7 +327,7 @@ def diagnose(pairs: list[PairCheck], values: PanelValues) -> list[str]:
                == {odd, ref})
     raw = max(tol.max_abs_linear or 0.0, tol.max_abs_angular or 0.0)
     slack = max(tol.tolerance_linear or 0.0, tol.tolerance_angular or 0.0) + TRANSFORM_SLACK
-    text = None
+    found: str | None = None
     for mistake in MISTAKES:
         wrong = np.stack([mistake.apply(j, p, r, c) for j, p, r, c in zip(
             values.jacobians[ref], values.position, values.rotation, values.com, strict=True)])
@@ -335,19 +335,19 @@ def diagnose(pairs: list[PairCheck], values: PanelValues) -> list[str]:
         if residual <= slack and residual < 0.01 * raw:
             extra = (f" (|centre of mass - origin| = {values.com_offset_m:.3g} m)"
                      if mistake.code == "COM" else "")
-            text = (f"{odd} disagrees with every other method (up to {raw:.3g}), and matches "
+            found = (f"{odd} disagrees with every other method (up to {raw:.3g}), and matches "
                     f"{ref} re-expressed with the mistake {mistake.code} to {residual:.2g}: the "
                     f"{odd} Jacobian {mistake.says}{extra}.")
             break
-    if text is None:
+    if found is None:
         hint = (" The finite differences alone disagree with the exact methods: check the step "
                 "h against float32 FK (see fd_step_note)." if odd == "finite_difference" else "")
-        text = (f"{odd} disagrees with every other method (up to {raw:.3g}); none of the known "
-                f"convention mistakes ({', '.join(m.code for m in MISTAKES)}) reproduces its "
-                f"numbers from {ref}.{hint}")
+        found = (f"{odd} disagrees with every other method (up to {raw:.3g}); none of the known "
+                 f"convention mistakes ({', '.join(m.code for m in MISTAKES)}) reproduces its "
+                 f"numbers from {ref}.{hint}")
     for p in bad:
-        p.diagnosis = text
-    return [text]
+        p.diagnosis = found
+    return [found]
 
 
 # --------------------------------------------------------------------------------- entry points

@@ -40,7 +40,8 @@ def worked_example(
     for deg in WORKED_EXAMPLE_ELBOW_DEG:
         q = np.array([q1_rad, math.radians(deg)])
         arm.set_q(q)
-        jacs = {"analytic": closed_form.jacobian(q), "finite_difference": fd_jacobian(arm, q, h),
+        jacs = {"analytic": closed_form.jacobian(q.tolist()),
+                "finite_difference": fd_jacobian(arm, q, h),
                 "pybullet": arm.jacobian()}
         for method, jac in jacs.items():
             lin = jac[:3]
@@ -54,7 +55,7 @@ def worked_example(
             m = jacobian_metrics(lin, task_speed=task_speed_mps, velocity_limits_rad_s=limits,
                                  rank_rtol=rtol)
             rows.append(WorkedExampleRow(
-                elbow_deg=deg, method=method, w=m.w, sigma_min=m.sigma_min,  # type: ignore[arg-type]
+                elbow_deg=deg, method=method, w=m.w, sigma_min=m.sigma_min,
                 sigma_max=m.sigma_max, kappa=m.kappa, rank=m.rank,
                 joint_speed_rad_s=m.demand_rad_s, rank_rule=rule,
             ))

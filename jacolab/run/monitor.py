@@ -65,7 +65,10 @@ class KinematicModel(Protocol):
 class MotionSource(Protocol):
     """Where the states come from: one per tick, ``n_ticks`` of them."""
 
-    n_ticks: int
+    @property
+    def n_ticks(self) -> int:
+        """Number of ticks the source provides."""
+        ...
 
     def state(self, k: int) -> FloatArray:
         """The arm state (rad, arm joint order) to measure at tick ``k``."""

@@ -140,11 +140,11 @@ def parse_perturb(items: Iterable[str]) -> dict[str, Any]:
     try:
         Perturbations.model_validate(out)
     except ValidationError as exc:
-        item = exc.errors()[0]
-        field = str(item["loc"][0])
-        key = next(k for k, f in PERTURB_KEYS.items() if f == field)
+        error = exc.errors()[0]
+        bad_field = str(error["loc"][0])
+        key = next(k for k, f in PERTURB_KEYS.items() if f == bad_field)
         raise PerturbationError(
-            f"--perturb {key}={item.get('input')!r}: {item['msg']}. Ranges: encoder-noise >= 0 "
+            f"--perturb {key}={error.get('input')!r}: {error['msg']}. Ranges: encoder-noise >= 0 "
             "(rad), latency an integer 0..1000 (ticks), velocity-limit-scale > 0.") from None
     return out
 
