@@ -24,7 +24,6 @@ would have to fit in one period.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,7 +37,6 @@ from jacolab.robot.physics import PhysicsArm
 from jacolab.servo.control import ControlParams, control
 
 FloatArray = NDArray[np.float64]
-Progress = Callable[[int, int], None]
 
 SAFETY_STOP = "safety_stop"
 
