@@ -1,0 +1,83 @@
+"""jacolab.load_record rejects what `jacolab validate` rejects: one loader, one set of checks."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import jacolab
+from jacolab.api import run_lab
+from jacolab.errors import RecordError
+from jacolab.record.io import save_record, to_json
+from jacolab.record.models import SCHEMA_VERSION, EvidenceRecord
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def planar() -> EvidenceRecord:
+    return run_lab("lab-planar", out=None, duration_s=0.2)
+
+
+def _edit(path: tuple[str, ...], value: Any) -> Callable[[dict[str, Any]], None]:
+    def apply(data: dict[str, Any]) -> None:
+        node = data
+        for key in path[:-1]:
+            node = node[int(key)] if isinstance(node, list) else node[key]
+        node[path[-1]] = value
+    return apply
+
+
+BROKEN: dict[str, Callable[[dict[str, Any]], None]] = {
+    # pydantic accepts each of these; only the consistency checks catch them
+    "summary extreme edited": _edit(("summary", "0", "min_sigma_min"), 1e-3),
+    "lab renamed": _edit(("lab",), "lab-other"),
+    "seed changed": _edit(("seed",), 7),
+    # and these the schema or the JSON reader refuses
+    "newer schema": _edit(("schema_version",), SCHEMA_VERSION + 1),
+    "unknown field": _edit(("surprise",), 1),
+    "wrong type": _edit(("traces", "t_s"), "soon"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN))
+def test_the_api_and_validate_reject_the_same_broken_record(
+    planar: EvidenceRecord, tmp_path: Path, case: str
+) -> None:
+    data = json.loads(to_json(planar))
+    BROKEN[case](data)
+    path = tmp_path / "record.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    with pytest.raises(RecordError):
+        jacolab.load_record(path)
+    done = subprocess.run([sys.executable, "-m", "jacolab", "validate", str(path)], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert done.returncode != 0 and "Traceback" not in done.stderr, done.stdout + done.stderr
+
+
+def test_truncated_and_nan_files_are_refused_by_both(planar: EvidenceRecord, tmp_path: Path) -> None:
+    text = to_json(planar)
+    for name, bad in (("cut", text[: len(text) // 3]),
+                      ("nan", text.replace('"sigma_min":[', '"sigma_min":[NaN,', 1))):
+        path = tmp_path / name / "record.json"
+        path.parent.mkdir()
+        path.write_text(bad, encoding="utf-8")
+        with pytest.raises(RecordError):
+            jacolab.load_record(path)
+        done = subprocess.run([sys.executable, "-m", "jacolab", "validate", str(path)], cwd=ROOT,
+                              capture_output=True, text=True)
+        assert done.returncode != 0 and "Traceback" not in done.stderr
+
+
+def test_a_record_the_code_wrote_loads_through_both(planar: EvidenceRecord, tmp_path: Path) -> None:
+    path = save_record(planar, tmp_path)
+    assert jacolab.load_record(path) == planar
+    done = subprocess.run([sys.executable, "-m", "jacolab", "validate", str(path)], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
