@@ -61,7 +61,9 @@ def test_the_api_and_validate_reject_the_same_broken_record(
     assert done.returncode != 0 and "Traceback" not in done.stderr, done.stdout + done.stderr
 
 
-def test_truncated_and_nan_files_are_refused_by_both(planar: EvidenceRecord, tmp_path: Path) -> None:
+def test_truncated_and_nan_files_are_refused_by_both(
+    planar: EvidenceRecord, tmp_path: Path
+) -> None:
     text = to_json(planar)
     for name, bad in (("cut", text[: len(text) // 3]),
                       ("nan", text.replace('"sigma_min":[', '"sigma_min":[NaN,', 1))):
