@@ -66,13 +66,17 @@ def compare_command(
     from jacolab.compare.pair import build_report
     from jacolab.compare.table import build_table
     from jacolab.errors import SpecError
-    from jacolab.record.discover import load_many
+    from jacolab.record.discover import InvalidRecord, load_many
     from jacolab.report.compare_render import render_json, render_markdown, render_rich
 
     if fmt not in ("table", "markdown", "json"):
         raise SpecError(f"--format {fmt!r} is not one of table, markdown, json.")
     tol = _tolerance(rtol, atol)
-    records, invalid = load_many(paths)
+    skipped: list[InvalidRecord] = []
+    records, invalid = load_many(paths, skipped=skipped)
+    for note in skipped:
+        stderr_console().print(f"Skipped: {note.message}", soft_wrap=True, highlight=False,
+                               markup=False)
     report = build_report(records, invalid, tol, baseline)
     table = build_table(report, only_changed=only_changed)
     if fmt == "json":
@@ -102,14 +106,20 @@ def reproduce_command(
         Path | None, typer.Option(help="Folder for the new record (default: beside the old).")
     ] = None,
 ) -> None:
-    """Rerun a record's stored config with its seed and compare. Exit 0 / 1 / 2."""
+    """Rerun a record's (or golden reference's) stored config with its seed and compare.
+
+    Exit 0 / 1 / 2.
+    """
     from jacolab.compare.reproduce import reproduce
+    from jacolab.record.golden import is_golden_reference
     from jacolab.report.compare_render import print_pair
+    from jacolab.report.plots import write_plots
 
     console = _console()
     command = shlex.join(["jacolab", *sys.argv[1:]])
-    from jacolab.report.plots import write_plots
-
+    if is_golden_reference(record):
+        _reproduce_golden(record, _tolerance(rtol, atol) if rtol is not None or atol is not None
+                          else None, save, out, command, console)
     result = reproduce(record, tol=_tolerance(rtol, atol), save=save, out=out, command=command,
                        write_artifacts=write_plots)
     stored = result.stored.record
@@ -128,6 +138,36 @@ def reproduce_command(
     raise typer.Exit(result.exit_code)
 
 
+def _reproduce_golden(
+    path: Path, tol: Tolerance | None, save: bool, out: Path | None, command: str,
+    console: Console,
+) -> None:
+    """``jacolab reproduce GOLDEN.json``: the golden check; the rerun is saved unless --no-save."""
+    from jacolab.compare.golden import check_golden
+    from jacolab.compare.reproduce import default_out
+    from jacolab.report.plots import write_plots
+
+    target = (out or default_out(path)) if save else None
+    check = check_golden(path, tol, out=target, write_artifacts=write_plots if save else None,
+                         command=command)
+    if check.comparison is not None:
+        g, new = check.comparison.golden, check.comparison.new
+        console.print(f"Reproduced golden reference {path} (lab {g.lab}, seed {g.seed}) as "
+                      f"{new.record_id}.", soft_wrap=True, markup=False)
+        console.print("Environment differs from the golden: " + "; ".join(check.environment) + "."
+                      if check.environment else "Environment: same Python, numpy, pybullet, "
+                      "pydantic, jacolab, platform and URDF as the golden.", soft_wrap=True,
+                      markup=False)
+    style = {0: "bold green", 1: "bold red", 2: "bold red"}[check.exit_code]
+    console.print(check.message(), style=style, soft_wrap=True, markup=False)
+    if check.comparison is not None:
+        for c in check.comparison.differing[:8]:
+            console.print(f"  differs: {c.path}: {c.detail}", soft_wrap=True, markup=False)
+        console.print(f"New record: {check.saved}" if check.saved else "New record not saved "
+                      "(--no-save).", soft_wrap=True, markup=False)
+    raise typer.Exit(check.exit_code)
+
+
 @app.command("validate")
 @user_errors
 def validate_command(
@@ -139,7 +179,13 @@ def validate_command(
     console = _console()
     results = validate_paths(paths)
     for r in results:
-        if r.ok and r.loaded is not None:
+        if r.ok and r.golden is not None:
+            g = r.golden
+            console.print(f"OK       {r.path} (golden reference of {g.lab}, {len(g.ticks)} of "
+                          f"{g.n_ticks} ticks stored, record schema v{g.record_schema_version}; "
+                          "`jacolab golden` checks it against a rerun)", soft_wrap=True,
+                          markup=False)
+        elif r.ok and r.loaded is not None:
             rec = r.loaded.record
             migrated = f", migrated from v{r.loaded.source_version}" if r.loaded.migrations else ""
             console.print(f"OK       {r.path} ({rec.lab}, {rec.record_id}, schema "
@@ -161,7 +207,7 @@ def golden_command(
         list[str] | None, typer.Argument(help="Labs (default: every lab in labs/).")
     ] = None,
     update: Annotated[
-        bool, typer.Option("--update", help="Regenerate the golden records instead of checking.")
+        bool, typer.Option("--update", help="Rewrite the golden references instead of checking.")
     ] = False,
     folder: Annotated[
         Path | None, typer.Option("--dir", help="Golden folder (default: records/golden).")
@@ -169,15 +215,20 @@ def golden_command(
     rtol: Annotated[float | None, typer.Option(help=RTOL_HELP)] = None,
     atol: Annotated[float | None, typer.Option(help=ATOL_HELP)] = None,
 ) -> None:
-    """Reproduce every golden record (the CI check), or regenerate them with --update."""
+    """Check every golden reference against a rerun (the CI check), or rewrite them with --update.
+
+    The check uses the tolerance each golden states unless --rtol or --atol is given.
+    """
     from jacolab.compare.golden import check_goldens, update_goldens
 
     console = _console()
     if update:
         for path in update_goldens(labs, folder):
-            console.print(f"Wrote {path}", soft_wrap=True, markup=False)
+            console.print(f"Wrote {path} ({path.stat().st_size} bytes)", soft_wrap=True,
+                          markup=False)
         return
-    checks = check_goldens(labs, folder, _tolerance(rtol, atol))
+    tol = _tolerance(rtol, atol) if rtol is not None or atol is not None else None
+    checks = check_goldens(labs, folder, tol)
     for check in checks:
         style = {0: "green", 1: "red", 2: "red"}[check.exit_code]
         console.print(check.message(), style=style, soft_wrap=True, markup=False)

@@ -1,10 +1,20 @@
-"""Golden records: one committed reference record per lab, written by the code, checked by CI.
+"""Golden references: one compact committed reference per lab, written by the code, checked by CI.
 
-``records/golden/<lab>.json`` holds the record of ``jacolab run <lab>`` with the lab's TOML
-defaults and no plots (plots are artifacts; they never decide equivalence). They are never edited
-by hand; :func:`update_goldens` (``jacolab golden --update``) regenerates them, and
-:func:`check_goldens` (``jacolab golden``, and ``tests/test_golden.py`` in the normal suite)
-reproduces each one and fails on a verdict of "different", naming the column and tick.
+``records/golden/<lab>.json`` is a :class:`~jacolab.record.golden.GoldenReference` built from the
+record of ``jacolab run <lab>`` with the lab's TOML defaults: the resolved spec, provenance,
+robot, metric definitions, the whole-run results (summary, outcomes, events, ellipses, measured
+failure labels, closed-loop outcome and events, cross-check verdicts), statistics of every
+per-tick column over the whole run, and every per-tick column at a fixed set of ticks
+(:func:`select_ticks`). It is about 1/30 of the record, so a refresh rewrites kilobytes, not
+megabytes.
+
+:func:`check_golden` (``jacolab golden``, ``jacolab reproduce GOLDEN.json`` and
+``tests/compare/test_golden.py``) reruns the stored spec, builds the same view of the rerun,
+sampled at the *stored* ticks, and compares the two column by column with the machinery of
+:mod:`jacolab.compare.pair` and :mod:`jacolab.compare.flatten`, with the tolerance stated in the
+file. The stored tick list is compared with the one the rule picks on the rerun, and the stated
+tolerance with the code's (:data:`GOLDEN_TOLERANCE`), so editing either is a difference too.
+They are never edited by hand; :func:`update_goldens` (``jacolab golden --update``) rewrites them.
 
 Refresh on purpose, after a change that is meant to alter records::
 
@@ -15,38 +25,258 @@ Refresh on purpose, after a change that is meant to alter records::
 
 from __future__ import annotations
 
+import hashlib
+import json
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from jacolab._data import golden_dir
-from jacolab.compare.pair import Tolerance
-from jacolab.compare.reproduce import Reproduction, reproduce
-from jacolab.errors import JacolabError
+from jacolab.compare.flatten import flatten
+from jacolab.compare.pair import (
+    ABSENT,
+    TIMING_FAILURE_CODES,
+    ColumnResult,
+    Tolerance,
+    compare_values,
+    is_informational,
+)
+from jacolab.compare.reproduce import ENV_FIELDS
+from jacolab.errors import JacolabError, SpecError
 from jacolab.files import atomic_write
-from jacolab.record.models import EvidenceRecord
+from jacolab.record.golden import (
+    GOLDEN_FORMAT,
+    GOLDEN_FORMAT_VERSION,
+    GoldenCrossCheck,
+    GoldenPairVerdict,
+    GoldenReference,
+    GoldenServo,
+    GoldenTolerance,
+    load_golden,
+)
+from jacolab.record.io import ArtifactWriter, record_dir
+from jacolab.record.models import RECORD_FILE, EvidenceRecord
 
 REFRESH_COMMAND = ".venv/bin/jacolab golden --update"
 UPDATE_PROVENANCE = "jacolab golden --update"
+N_EVEN = 64
+"""Evenly spaced ticks stored per golden, on top of the crossing and extreme ticks."""
+
+GOLDEN_TOLERANCE = GoldenTolerance(
+    rtol=1e-9, atol=1e-12, rule="|x - ref| <= atol + rtol*|ref| element-wise for numbers; "
+    "integers, strings, booleans, nulls and list lengths must be equal",
+    note="A rerun of the stored spec on the machine that wrote the goldens is bit-exact (max "
+    "abs and rel error 0 over every column, kinematic and closed-loop labs alike), so the "
+    "tolerance only leaves room for BLAS and platform rounding: rtol 1e-9 is ~1e7 ulp, far "
+    "above SVD rounding (~1e-15 relative) and far below any change in what is measured; atol "
+    "1e-12 covers values that are zero up to rounding (a sigma_min or det at an exact "
+    "singularity, ~1e-17). Wall-clock fields (provenance, created_at, latency) never decide.")
+
+EXACT = Tolerance(rtol=0.0, atol=0.0)
+
+GOLDEN_INFORMATIONAL = frozenset({"full_trace_sha256"})
+"""Shown, never deciding: the digest says whether the rerun was bit-exact; tolerance decides."""
+
+TICK_RULE = (f"{N_EVEN} evenly spaced ticks round(i*(n-1)/{N_EVEN - 1}), i = 0..{N_EVEN - 1} "
+             "(every tick when n <= that); every sigma_min crossing tick and every controller "
+             "event tick, each with its neighbours tick-1 and tick+1; the tick of every summary "
+             "extreme, closed-loop outcome tick (fault, halt, fallback, stop, min sigma_min), "
+             "force dual, ellipse, measured failure label and cross-check trajectory or crossing "
+             "posture; clipped to [0, n-1], increasing")
 
 
-def golden_json(record: EvidenceRecord) -> str:
-    """The record as strict JSON with one value per line (``indent=1``).
+# ---- building ------------------------------------------------------------------------------
 
-    Run records are compact; golden records are committed, so a refresh that changes a few
-    fields (a config key, a note, the timestamps) must show as a few changed lines in git, not as
-    a rewrite of a multi-megabyte single line.
+def select_ticks(record: EvidenceRecord, n_even: int = N_EVEN) -> list[int]:
+    """The ticks a golden stores, by :data:`TICK_RULE` (a pure function of the record)."""
+    n = len(record.traces.t_s)
+    picked: set[int] = ({round(i * (n - 1) / (n_even - 1)) for i in range(n_even)}
+                        if n > n_even else set(range(n)))
+    near: list[int] = [e.tick for e in record.events]
+    at: list[int | None] = []
+    for s in record.summary:
+        at += [s.min_sigma_min_tick, s.min_w_tick, s.max_kappa_tick, s.min_rank_tick,
+               s.first_saturated_tick]
+    at += [e.tick for e in record.ellipses]
+    at += [f.tick for f in record.failures if f.code not in TIMING_FAILURE_CODES]
+    if record.servo is not None:
+        sv = record.servo
+        near += [e.tick for e in sv.events]
+        o = sv.outcome
+        at += [o.fault_tick, o.halt_tick, o.fallback_tick, o.stop_tick, o.min_sigma_min_tick]
+        at += [d.tick for d in sv.force_duals] + [e.tick for e in sv.ellipses]
+    if record.crosscheck is not None:
+        at += [p.tick for p in record.crosscheck.panel]
+    for tick in near:
+        at += [tick - 1, tick, tick + 1]
+    picked |= {t for t in at if t is not None}
+    return sorted(t for t in picked if 0 <= t < n)
+
+
+def _per_tick(data: dict[str, Any], ticks: Sequence[int], n: int) -> dict[str, Any]:
+    """``data`` with every list of ``n`` entries (a per-tick column) cut to ``ticks``."""
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if isinstance(value, list) and len(value) == n:
+            out[key] = [value[t] for t in ticks]
+        elif isinstance(value, dict):
+            out[key] = _per_tick(value, ticks, n)
+        else:
+            out[key] = value
+    return out
+
+
+def per_tick_columns(record: EvidenceRecord) -> dict[str, list[Any]]:
+    """Every per-tick column of the record by its compare name (``traces.kinds.full.w``)."""
+    n = len(record.traces.t_s)
+    cols = {f"traces.{k}": v for k, v in flatten(record.traces.model_dump(mode="json")).items()
+            if isinstance(v, list) and len(v) == n}
+    if record.servo is not None:
+        cols |= {f"servo.trace.{k}": v
+                 for k, v in record.servo.trace.model_dump(mode="json").items()}
+    return cols
+
+
+def column_stats(values: list[Any]) -> dict[str, Any]:
+    """Whole-run statistics of one per-tick column (:class:`~jacolab.record.golden.ColumnStats`).
+
+    Numbers: per component min, max and mean over the ticks that are not null, and the count of
+    null ticks; booleans: per component the count of true ticks; strings: ticks per value.
     """
-    return record.model_dump_json(indent=1) + "\n"
+    rows = [v if isinstance(v, list) else [v] for v in values]
+    flat = [x for row in rows for x in row]
+    if flat and all(isinstance(x, str) for x in flat):
+        counts: dict[str, int] = {}
+        for x in flat:
+            counts[x] = counts.get(x, 0) + 1
+        return {"counts": dict(sorted(counts.items()))}
+    if flat and all(isinstance(x, bool) for x in flat):
+        return {"true_count": [int(c) for c in np.array(rows, dtype=bool).sum(axis=0)]}
+    nulls = sum(1 for row in rows if any(x is None for x in row))
+    good = np.array([row for row in rows if all(x is not None for x in row)], dtype=np.float64)
+    if good.size == 0:
+        return {"nulls": nulls}
+    return {"nulls": nulls, "min": good.min(axis=0).tolist(), "max": good.max(axis=0).tolist(),
+            "mean": good.mean(axis=0).tolist()}
+
+
+def trace_digest(record: EvidenceRecord) -> str:
+    """SHA-256 of the whole per-tick trace (traces and servo trace) as compact sorted JSON."""
+    data = {"traces": record.traces.model_dump(mode="json"),
+            "servo_trace": None if record.servo is None else
+            record.servo.trace.model_dump(mode="json")}
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def golden_data(
+    record: EvidenceRecord, sample_ticks: Sequence[int] | None = None
+) -> dict[str, Any]:
+    """The golden view of a record as JSON data: what :func:`golden_from_record` stores.
+
+    ``ticks`` is always the rule's choice on this record; the samples are taken at
+    ``sample_ticks`` (default: those ticks). A check samples a rerun at the stored ticks, so the
+    samples line up even if the stored tick list was edited (that edit shows in ``ticks``).
+    """
+    n = len(record.traces.t_s)
+    ticks = select_ticks(record)
+    at = list(ticks if sample_ticks is None else sample_ticks)
+    dump = record.model_dump(mode="json")
+    servo = None
+    if record.servo is not None:
+        servo = {k: v for k, v in dump["servo"].items() if k in GoldenServo.model_fields}
+    cross = None
+    if record.crosscheck is not None:
+        c = dump["crosscheck"]
+        cross = {k: v for k, v in c.items() if k in GoldenCrossCheck.model_fields}
+        cross["pairs"] = [{k: v for k, v in p.items() if k in GoldenPairVerdict.model_fields}
+                          for p in c["pairs"]]
+    samples: dict[str, Any] = {"traces": _per_tick(dump["traces"], at, n)}
+    if record.servo is not None:
+        samples["servo"] = _per_tick(dump["servo"]["trace"], at, n)
+    return {
+        "format": GOLDEN_FORMAT,
+        "format_version": GOLDEN_FORMAT_VERSION,
+        "lab": record.lab,
+        "record_schema_version": record.schema_version,
+        "created_at": dump["created_at"],
+        "seed": record.seed,
+        "provenance": dump["provenance"],
+        "tolerance": GOLDEN_TOLERANCE.model_dump(mode="json"),
+        "config": dump["config"],
+        "robot": dump["robot"],
+        "metrics": dump["metrics"],
+        "summary": dump["summary"],
+        "outcomes": dump["outcomes"],
+        "events": dump["events"],
+        "ellipses": dump["ellipses"],
+        "failures": [f for f in dump["failures"] if f["code"] not in TIMING_FAILURE_CODES],
+        "failures_note": record.failures_note,
+        "servo": servo,
+        "crosscheck": cross,
+        "n_ticks": n,
+        "tick_rule": TICK_RULE,
+        "ticks": ticks,
+        "full_trace_sha256": trace_digest(record),
+        "whole_run": {name: column_stats(values)
+                      for name, values in per_tick_columns(record).items()},
+        "samples": samples,
+    }
+
+
+def golden_from_record(record: EvidenceRecord) -> GoldenReference:
+    """The golden reference of a record (validated)."""
+    return GoldenReference.model_validate(golden_data(record))
+
+
+def _layout(value: Any, level: int) -> str:
+    """Strict JSON, one line per scalar, per list of scalars (a tick's row) and per key."""
+    pad, inner = " " * level, " " * (level + 1)
+    if isinstance(value, dict):
+        if not value:
+            return "{}"
+        items = [f"{inner}{json.dumps(k)}: {_layout(v, level + 1)}" for k, v in value.items()]
+        return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+    if isinstance(value, list):
+        if all(not isinstance(v, dict | list) for v in value):
+            return json.dumps(value, allow_nan=False, separators=(",", ":"))
+        return "[\n" + ",\n".join(inner + _layout(v, level + 1) for v in value) + "\n" + pad + "]"
+    return json.dumps(value, allow_nan=False)
+
+
+def golden_json(golden: GoldenReference) -> str:
+    """The golden reference as strict JSON text, ``format`` first, one row per line.
+
+    Lists of scalars (one tick's sigma, one column's stats) stay on one line, so a refresh that
+    changes a few figures shows as a few changed lines in git.
+    """
+    return _layout(golden.model_dump(mode="json"), 0) + "\n"
+
+
+_SAFE_LAB = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 
 
 def golden_path(lab: str, folder: Path | None = None) -> Path:
-    """Where the golden record of ``lab`` lives."""
+    """Where the golden reference of ``lab`` lives (a plain lab name: no path may escape)."""
+    if not _SAFE_LAB.fullmatch(lab):
+        raise SpecError(f"Lab name {lab!r} is not a plain name (letters, digits, '-', '_' and "
+                        "'.', not leading): a golden reference is <golden folder>/<lab>.json.")
     return (folder or golden_dir()) / f"{lab}.json"
 
 
+def write_golden(golden: GoldenReference, path: Path) -> Path:
+    """Write a golden reference atomically (a temporary sibling renamed onto ``path``)."""
+    with atomic_write(path) as tmp:
+        tmp.write_text(golden_json(golden), encoding="utf-8")
+    return path
+
+
 def update_goldens(labs: Sequence[str] | None = None, folder: Path | None = None) -> list[Path]:
-    """Run each lab (default: every lab in ``labs/``) and write its golden record atomically."""
+    """Run each lab (default: every lab in ``labs/``) and write its golden reference atomically."""
     from jacolab.run.lab import run_lab
     from jacolab.spec.catalog import lab_names
 
@@ -54,64 +284,203 @@ def update_goldens(labs: Sequence[str] | None = None, folder: Path | None = None
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for lab in labs or lab_names():
+        path = golden_path(lab, folder)  # a plain name, checked before anything runs
         record = run_lab(lab, out=None, command=f"{UPDATE_PROVENANCE} {lab}")
-        path = golden_path(lab, folder)
-        with atomic_write(path) as tmp:
-            tmp.write_text(golden_json(record), encoding="utf-8")
-        written.append(path)
+        written.append(write_golden(golden_from_record(record), path))
     return written
+
+
+# ---- checking ------------------------------------------------------------------------------
+
+@dataclass
+class GoldenComparison:
+    """Every column of a rerun's golden view against the stored golden reference."""
+
+    golden: GoldenReference
+    new: EvidenceRecord
+    tol: Tolerance
+    columns: list[ColumnResult]
+
+    @property
+    def equivalent(self) -> bool:
+        """True when no deciding column differs beyond tolerance."""
+        return not any(c.decides for c in self.columns)
+
+    @property
+    def differing(self) -> list[ColumnResult]:
+        """Deciding columns that differ, in file order (config before samples)."""
+        return [c for c in self.columns if c.decides]
+
+    @property
+    def first_difference(self) -> ColumnResult | None:
+        """The first deciding column that differs."""
+        return next(iter(self.differing), None)
+
+    def tick_of(self, column: ColumnResult) -> int | None:
+        """The run tick of a sample column's first difference (row ``i`` is ``ticks[i]``)."""
+        if not column.per_tick or column.index is None:
+            return None
+        i = column.index[0]
+        return self.golden.ticks[i] if 0 <= i < len(self.golden.ticks) else None
+
+    @property
+    def first_tick_difference(self) -> tuple[ColumnResult, int] | None:
+        """The sample column whose first difference comes at the earliest tick, and that tick."""
+        hits = [(c, t) for c in self.differing if (t := self.tick_of(c)) is not None]
+        return min(hits, key=lambda h: h[1]) if hits else None
+
+    @property
+    def bit_exact(self) -> bool:
+        """True when the rerun's whole per-tick trace hashes as the stored digest."""
+        return trace_digest(self.new) == self.golden.full_trace_sha256
+
+    def max_errors(self) -> tuple[float, float]:
+        """Max abs and max rel error over every deciding numeric column."""
+        numeric = [c for c in self.columns if not c.informational and c.max_abs is not None]
+        return (max((c.max_abs or 0.0 for c in numeric), default=0.0),
+                max((c.max_rel or 0.0 for c in numeric), default=0.0))
+
+
+def _rerun_view(new: EvidenceRecord, at: list[int]) -> dict[str, Any]:
+    """The golden view of a rerun sampled at ``at``, normalised by the model as a stored file is.
+
+    The model is validated with ``ticks = at`` (so the sample lengths agree), then ``ticks`` is
+    set back to the rule's choice on the rerun, which is what the stored list is compared with.
+    """
+    data = golden_data(new, at)
+    rule_ticks = data["ticks"]
+    try:
+        view = GoldenReference.model_validate({**data, "ticks": at}).model_dump(mode="json")
+    except ValueError:  # no stored tick inside the rerun: compare the raw view
+        view = data
+    view["ticks"] = rule_ticks
+    return view
+
+
+def compare_golden(
+    golden: GoldenReference, new: EvidenceRecord, tol: Tolerance | None = None
+) -> GoldenComparison:
+    """Compare a rerun with a golden reference (``tol`` default: the one the file states)."""
+    tol = tol or Tolerance(golden.tolerance.rtol, golden.tolerance.atol)
+    n_new = len(new.traces.t_s)
+    ref = flatten(golden.model_dump(mode="json"))
+    other = flatten(_rerun_view(new, [t for t in golden.ticks if t < n_new]))
+    n_stored = len(golden.ticks)
+    columns = []
+    for path in dict.fromkeys([*ref, *other]):
+        x, y = ref.get(path, ABSENT), other.get(path, ABSENT)
+        # The stated tolerance is compared exactly with the code's: a file cannot loosen itself.
+        exact = path.startswith("tolerance.")
+        result = compare_values(x, y, EXACT if exact else tol, path)
+        result.informational = is_informational(path) or path in GOLDEN_INFORMATIONAL
+        result.per_tick = (path.startswith("samples.") and isinstance(x, list)
+                           and len(x) == n_stored)
+        columns.append(result)
+    comparison = GoldenComparison(golden, new, tol, columns)
+    for c in columns:
+        tick = comparison.tick_of(c)
+        if tick is not None and c.differs:
+            c.detail = f"at stored tick {tick} (row {c.index[0] if c.index else 0}): {c.detail}"
+    return comparison
+
+
+def environment_differences(golden: GoldenReference, new: EvidenceRecord) -> list[str]:
+    """``name: stored -> now`` for each package version, platform or URDF file that changed."""
+    out = []
+    for name in ENV_FIELDS:
+        a, b = getattr(golden.provenance, name), getattr(new.provenance, name)
+        if a != b:
+            out.append(f"{name}: {a} -> {b}")
+    if golden.robot.urdf_sha256 != new.robot.urdf_sha256:
+        out.append(f"URDF sha256: {golden.robot.urdf_sha256[:12]} -> "
+                   f"{new.robot.urdf_sha256[:12]} ({new.robot.urdf_source})")
+    return out
 
 
 @dataclass
 class GoldenCheck:
-    """The outcome for one golden record: a reproduction, or the error that prevented one."""
+    """The outcome for one golden reference: a comparison, or the error that prevented one."""
 
     path: Path
-    reproduction: Reproduction | None = None
+    comparison: GoldenComparison | None = None
     error: str | None = None
+    environment: tuple[str, ...] = ()
+    saved: Path | None = None
 
     @property
     def exit_code(self) -> int:
         """0 equivalent, 1 different, 2 missing or invalid golden."""
-        return 2 if self.reproduction is None else self.reproduction.exit_code
+        if self.comparison is None:
+            return 2
+        return 0 if self.comparison.equivalent else 1
 
     def message(self) -> str:
         """One paragraph: what happened, and how to refresh when it is stale."""
-        hint = (f" If the change is intended, refresh the golden records with `{REFRESH_COMMAND}` "
-                "and commit them.")
-        if self.reproduction is None:
+        hint = (f" If the change is intended, refresh the golden references with "
+                f"`{REFRESH_COMMAND}` and commit them.")
+        if self.comparison is None:
             return f"{self.path}: {self.error}{hint}"
-        pair = self.reproduction.comparison
+        pair = self.comparison
+        g = pair.golden
         if pair.equivalent:
             max_abs, max_rel = pair.max_errors()
-            return (f"{self.path}: reproduced, equivalent within {pair.tol} (max abs "
-                    f"{max_abs:.3g}, max rel {max_rel:.3g}).")
+            exact = ("whole trace bit-identical" if pair.bit_exact else
+                     "whole trace not bit-identical, within tolerance where stored")
+            return (f"{self.path}: reproduced, equivalent within {pair.tol} at {len(g.ticks)} "
+                    f"of {g.n_ticks} ticks and on the whole-run summary, events and outcomes "
+                    f"(max abs {max_abs:.3g}, max rel {max_rel:.3g}; {exact}).")
         first = pair.first_difference
-        tick = pair.first_tick_difference
-        where = "" if tick is None or tick.index is None else (
-            f"; first differing tick {tick.index[0]} in {tick.path}")
-        env = ("; environment differs: " + ", ".join(self.reproduction.environment)
-               if self.reproduction.environment else "")
         assert first is not None
+        tick = pair.first_tick_difference
+        where = "" if tick is None else f"; first differing tick {tick[1]} in {tick[0].path}"
+        env = ("; environment differs: " + ", ".join(self.environment)
+               if self.environment else "")
         return (f"{self.path}: DIFFERENT from its reproduction ({len(pair.differing)} columns): "
                 f"first differing column {first.path}: {first.detail}{where}{env}.{hint}")
 
 
-def check_golden(path: Path, tol: Tolerance | None = None) -> GoldenCheck:
-    """Reproduce one golden record (no save, no plots)."""
-    if not path.is_file():
-        return GoldenCheck(path, error="no golden record here (missing)")
+def check_golden(
+    path: Path,
+    tol: Tolerance | None = None,
+    *,
+    out: Path | None = None,
+    write_artifacts: ArtifactWriter | None = None,
+    command: str | None = None,
+    record: EvidenceRecord | None = None,
+) -> GoldenCheck:
+    """Rerun one golden reference's spec and compare (no save unless ``out`` is given).
+
+    ``record`` skips the rerun and compares that record instead (a test that already ran it).
+    """
+    from jacolab.run.lab import run_lab
+
+    path = Path(path)
+    if not path.exists():
+        return GoldenCheck(path, error="no golden reference here (missing)")
     try:
-        return GoldenCheck(path, reproduce(path, tol=tol, save=False,
-                                           command=f"jacolab golden {path.name}"))
+        golden = load_golden(path)
     except JacolabError as exc:
-        return GoldenCheck(path, error=f"stale or invalid golden record: {exc}")
+        return GoldenCheck(path, error=f"stale or invalid golden reference: {exc}")
+    if record is None:
+        try:
+            record = run_lab(golden.config, out=out, write_artifacts=write_artifacts,
+                             command=command or f"jacolab golden {path.name}")
+        except JacolabError as exc:
+            return GoldenCheck(path, error=f"its stored spec no longer runs: {exc}")
+    saved = None if out is None else record_dir(out, record) / RECORD_FILE
+    return GoldenCheck(path, compare_golden(golden, record, tol),
+                       environment=tuple(environment_differences(golden, record)), saved=saved)
 
 
 def check_goldens(
     labs: Sequence[str] | None = None, folder: Path | None = None, tol: Tolerance | None = None
 ) -> list[GoldenCheck]:
-    """Reproduce the golden record of each lab (default: every lab in ``labs/``)."""
+    """Check the golden reference of each lab (default: every lab in ``labs/``)."""
     from jacolab.spec.catalog import lab_names
 
     return [check_golden(golden_path(lab, folder), tol) for lab in labs or lab_names()]
+
+
+__all__ = ["GOLDEN_TOLERANCE", "GoldenCheck", "GoldenComparison",
+           "check_golden", "check_goldens", "compare_golden", "golden_from_record",
+           "golden_json", "golden_path", "select_ticks", "update_goldens", "write_golden"]

@@ -8,7 +8,8 @@ before the verdict; it never decides it.
 
 Where the new record is saved (never over the old one): a ``<root>/<lab>/<id>/record.json`` is
 reproduced into ``<root>``; a golden ``<root>/golden/<lab>.json`` into ``<root>``; any other file
-into its own folder; ``out`` overrides.
+into its own folder; ``out`` overrides. A compact golden reference is not a record: it is checked
+by :func:`jacolab.compare.golden.check_golden` (``jacolab reproduce GOLDEN.json`` does that).
 """
 
 from __future__ import annotations
@@ -17,7 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from jacolab.compare.pair import PairComparison, Tolerance, compare_pair
+from jacolab.errors import RecordError
 from jacolab.record.discover import GOLDEN_FOLDER
+from jacolab.record.golden import is_golden_reference
 from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
 
@@ -40,10 +43,11 @@ class Reproduction:
         return 0 if self.comparison.equivalent else 1
 
 
-def default_out(path: Path, record: EvidenceRecord) -> Path:
+def default_out(path: Path, record: EvidenceRecord | None = None) -> Path:
     """The records root beside ``path`` (see the module docstring)."""
     path = Path(path)
-    if path.name == RECORD_FILE and path.parent.parent.name == record.lab:
+    if (record is not None and path.name == RECORD_FILE
+            and path.parent.parent.name == record.lab):
         return path.parent.parent.parent
     if path.parent.name == GOLDEN_FOLDER:
         return path.parent.parent
@@ -78,6 +82,10 @@ def reproduce(
     """
     from jacolab.run.lab import run_lab
 
+    if is_golden_reference(Path(path)):
+        raise RecordError(f"{path} is a compact golden reference, not a record: check it with "
+                          "jacolab.compare.golden.check_golden (`jacolab golden`, or "
+                          "`jacolab reproduce` on the command line).")
     stored = load_one(path)
     target = (out or default_out(stored.path, stored.record)) if save else None
     new = run_lab(stored.record.config, out=target,

@@ -1,11 +1,14 @@
 """Find record files under paths and load them, keeping invalid ones as reports, not crashes.
 
 A folder is searched recursively for ``record.json`` files and for ``*.json`` files inside any
-folder named ``golden`` (committed reference records); hidden entries (e.g. the ``.partial``
-staging folders of an interrupted save) are skipped. A file named explicitly is always taken.
+folder named ``golden`` (committed golden references, or records kept there); hidden entries
+(e.g. the ``.partial`` staging folders of an interrupted save) are skipped. A file named
+explicitly is always taken.
 Loading is strict: JSON without NaN/Infinity, migrated to the current schema, validated, and
 checked for internal consistency (:mod:`jacolab.record.consistency`). A JSON error names the field it
-happened in, so a truncated file says where it was cut.
+happened in, so a truncated file says where it was cut. A compact golden reference
+(:mod:`jacolab.record.golden`, told apart by its first bytes) is not a record: :func:`load_many`
+sets it aside with a note (check it with ``jacolab golden``).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from jacolab.errors import RecordError
+from jacolab.record.golden import is_golden_reference
 from jacolab.record.io import LoadedRecord, load_one
 from jacolab.record.models import RECORD_FILE
 
@@ -65,13 +69,31 @@ def _search(folder: Path) -> list[Path]:
     return hits
 
 
+def golden_note(path: Path) -> str:
+    """Why a golden reference is not compared as a record, and what checks it."""
+    return (f"{path} is a golden reference, not a record: it holds the run's results and its "
+            f"traces at a few ticks only; check it against a rerun with `jacolab golden "
+            f"{path.stem}` (or `jacolab reproduce {path}`).")
+
+
 def load_many(
-    paths: Sequence[str | Path], *, consistency: bool = True
+    paths: Sequence[str | Path],
+    *,
+    consistency: bool = True,
+    skipped: list[InvalidRecord] | None = None,
 ) -> tuple[list[LoadedRecord], list[InvalidRecord]]:
-    """Load every record under ``paths``; invalid files are returned, not raised."""
+    """Load every record under ``paths``; invalid files are returned, not raised.
+
+    Golden references are not loaded: each is appended to ``skipped`` with :func:`golden_note`
+    (or, when ``skipped`` is None, dropped silently).
+    """
     files, invalid = find_record_files(paths)
     loaded: list[LoadedRecord] = []
     for path in files:
+        if is_golden_reference(path):
+            if skipped is not None:
+                skipped.append(InvalidRecord(path, golden_note(path)))
+            continue
         try:
             loaded.append(load_one(path, consistency=consistency))
         except RecordError as exc:

@@ -3,7 +3,9 @@
 A record is valid when it parses as strict JSON, migrates to the current schema version, passes
 the pydantic schema and the consistency checks (:mod:`jacolab.record.consistency`), and every artifact
 it lists (a plot) exists beside it with the SHA-256 the record states: a plot edited or deleted
-after the run is reported by name.
+after the run is reported by name. A compact golden reference (:mod:`jacolab.record.golden`) is
+validated as a :class:`~jacolab.record.golden.GoldenReference` (strict JSON, schema, ticks and
+sample lengths consistent); whether it still reproduces is ``jacolab golden``'s job.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 from jacolab.errors import RecordError
 from jacolab.files import file_sha256
 from jacolab.record.discover import find_record_files
+from jacolab.record.golden import GoldenReference, is_golden_reference, load_golden
 from jacolab.record.io import LoadedRecord, load_one
 
 
@@ -25,11 +28,12 @@ class ValidationResult:
     path: Path
     loaded: LoadedRecord | None = None
     problems: list[str] = field(default_factory=list)
+    golden: GoldenReference | None = None
 
     @property
     def ok(self) -> bool:
-        """True when the file holds a valid record with intact artifacts."""
-        return self.loaded is not None and not self.problems
+        """True when the file holds a valid record with intact artifacts, or a valid golden."""
+        return (self.loaded is not None or self.golden is not None) and not self.problems
 
 
 def artifact_problems(loaded: LoadedRecord) -> list[str]:
@@ -50,6 +54,12 @@ def artifact_problems(loaded: LoadedRecord) -> list[str]:
 def validate_file(path: Path) -> ValidationResult:
     """Validate one record file."""
     result = ValidationResult(path)
+    if is_golden_reference(path):
+        try:
+            result.golden = load_golden(path)
+        except RecordError as exc:
+            result.problems.append(str(exc))
+        return result
     try:
         result.loaded = load_one(path)
     except RecordError as exc:
