@@ -121,7 +121,9 @@ class KinematicArm:
         )
         self._q_all = [0.0] * len(self._movable)
         self._zeros = [0.0] * len(self._movable)
-        self._arm_targets = [[0.0] for _ in chain]
+        self._origin = [0.0, 0.0, 0.0]
+        # the usual case, an arm with no other movable joint: no column selection per tick
+        self._arm_is_every_movable = self._arm_columns == list(range(len(self._movable)))
 
     @property
     def pybullet(self) -> Any:
@@ -165,22 +167,29 @@ class KinematicArm:
 
     def set_q(self, q_rad: FloatArray) -> None:
         """Set the arm joints to ``q_rad`` (rad, :attr:`joint_names` order), zero velocity."""
-        for col, value in zip(self._arm_columns, q_rad, strict=True):
-            self._q_all[col] = float(value)
-        targets = self._arm_targets
-        for i, value in enumerate(q_rad):
-            targets[i][0] = float(value)
+        values = np.asarray(q_rad, dtype=np.float64).tolist()
+        if len(values) != len(self._arm):
+            raise ValueError(f"set_q got {len(values)} values for {len(self._arm)} arm joints")
+        if self._arm_is_every_movable:
+            self._q_all = values
+        else:
+            for col, value in zip(self._arm_columns, values, strict=True):
+                self._q_all[col] = value
         self._p.resetJointStatesMultiDof(
-            self._body, self._arm, targets, physicsClientId=self._client
+            self._body, self._arm, [[v] for v in values], physicsClientId=self._client
         )
 
     def jacobian(self) -> FloatArray:
         """Return the 6 x dof Jacobian at the state last set by :meth:`set_q` (module docstring)."""
         lin, ang = self._p.calculateJacobian(
-            self._body, self._tool, [0.0, 0.0, 0.0], self._q_all, self._zeros, self._zeros,
+            self._body, self._tool, self._origin, self._q_all, self._zeros, self._zeros,
             physicsClientId=self._client,
         )
         full = np.array((lin, ang), dtype=np.float64).reshape(6, -1)
+        if self._arm_is_every_movable:
+            # column-major, as the column selection below returns it: the controllers' BLAS
+            # calls round differently by layout, and every record so far used this one
+            return np.asfortranarray(full)
         return full[:, self._arm_columns]
 
     def tool_pose(self) -> tuple[FloatArray, FloatArray]:
