@@ -22,13 +22,13 @@ from jacolab.record.models import EvidenceRecord
 from jacolab.run.lab import DEFAULT_OUT
 from jacolab.run.lab import run_lab as _run_lab
 from jacolab.run.monitor import Progress
-from jacolab.spec.lab import LabSpec
+from jacolab.spec.lab import DEFAULT_MAX_TICKS, LabSpec, ResolvedSpec
 
-__all__ = ["EvidenceRecord", "LabSpec", "load_record", "run_lab"]
+__all__ = ["EvidenceRecord", "LabSpec", "ResolvedSpec", "load_record", "run_lab"]
 
 
 def run_lab(
-    lab: str | LabSpec | None = None,
+    lab: str | LabSpec | ResolvedSpec | None = None,
     *,
     out: str | Path | None = DEFAULT_OUT,
     plots: bool = True,
@@ -36,15 +36,18 @@ def run_lab(
     progress: Progress | None = None,
     command: str | None = None,
     servo: Mapping[str, Any] | None = None,
+    max_ticks: int = DEFAULT_MAX_TICKS,
     **overrides: Any,
 ) -> EvidenceRecord:
     """Run a lab and return its EvidenceRecord; saved under ``out`` unless ``out`` is None.
 
-    ``lab`` is a lab name (see ``jacolab labs``), a :class:`LabSpec`, or None for a custom arm
-    given by ``urdf=``, ``tool_link=``, ``elbow_joint=`` overrides. ``overrides`` are LabSpec
-    fields (``thresholds``, ``jacobian``, ``elbow_from_deg`` ...); ``servo`` holds ServoSpec
-    fields for a closed-loop lab. ``posture`` gives every arm joint's value (rad, chain order)
-    for a custom arm. ``plots`` writes the PNG figures into the record folder.
+    ``lab`` is a lab name (see ``jacolab labs``), a :class:`LabSpec` or :class:`ResolvedSpec`
+    (a record's ``config``), or None for a custom arm given by ``urdf=``, ``tool_link=``,
+    ``elbow_joint=`` overrides. ``overrides`` are LabSpec fields (``thresholds``, ``jacobian``,
+    ``elbow_from_deg`` ...); ``servo`` holds ServoSpec fields for a closed-loop lab.
+    ``posture`` gives every arm joint's value (rad, chain order) for a custom arm. ``plots``
+    writes the PNG figures into the record folder. ``max_ticks`` raises the tick cap
+    (:data:`jacolab.spec.lab.DEFAULT_MAX_TICKS`).
     """
     writer = None
     if plots and out is not None:
@@ -52,4 +55,4 @@ def run_lab(
 
         writer = write_plots
     return _run_lab(lab, out=out, write_artifacts=writer, posture=posture, progress=progress,
-                    command=command, servo=servo, **overrides)
+                    command=command, servo=servo, max_ticks=max_ticks, **overrides)

@@ -2,29 +2,44 @@
 
 from __future__ import annotations
 
+import inspect
 import shlex
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar
 
 import typer
 
 from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
 from jacolab.errors import JacolabError
+from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
+from jacolab.spec.flags import OVERRIDES
+
+F = TypeVar("F", bound=Callable[..., Any])
+_annotated: Any = Annotated  # subscripted with run-time types below
 
 
-def _elbow_to(value: str | None) -> float | str | None:
-    if value is None or value in ("upper_limit", "lower_limit"):
-        return value
-    try:
-        return float(value)
-    except ValueError:
-        from jacolab.errors import SpecError
-
-        raise SpecError(
-            f"--elbow-to {value!r} is neither an angle in degrees nor one of upper_limit, "
-            "lower_limit."
-        ) from None
+def _with_override_options(func: F) -> F:
+    """Give ``func`` one ``None``-default option per :data:`~jacolab.spec.flags.OVERRIDES` entry,
+    after its first parameter; Typer reads the signature, and the values arrive in ``**flags``.
+    """
+    sig = inspect.signature(func, eval_str=True)
+    first, *rest = (p for p in sig.parameters.values() if p.kind is not p.VAR_KEYWORD)
+    keyword = inspect.Parameter.KEYWORD_ONLY
+    options = [
+        inspect.Parameter(
+            o.param, keyword, default=None,
+            annotation=_annotated[o.cli_type | None,
+                                  typer.Option(o.flag, *([o.short] if o.short else []),
+                                               help=o.help)],
+        )
+        for o in OVERRIDES
+    ]
+    func.__signature__ = sig.replace(  # type: ignore[attr-defined]
+        parameters=[first, *options, *(p.replace(kind=keyword) for p in rest)]
+    )
+    return func
 
 
 @app.command("labs")
@@ -51,103 +66,54 @@ def labs_command() -> None:
 
 @app.command("run")
 @user_errors
+@_with_override_options
 def run_command(
-    lab: Annotated[str | None, typer.Argument(help="Lab name (see `jacolab labs`).")] = None,
-    jacobian: Annotated[
-        str | None, typer.Option(help="Jacobian kind to monitor: full, position or both.")
+    lab: Annotated[
+        str | None, typer.Argument(help="Lab name (see `jacolab labs`) or a lab .toml file.")
     ] = None,
-    threshold: Annotated[
-        list[float] | None,
-        typer.Option("--threshold", "-t", help="sigma_min threshold; repeat for several."),
-    ] = None,
-    elbow_from: Annotated[float | None, typer.Option(help="Elbow angle at t = 0 [deg].")] = None,
-    elbow_to: Annotated[
-        str | None, typer.Option(help="Elbow angle at the end [deg], or upper_limit/lower_limit.")
-    ] = None,
-    rate: Annotated[float | None, typer.Option(help="Control rate [Hz].")] = None,
-    duration: Annotated[float | None, typer.Option(help="Sweep duration [s].")] = None,
-    seed: Annotated[int | None, typer.Option(help="Seed of every random draw.")] = None,
-    profile: Annotated[
-        str | None, typer.Option(help="Sweep profile: cosine, linear or ease-out.")
-    ] = None,
-    task_speed: Annotated[
-        float | None, typer.Option(help="Task command for the joint-speed demand [m/s].")
-    ] = None,
-    length_scale: Annotated[
-        float | None,
-        typer.Option(help="Characteristic length [m]: multiply the full Jacobian's angular rows "
-                     "by it so all rows are m/s (default: unscaled)."),
-    ] = None,
-    urdf: Annotated[str | None, typer.Option(help="Your own URDF file (custom arm).")] = None,
-    tool_link: Annotated[str | None, typer.Option(help="Tool link of --urdf.")] = None,
-    elbow_joint: Annotated[str | None, typer.Option(help="Elbow joint of --urdf.")] = None,
-    posture: Annotated[
-        str | None, typer.Option(help="Comma-separated arm joint values [rad], chain order.")
-    ] = None,
-    controller: Annotated[
-        str | None, typer.Option(help="Servo labs: pinv, dls, dls-adaptive or scale.")
-    ] = None,
-    damping: Annotated[float | None, typer.Option(help="Servo labs: dls lambda.")] = None,
-    margin: Annotated[
-        float | None, typer.Option(help="Servo labs: dls-adaptive sigma_min margin.")
-    ] = None,
-    damping_max: Annotated[
-        float | None, typer.Option(help="Servo labs: dls-adaptive lambda at sigma_min = 0.")
-    ] = None,
-    perturb: Annotated[
-        list[str] | None,
-        typer.Option(help="Servo labs: encoder-noise=STD (rad), latency=K (ticks) or "
-                     "velocity-limit-scale=F; repeat for several."),
-    ] = None,
-    out: Annotated[Path, typer.Option(help="Folder that records go under.")] = Path("records"),
+    max_ticks: Annotated[
+        int,
+        typer.Option(help="Refuse a run of more control ticks than this, before it allocates "
+                     f"(about {BYTES_PER_TICK['sweep'] // 1000} kB per sweep tick, "
+                     f"{BYTES_PER_TICK['servo'] // 1000} kB per servo tick)."),
+    ] = DEFAULT_MAX_TICKS,
+    out: Annotated[str, typer.Option(help="Folder that records go under.")] = "records",
     plots: Annotated[bool, typer.Option(help="Write the PNG plots beside the record.")] = True,
     save: Annotated[bool, typer.Option(help="Save the record (--no-save: print only).")] = True,
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="Print only the record path.")
     ] = False,
+    **flags: Any,
 ) -> None:
     """Run a lab: sweep the elbow, monitor the Jacobian every tick, save an EvidenceRecord."""
-    from jacolab.spec.lab import parse_posture
+    from jacolab.errors import OutputError, SpecError
+    from jacolab.spec.flags import overrides_from_options
 
-    if lab is None and urdf is None:
-        from jacolab.errors import SpecError
+    if lab is None and flags.get("urdf") is None:
         from jacolab.spec.catalog import lab_names
 
         raise SpecError(
             f"Name a lab (one of: {', '.join(lab_names())}) or a custom arm with "
             "--urdf PATH --tool-link NAME --elbow-joint NAME."
         )
-    overrides: dict[str, Any] = {
-        "jacobian": jacobian, "thresholds": threshold, "elbow_from_deg": elbow_from,
-        "elbow_to_deg": _elbow_to(elbow_to), "rate_hz": rate, "duration_s": duration,
-        "seed": seed, "profile": profile, "task_speed_mps": task_speed, "urdf": urdf,
-        "tool_link": tool_link, "elbow_joint": elbow_joint,
-        "characteristic_length_m": length_scale,
-    }
-    posture_list = parse_posture(posture) if posture is not None else None
-    if controller is not None or damping is not None or margin is not None \
-            or damping_max is not None or perturb:
-        from jacolab.spec.servo import check_controller, parse_perturb
-
-        overrides["servo"] = {
-            "controller": None if controller is None else check_controller(controller),
-            "damping": damping, "margin": margin, "damping_max": damping_max,
-            "perturb": parse_perturb(perturb) if perturb else None,
-        }
-    if out.exists() and not out.is_dir():
-        from jacolab.errors import OutputError
-
+    overrides = overrides_from_options(flags)
+    if not out.strip():
+        raise OutputError(
+            f"--out {out!r} is empty; give the folder records go under (default: records)."
+        )
+    folder = Path(out)
+    if folder.exists() and not folder.is_dir():
         raise OutputError(f"--out {out} is a file, not a folder; give a folder for the records.")
-    _run_with_progress(lab, overrides, posture_list, out if save else None, plots, quiet)
+    _run_with_progress(lab, overrides, folder if save else None, plots, quiet, max_ticks)
 
 
 def _run_with_progress(
     lab: str | None,
     overrides: dict[str, Any],
-    posture: list[float] | None,
     out: Path | None,
     plots: bool,
     quiet: bool,
+    max_ticks: int,
 ) -> None:
     from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 
@@ -169,8 +135,8 @@ def _run_with_progress(
         bar.update(tasks[0], completed=done, total=total)
 
     try:
-        record = run_lab(lab, out=out, plots=plots, posture=posture, progress=progress,
-                         command=command, **overrides)
+        record = run_lab(lab, out=out, plots=plots, progress=progress, command=command,
+                         max_ticks=max_ticks, **overrides)
     finally:
         bar.stop()
     saved = None if out is None else record_dir(out, record) / RECORD_FILE

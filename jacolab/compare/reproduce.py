@@ -1,6 +1,6 @@
 """``jacolab reproduce``: rerun a record's resolved config and compare the new record with it.
 
-The stored ``config`` is a fully resolved :class:`~jacolab.spec.lab.LabSpec` (URDF, tool link,
+The stored ``config`` is a :class:`~jacolab.spec.lab.ResolvedSpec` (URDF, tool link,
 posture, elbow range, seed), so :func:`jacolab.run.lab.run_lab` reruns it without the TOML file.
 The new record is compared with the stored one as the reference (:mod:`jacolab.compare.pair`). The
 environment it ran in (Python, numpy, pybullet, platform, URDF file) is compared too and reported

@@ -16,7 +16,7 @@ from pydantic import Field
 from jacolab.base import StrictModel
 from jacolab.record.crosscheck import CrossCheckSection
 from jacolab.record.servo import ServoSection
-from jacolab.spec.lab import LabSpec
+from jacolab.spec.lab import ResolvedSpec
 
 SCHEMA_VERSION = 1
 RECORD_FILE = "record.json"
@@ -202,7 +202,9 @@ class EvidenceRecord(StrictModel):
     seed: int
     provenance: Provenance
     robot: RobotInfo
-    config: LabSpec = Field(description="The fully resolved lab spec; rerunning it reproduces.")
+    config: ResolvedSpec = Field(
+        description="The fully resolved lab spec; rerunning it reproduces."
+    )
     metrics: MetricsInfo
     latency: Latency
     traces: Traces

@@ -39,7 +39,7 @@ from jacolab.record.models import (
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.events import find_events, summarize
 from jacolab.run.provenance import collect_provenance
-from jacolab.spec.lab import LabSpec
+from jacolab.spec.lab import ResolvedSpec
 
 FloatArray = NDArray[np.float64]
 MetricsByKind = Mapping[str, Sequence[JacobianMetrics]]
@@ -49,7 +49,7 @@ MetricsByKind = Mapping[str, Sequence[JacobianMetrics]]
 class RunContext:
     """What every record of one run states about its inputs: resolved spec, arm, source, time."""
 
-    spec: LabSpec
+    spec: ResolvedSpec
     arm: KinematicArm
     urdf_source: str
     urdf_path: Path
@@ -58,10 +58,10 @@ class RunContext:
 
     def elbow_deg(self, q_rad: FloatArray) -> FloatArray:
         """Elbow angle (deg) per tick of ``q_rad`` (ticks x joints)."""
-        return np.degrees(q_rad[:, self.arm.joint_index(str(self.spec.elbow_joint))])
+        return np.degrees(q_rad[:, self.arm.joint_index(self.spec.elbow_joint)])
 
 
-def metric_definitions(spec: LabSpec) -> list[MetricDefinition]:
+def metric_definitions(spec: ResolvedSpec) -> list[MetricDefinition]:
     """Definition and unit of every per-tick metric in ``traces``."""
     speed = spec.task_speed_mps
     return [
@@ -111,7 +111,7 @@ def _units_note(length_m: float | None) -> str:
             "unchanged (m/s).")
 
 
-def metrics_info(spec: LabSpec, joint_names: Sequence[str]) -> MetricsInfo:
+def metrics_info(spec: ResolvedSpec, joint_names: Sequence[str]) -> MetricsInfo:
     """Point, frame, row and column order, rank rule and units of the record's Jacobians."""
     rows = {k: list(ROW_NAMES[k]) for k in spec.kinds}
     if spec.characteristic_length_m is not None and "full" in rows:
@@ -171,7 +171,7 @@ def robot_info(ctx: RunContext) -> RobotInfo:
     return RobotInfo(
         name=spec.robot or ctx.urdf_path.stem, urdf_source=ctx.urdf_source,
         urdf_sha256=file_sha256(ctx.urdf_path), tool_link=arm.tool_link,
-        elbow_joint=str(spec.elbow_joint), joint_names=list(arm.joint_names),
+        elbow_joint=spec.elbow_joint, joint_names=list(arm.joint_names),
         lower_rad=arm.limits.lower_rad.tolist(), upper_rad=arm.limits.upper_rad.tolist(),
         velocity_limit_rad_s=[v if math.isfinite(v) else None
                               for v in arm.limits.velocity_rad_s.tolist()],
@@ -180,7 +180,7 @@ def robot_info(ctx: RunContext) -> RobotInfo:
 
 
 def threshold_sections(
-    spec: LabSpec, metrics: MetricsByKind, t_s: FloatArray, elbow_deg: FloatArray
+    spec: ResolvedSpec, metrics: MetricsByKind, t_s: FloatArray, elbow_deg: FloatArray
 ) -> tuple[list[CrossingEvent], list[ThresholdOutcome], list[KindSummary]]:
     """Crossing events (tick order), per-threshold outcomes and extremes of every kind."""
     events: list[CrossingEvent] = []
@@ -230,7 +230,7 @@ def assemble_record(
     events, outcomes, summary = crossings
     crosscheck, check_failures = crosscheck_for_lab(
         ctx.arm, q_rad, events, seed=spec.seed, task_speed_mps=spec.task_speed_mps,
-        rank_rtol=spec.rank_rtol, elbow_joint=str(spec.elbow_joint),
+        rank_rtol=spec.rank_rtol, elbow_joint=spec.elbow_joint,
     )
     failures = [*failures, *latency_failures(latency), *check_failures]
     info = metrics_info(spec, ctx.arm.joint_names)

@@ -33,7 +33,10 @@ from jacolab.run.events import kind_failures
 from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
 from jacolab.run.sweep import sweep_positions
 from jacolab.spec.lab import (
+    DEFAULT_MAX_TICKS,
     LabSpec,
+    ResolvedSpec,
+    SpecBase,
     build_spec,
     custom_spec,
     load_lab,
@@ -56,13 +59,13 @@ def _ellipses(sweep: SweepResult, elbow_deg: np.ndarray, primary: str) -> list[V
     return out
 
 
-def _limit_failure(spec: LabSpec, arm: KinematicArm) -> list[FailureLabel]:
+def _limit_failure(spec: ResolvedSpec, arm: KinematicArm) -> list[FailureLabel]:
     """planning: the joint limit keeps the elbow from reaching full extension."""
-    e = arm.joint_index(str(spec.elbow_joint))
+    e = arm.joint_index(spec.elbow_joint)
     lo, hi = (math.degrees(x) for x in (arm.limits.lower_rad[e], arm.limits.upper_rad[e]))
     straight = spec.straight_elbow_deg
     if lo < hi and not lo <= straight <= hi:
-        end = float(spec.elbow_to_deg)  # resolved
+        end = spec.elbow_to_deg
         return [FailureLabel(
             category="planning", code="joint_limit_before_straight",
             tick=None,
@@ -75,7 +78,7 @@ def _limit_failure(spec: LabSpec, arm: KinematicArm) -> list[FailureLabel]:
 
 
 def run_lab(
-    lab: str | LabSpec | None = None,
+    lab: str | LabSpec | ResolvedSpec | None = None,
     *,
     out: str | Path | None = DEFAULT_OUT,
     write_artifacts: ArtifactWriter | None = None,
@@ -83,18 +86,21 @@ def run_lab(
     progress: Progress | None = None,
     command: str | None = None,
     servo: Mapping[str, Any] | None = None,
+    max_ticks: int = DEFAULT_MAX_TICKS,
     **overrides: Any,
 ) -> EvidenceRecord:
     """Run a lab and return its EvidenceRecord; saved under ``out`` unless ``out`` is None.
 
-    ``lab`` is a lab name (``labs/<name>.toml``), a :class:`LabSpec`, or None for a custom arm
-    given by ``urdf=``, ``tool_link=``, ``elbow_joint=`` overrides. ``overrides`` are LabSpec
-    fields (``thresholds``, ``jacobian``, ``elbow_from_deg`` ...). ``posture`` gives every arm
-    joint's value (rad, chain order) for a custom arm. ``write_artifacts`` writes files (the
+    ``lab`` is a lab name (``labs/<name>.toml``), a :class:`LabSpec`, a :class:`ResolvedSpec`
+    (a record's ``config``: ``jacolab reproduce``), or None for a custom arm given by ``urdf=``,
+    ``tool_link=``, ``elbow_joint=`` overrides. ``overrides`` are LabSpec fields (``thresholds``,
+    ``jacobian``, ``elbow_from_deg`` ...). ``posture`` gives every arm joint's value (rad, chain
+    order) for a custom arm. ``max_ticks`` caps the tick count before anything is allocated
+    (see :data:`jacolab.spec.lab.DEFAULT_MAX_TICKS`). ``write_artifacts`` writes files (the
     plots) into the record folder before it is renamed into place.
     """
     started = datetime.now(UTC)
-    spec = _initial_spec(lab, overrides)
+    spec = _initial_spec(lab, overrides, max_ticks)
     if spec.mode == "servo" or servo:
         from jacolab.run.servo_lab import (
             run_servo_lab,  # closed loop; ``servo``: ServoSpec overrides
@@ -105,9 +111,9 @@ def run_lab(
     urdf_source, tool_link = robot_source(spec)
     urdf_path = resolve_urdf(urdf_source)
     with KinematicArm(urdf_path, tool_link) as arm:
-        spec = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
-                            arm.limits.upper_rad.tolist(), posture)
-        t_s, q_rad = sweep_positions(spec, arm.joint_names)
+        resolved = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
+                                arm.limits.upper_rad.tolist(), posture)
+        t_s, q_rad = sweep_positions(resolved, arm.joint_names)
         primary = spec.kinds[0]
         running_min = [math.inf]
 
@@ -121,7 +127,7 @@ def run_lab(
         sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
                           rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
                           characteristic_length_m=spec.characteristic_length_m)
-        ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
+        ctx = RunContext(resolved, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
         record = _assemble(ctx, t_s, q_rad, sweep)
     if out is not None:
@@ -129,16 +135,19 @@ def run_lab(
     return record
 
 
-def _initial_spec(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> LabSpec:
-    if isinstance(lab, LabSpec):
-        return build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}")
+def _initial_spec(
+    lab: str | SpecBase | None, overrides: Mapping[str, Any], max_ticks: int
+) -> LabSpec:
+    if isinstance(lab, SpecBase):
+        return build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}",
+                          max_ticks=max_ticks)
     if lab is None:
-        return custom_spec(overrides)
-    return load_lab(lab, overrides)
+        return custom_spec(overrides, max_ticks=max_ticks)
+    return load_lab(lab, overrides, max_ticks=max_ticks)
 
 
-def _api_command(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> str:
-    name = lab.name if isinstance(lab, LabSpec) else lab
+def _api_command(lab: str | SpecBase | None, overrides: Mapping[str, Any]) -> str:
+    name = lab.name if isinstance(lab, SpecBase) else lab
     args = ", ".join([repr(name)] + [f"{k}={v!r}" for k, v in overrides.items() if v is not None])
     return f"jacolab.run_lab({args})"
 
@@ -153,7 +162,7 @@ def _assemble(
         failures += kind_failures(kind, sweep.kinds[kind], arm.joint_names,
                                   arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
     latency = latency_summary(
-        sweep.latency_ns, float(spec.latency_budget_s or 0.0),
+        sweep.latency_ns, spec.latency_budget_s,
         f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
         f"{LOOP_NOTE}",
     )

@@ -47,7 +47,7 @@ from jacolab.servo.analysis import (
 from jacolab.servo.control import ControlParams
 from jacolab.servo.loop import LoopConfig, ServoRun, run_servo_loop
 from jacolab.spec.catalog import lab_names
-from jacolab.spec.lab import LabSpec, resolve_spec, robot_source
+from jacolab.spec.lab import FLAG_NAMES, LabSpec, resolve_spec, robot_source
 from jacolab.spec.servo import ServoSpec, merge_servo, window_ticks
 
 PHYSICS_NOTE = (
@@ -102,23 +102,22 @@ def run_servo_lab(
             f"--length-scale (characteristic_length_m = {spec.characteristic_length_m:g} m) "
             "applies to sweep labs only; the servo controllers work on the unscaled Jacobian.")
     started = datetime.now(UTC)
-    servo = merge_servo(spec.servo, servo_overrides or {}, f"lab {spec.name}")
+    servo = merge_servo(spec.servo, servo_overrides or {}, spec.origin("servo"), FLAG_NAMES)
     urdf_source, tool_link = robot_source(spec)
     urdf_path = resolve_urdf(urdf_source)
     dt = 1.0 / spec.rate_hz
     g = servo.gravity_mps2
     with PhysicsArm(urdf_path, tool_link, time_step_s=dt, gravity_mps2=g) as phys, \
             KinematicArm(urdf_path, tool_link) as model:
-        spec = resolve_spec(spec, phys.joint_names, phys.limits.lower_rad.tolist(),
-                            phys.limits.upper_rad.tolist(), posture)
-        assert spec.posture_rad is not None
-        e = phys.joint_index(str(spec.elbow_joint))
-        q0 = np.array([math.radians(spec.elbow_from_deg) if i == e else spec.posture_rad[n]
-                       for i, n in enumerate(phys.joint_names)])
+        resolved = resolve_spec(spec, phys.joint_names, phys.limits.lower_rad.tolist(),
+                                phys.limits.upper_rad.tolist(), posture)
+        e = phys.joint_index(resolved.elbow_joint)
+        q0 = np.array([math.radians(resolved.elbow_from_deg) if i == e
+                       else resolved.posture_rad[n] for i, n in enumerate(phys.joint_names)])
         phys.reset(q0)
         direction = _resolve_direction(servo, phys)
         servo = servo.model_copy(update={"direction": direction.tolist()})
-        spec = spec.model_copy(update={"servo": servo})
+        resolved = resolved.model_copy(update={"servo": servo})
         unlimited = [n for n, v in zip(phys.joint_names, phys.limits.velocity_rad_s, strict=True)
                      if not math.isfinite(v)]
         if unlimited:
@@ -141,7 +140,7 @@ def run_servo_lab(
         )
         with gc_paused():
             run = run_servo_loop(phys, model, q0, cfg, progress)
-        ctx = RunContext(spec, model, urdf_source, urdf_path, started, command)
+        ctx = RunContext(resolved, model, urdf_source, urdf_path, started, command)
         record = _assemble(ctx, servo, cfg, run)
     if out is not None:
         save_record(record, Path(out), write_artifacts)
@@ -201,7 +200,7 @@ def _assemble(
     events = crossings[0]
     failures = _failures(run, cfg, names, elbow_deg, servo)
     latency = latency_summary(
-        run.latency_ns, float(spec.latency_budget_s or 0.0),
+        run.latency_ns, spec.latency_budget_s,
         "model Jacobian at the measured state + SVD metrics of "
         f"{' and '.join(spec.kinds)} + the {cfg.controller} controller (its delayed-state "
         f"Jacobian and direction probe included); {LOOP_NOTE}",

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from jacolab.spec.lab import LabSpec
+from jacolab.spec.lab import ResolvedSpec, SpecBase
 
 FloatArray = NDArray[np.float64]
 
@@ -32,7 +32,7 @@ def profile_fraction(profile: str, x: FloatArray) -> FloatArray:
     raise ValueError(f"unknown profile {profile!r}")
 
 
-def sweep_times(spec: LabSpec) -> FloatArray:
+def sweep_times(spec: SpecBase) -> FloatArray:
     """Tick times (s): ``k / rate_hz`` for every tick, the last one exactly ``duration_s``."""
     n = spec.n_ticks - 1
     t = np.arange(n + 1, dtype=np.float64) / spec.rate_hz
@@ -40,10 +40,10 @@ def sweep_times(spec: LabSpec) -> FloatArray:
     return t
 
 
-def sweep_positions(spec: LabSpec, joint_names: list[str]) -> tuple[FloatArray, FloatArray]:
+def sweep_positions(
+    spec: ResolvedSpec, joint_names: list[str]
+) -> tuple[FloatArray, FloatArray]:
     """Return ``(t_s, q_rad)`` of the sweep of a resolved spec; ``q_rad`` is ticks x joints."""
-    if spec.posture_rad is None or not isinstance(spec.elbow_to_deg, float):
-        raise ValueError("sweep_positions needs a resolved spec (see jacolab.spec.lab.resolve_spec)")
     t = sweep_times(spec)
     x = np.clip(t / t[-1], 0.0, 1.0)
     start, end = math.radians(spec.elbow_from_deg), math.radians(spec.elbow_to_deg)

@@ -1,5 +1,10 @@
 """LabSpec: a lab's TOML file, validated, merged with command-line overrides, then resolved.
 
+Two types: :class:`LabSpec` is a spec as written (TOML, flags, Python; optional fields allowed)
+and :class:`ResolvedSpec` has every value known (what a record's ``config`` holds). The flags of
+``jacolab run`` are declared once, in :data:`OVERRIDES`. Limits on numbers (angles, rate, task
+speed, length scale, tick count) are stated as constants below with their reasons.
+
 A spec names its robot either by preset (``robot = "ur5"``) or explicitly (``urdf``, ``tool_link``,
 ``elbow_joint``, ``posture_rad``). :func:`resolve_spec` fills every default from the loaded arm,
 so the record's ``config`` is complete: rerunning it reproduces the run without the TOML file.
@@ -12,37 +17,70 @@ import math
 import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Self
 
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from jacolab.base import FrozenModel
-from jacolab.errors import SpecError
+from jacolab.errors import SpecError, UnknownNameError
 from jacolab.robot.sources import get_preset
 from jacolab.spec.catalog import find_lab
+from jacolab.spec.choices import (
+    BYTES_PER_TICK,
+    DEFAULT_MAX_TICKS,
+    LENGTH_SCALE_RANGE_M,
+    MAX_ABS_ANGLE_DEG,
+    MAX_ABS_ANGLE_RAD,
+    MAX_RATE_HZ,
+    MAX_TASK_SPEED_MPS,
+    JacobianKind,
+    LimitName,
+    Mode,
+    Profile,
+)
+from jacolab.spec.flags import FLAG_NAMES, OVERRIDES, Override, parse_elbow_to, parse_posture
 from jacolab.spec.servo import ServoSpec
 
-JacobianKind = Literal["full", "position", "both"]
-Profile = Literal["cosine", "linear", "ease-out"]
-LimitName = Literal["upper_limit", "lower_limit"]
+__all__ = [
+    "DEFAULT_MAX_TICKS", "DEFAULT_THRESHOLDS", "FLAG_NAMES", "OVERRIDES", "JacobianKind",
+    "LabSpec", "LimitName", "Override", "Profile", "ResolvedSpec", "SpecBase", "build_spec",
+    "custom_spec", "load_lab", "load_lab_file", "parse_elbow_to", "parse_posture",
+    "resolve_spec", "robot_source",
+]
 
 DEFAULT_THRESHOLDS: tuple[float, ...] = (0.05, 0.02, 0.01)
 
 PositiveFinite = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
-class LabSpec(FrozenModel):
-    """One lab: robot, elbow sweep, monitoring options. Unknown keys are errors."""
+class SpecCheckError(ValueError):
+    """A check that involves several fields: ``keys`` names them, so a message can say where each
+    value came from (a flag, the lab file, or the default)."""
 
+    def __init__(self, message: str, keys: Sequence[str]) -> None:
+        super().__init__(message)
+        self.keys = tuple(keys)
+
+
+class SpecBase(FrozenModel):
+    """The fields every spec has, in record order, with the checks that hold for both forms.
+
+    :class:`LabSpec` is a spec as written (robot parts may be left to the preset, the elbow end
+    may be a limit name); :class:`ResolvedSpec` is the same fields with every value known.
+    """
 
     name: str = Field(description="Lab name, e.g. lab-ur5; records go to records/<name>/.")
     description: str = Field("", description="One line shown by `jacolab labs`.")
     robot: str | None = Field(None, description="Robot preset (ur5, kuka, panda), or None.")
-    urdf: str | None = Field(None, description="URDF source; see jacolab.robot.sources.resolve_urdf.")
+    urdf: str | None = Field(
+        None, description="URDF source; see jacolab.robot.sources.resolve_urdf."
+    )
     tool_link: str | None = Field(None, description="Link whose frame origin the Jacobian is at.")
     elbow_joint: str | None = Field(None, description="Joint the sweep drives.")
-    posture_rad: dict[str, float] | None = Field(
-        None, description="Value (rad) of every other arm joint, held during the sweep."
+    posture_rad: dict[str, float] | list[float] | None = Field(
+        None, description="Value (rad) of every other arm joint, held during the sweep: a table "
+        "by joint name, or a list with one value per arm joint in chain order (the elbow's entry "
+        f"is replaced by the sweep). |value| <= {MAX_ABS_ANGLE_RAD:g} rad."
     )
     straight_elbow_deg: float = Field(0.0, description="Elbow angle of full extension (deg).")
     elbow_from_deg: float = Field(90.0, description="Elbow angle at t = 0 (deg).")
@@ -55,28 +93,32 @@ class LabSpec(FrozenModel):
         "ends; linear x; ease-out sin(pi x/2), slow near the end.",
     )
     duration_s: PositiveFinite = 3.0
-    rate_hz: PositiveFinite = 1000.0
+    rate_hz: PositiveFinite = Field(1000.0, le=MAX_RATE_HZ, description="Control rate (Hz).")
     thresholds: list[PositiveFinite] = Field(
         default_factory=lambda: list(DEFAULT_THRESHOLDS),
         description="sigma_min thresholds (task units per rad/s) whose crossings are events.",
     )
     jacobian: JacobianKind = Field("both", description="full 6xN, position 3xN, or both.")
     task_speed_mps: PositiveFinite = Field(
-        0.1, description="Task command magnitude for the joint-speed demand (m/s; see metrics)."
+        0.1, le=MAX_TASK_SPEED_MPS,
+        description="Task command magnitude for the joint-speed demand (m/s; see metrics)."
     )
-    seed: int = Field(0, description="Seed of every random draw the lab makes.")
+    seed: int = Field(
+        0, ge=0, description="Seed of every random draw the lab makes (numpy needs >= 0)."
+    )
     rank_rtol: PositiveFinite = Field(
-        1e-10, description="Rank counts sigma_i > rank_rtol * sigma_max."
+        1e-10, lt=1.0, description="Rank counts sigma_i > rank_rtol * sigma_max."
     )
     latency_budget_s: PositiveFinite | None = Field(
         None, description="Per-tick diagnostic budget (s); defaults to one control period."
     )
     characteristic_length_m: PositiveFinite | None = Field(
-        None, description="If set (m), the full Jacobian's angular rows are multiplied by it, so "
+        None, ge=LENGTH_SCALE_RANGE_M[0], le=LENGTH_SCALE_RANGE_M[1],
+        description="If set (m), the full Jacobian's angular rows are multiplied by it, so "
         "every row is in m/s per rad/s and its sigma, kappa and thresholds are unit-consistent; "
         "None (default) monitors the unscaled J. Sweep labs only."
     )
-    mode: Literal["sweep", "servo"] = Field(
+    mode: Mode = Field(
         "sweep", description="sweep: scripted elbow replay; servo: closed-loop Cartesian "
         "velocity control in PyBullet physics (settings in [servo], see jacolab.spec.servo)."
     )
@@ -89,15 +131,46 @@ class LabSpec(FrozenModel):
             raise ValueError("give at least one threshold")
         return sorted(set(value), reverse=True)
 
-    @model_validator(mode="after")
-    def _robot_named(self) -> LabSpec:
-        if self.robot is None and (self.urdf is None or self.tool_link is None
-                                   or self.elbow_joint is None):
-            raise ValueError("name a robot preset, or give urdf, tool_link and elbow_joint")
-        if round(self.duration_s * self.rate_hz) < 1:
+    @field_validator("posture_rad")
+    @classmethod
+    def _posture_in_range(
+        cls, value: dict[str, float] | list[float] | None
+    ) -> dict[str, float] | list[float] | None:
+        items = value.items() if isinstance(value, dict) else enumerate(value or ())
+        for key, q in items:
+            if not abs(q) <= MAX_ABS_ANGLE_RAD:
+                where = f"{key}" if isinstance(key, str) else f"entry {key}"
+                raise ValueError(
+                    f"{where} = {q:g} rad is beyond +-{MAX_ABS_ANGLE_RAD:g} rad (about 16 turns); "
+                    "give the joint angle within one or two turns of zero"
+                )
+        return value
+
+    @field_validator("straight_elbow_deg", "elbow_from_deg", "elbow_to_deg")
+    @classmethod
+    def _angle_in_range(cls, value: float | str) -> float | str:
+        if isinstance(value, float | int) and not abs(value) <= MAX_ABS_ANGLE_DEG:
             raise ValueError(
-                f"duration_s * rate_hz = {self.duration_s * self.rate_hz:g} gives no control tick "
-                "after t = 0; make the sweep longer or the rate higher"
+                f"{value:g} deg is beyond +-{MAX_ABS_ANGLE_DEG:.6g} deg "
+                f"({MAX_ABS_ANGLE_RAD:g} rad); give an angle within a few turns of zero"
+            )
+        return value
+
+    @model_validator(mode="after")
+    def _ticks(self) -> Self:
+        product = self.duration_s * self.rate_hz
+        if not math.isfinite(product):
+            raise SpecCheckError(
+                f"duration_s * rate_hz = {self.duration_s:g} s * {self.rate_hz:g} Hz overflows "
+                "to infinity; give a duration and rate whose product is a tick count",
+                ("duration_s", "rate_hz"),
+            )
+        if round(product) < 1:
+            raise SpecCheckError(
+                f"duration_s * rate_hz = {self.duration_s:g} s * {self.rate_hz:g} Hz = "
+                f"{product:g} gives no control tick after t = 0; make the sweep longer or the "
+                "rate higher",
+                ("duration_s", "rate_hz"),
             )
         return self
 
@@ -111,131 +184,231 @@ class LabSpec(FrozenModel):
         """Number of control ticks, both ends included: round(duration_s * rate_hz) + 1."""
         return round(self.duration_s * self.rate_hz) + 1
 
-
-FLAG_NAMES: dict[str, str] = {
-    "thresholds": "--threshold",
-    "jacobian": "--jacobian",
-    "elbow_from_deg": "--elbow-from",
-    "elbow_to_deg": "--elbow-to",
-    "rate_hz": "--rate",
-    "duration_s": "--duration",
-    "seed": "--seed",
-    "profile": "--profile",
-    "task_speed_mps": "--task-speed",
-    "urdf": "--urdf",
-    "tool_link": "--tool-link",
-    "elbow_joint": "--elbow-joint",
-    "posture_rad": "--posture",
-    "characteristic_length_m": "--length-scale",
-}
+    @property
+    def estimated_bytes(self) -> int:
+        """Peak memory estimate of the run (bytes): n_ticks * BYTES_PER_TICK[mode]."""
+        return self.n_ticks * BYTES_PER_TICK[self.mode]
 
 
-def _describe(error: ValidationError, source: str, overrides: Mapping[str, Any]) -> str:
+class LabSpec(SpecBase):
+    """One lab as written (TOML file, flags, Python): robot, elbow sweep, monitoring options.
+
+    Unknown keys are errors. :func:`resolve_spec` turns it into a :class:`ResolvedSpec` on the
+    loaded arm. :meth:`origin` says where a value came from, for messages.
+    """
+
+    _origins: dict[str, str] = PrivateAttr(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _robot_named(self) -> LabSpec:
+        if self.robot is None and (self.urdf is None or self.tool_link is None
+                                   or self.elbow_joint is None):
+            raise SpecCheckError(
+                "name a robot preset, or give urdf, tool_link and elbow_joint",
+                ("robot", "urdf", "tool_link", "elbow_joint"),
+            )
+        return self
+
+    def origin(self, key: str) -> str:
+        """Where the value of ``key`` came from: a flag, the lab file, the spec, or the default."""
+        found = self._origins.get(key)
+        if found:
+            return found
+        return "the spec" if key in self.model_fields_set else "the default"
+
+
+class ResolvedSpec(SpecBase):
+    """A lab spec with every value known, as stored in a record's ``config``.
+
+    Same fields, in the same order, as :class:`LabSpec`; the robot parts, the posture of every
+    non-elbow arm joint, the elbow end angle and the latency budget are explicit, so rerunning it
+    (``jacolab reproduce``) needs no TOML file and no preset.
+    """
+
+    urdf: str = Field(description="URDF source; see jacolab.robot.sources.resolve_urdf.")
+    tool_link: str = Field(description="Link whose frame origin the Jacobian is at.")
+    elbow_joint: str = Field(description="Joint the sweep drives.")
+    posture_rad: dict[str, float] = Field(
+        description="Value (rad) of every arm joint but the elbow, held during the sweep."
+    )
+    elbow_to_deg: float = Field(description="Elbow angle at t = duration (deg).")
+    latency_budget_s: PositiveFinite = Field(description="Per-tick diagnostic budget (s).")
+
+
+def _origins(data: Mapping[str, Any], given: Mapping[str, Any], source: str) -> dict[str, str]:
+    origins = {key: source for key in data}
+    origins.update({key: f"{FLAG_NAMES.get(key, key)} on the command line" for key in given})
+    return origins
+
+
+def _where(key: str, origins: Mapping[str, str]) -> str:
+    if key in origins:
+        return f"{key} from {origins[key]}"
+    default = LabSpec.model_fields[key].default
+    return f"{key} not given" if default is None else f"{key} from the default"
+
+
+def _describe(error: ValidationError, origins: Mapping[str, str], source: str) -> str:
     parts = []
     for item in error.errors():
         loc = ".".join(str(x) for x in item["loc"]) or "(top level)"
         key = str(item["loc"][0]) if item["loc"] else ""
-        where = f"{FLAG_NAMES.get(key, key)} on the command line" if key in overrides else source
+        where = origins.get(key, source)
         if item["type"] == "extra_forbidden":
             valid = ", ".join(LabSpec.model_fields)
             parts.append(f"unknown key {loc!r} in {where} (valid keys: {valid})")
-        else:
-            got = item.get("input")
-            shown = "" if isinstance(got, dict) else f" (got {got!r})"
-            parts.append(f"{loc!r} in {where}: {item['msg']}{shown}")
+            continue
+        cause = (item.get("ctx") or {}).get("error")
+        if not item["loc"] and isinstance(cause, SpecCheckError):
+            parts.append(f"{cause} ({'; '.join(_where(k, origins) for k in cause.keys)})")
+            continue
+        got = item.get("input")
+        shown = "" if isinstance(got, dict) else f" (got {got!r})"
+        message = str(cause) if item["type"] == "value_error" and cause else item["msg"]
+        parts.append(f"{loc!r} in {where}: {message}{shown}")
     return "Invalid lab spec: " + "; ".join(parts) + "."
 
 
-def build_spec(data: Mapping[str, Any], overrides: Mapping[str, Any], source: str) -> LabSpec:
-    """Validate ``data`` with ``overrides`` (non-None values win) into a :class:`LabSpec`."""
-    merged = {**data, **{k: v for k, v in overrides.items() if v is not None}}
+def _count(n: int) -> str:
+    return f"{n:,}" if n < 10**15 else f"{n:.3g}"
+
+
+def check_ticks(spec: LabSpec, max_ticks: int = DEFAULT_MAX_TICKS) -> None:
+    """Refuse a spec whose tick count exceeds ``max_ticks``, before anything is allocated.
+
+    The message gives the request, the cap, the memory estimate (:data:`BYTES_PER_TICK`) and
+    where duration and rate came from.
+    """
+    if isinstance(max_ticks, bool) or not isinstance(max_ticks, int) or max_ticks < 2:
+        raise SpecError(
+            f"--max-ticks {max_ticks!r} must be a whole number of at least 2 (the sweep's two "
+            f"ends); the default is {DEFAULT_MAX_TICKS:,}."
+        )
+    n = spec.n_ticks
+    if n <= max_ticks:
+        return
+    per = BYTES_PER_TICK[spec.mode]
+    raise SpecError(
+        f"{spec.name} asks for {_count(n)} control ticks (duration_s = {spec.duration_s:g} s "
+        f"from {spec.origin('duration_s')} times rate_hz = {spec.rate_hz:g} Hz from "
+        f"{spec.origin('rate_hz')}, plus one), above the cap of {max_ticks:,} ticks. At about "
+        f"{per / 1e3:g} kB per tick ({spec.mode} lab) it would need about "
+        f"{spec.estimated_bytes / 1e9:.3g} GB, against {max_ticks * per / 1e9:.3g} GB at the "
+        "cap. Shorten the run or lower the rate, or raise the cap with --max-ticks "
+        f"(max_ticks= in Python) to at least {_count(n)} if the machine has that memory."
+    )
+
+
+def build_spec(
+    data: Mapping[str, Any],
+    overrides: Mapping[str, Any],
+    source: str,
+    *,
+    max_ticks: int = DEFAULT_MAX_TICKS,
+) -> LabSpec:
+    """Validate ``data`` with ``overrides`` (non-None values win) into a :class:`LabSpec`.
+
+    ``source`` names where ``data`` came from (``lab file PATH``); a message blames a flag only
+    for a key the overrides give. The tick count is checked against ``max_ticks``.
+    """
+    given = {k: v for k, v in overrides.items() if v is not None}
+    origins = _origins(data, given, source)
     try:
-        return LabSpec.model_validate(merged)
+        spec = LabSpec.model_validate({**data, **given})
     except ValidationError as exc:
-        raise SpecError(_describe(exc, source, overrides)) from None
+        raise SpecError(_describe(exc, origins, source)) from None
+    spec._origins = origins
+    check_ticks(spec, max_ticks)
+    return spec
 
 
-def load_lab(name: str, overrides: Mapping[str, Any] | None = None) -> LabSpec:
+def load_lab(
+    name: str, overrides: Mapping[str, Any] | None = None, *, max_ticks: int = DEFAULT_MAX_TICKS
+) -> LabSpec:
     """Load lab ``name`` (a known lab, or a path to a .toml file) and apply ``overrides``.
 
     Errors name the file and the key (see :mod:`jacolab.spec.catalog` for where labs are found).
     """
-    return load_lab_file(find_lab(name), overrides)
+    return load_lab_file(find_lab(name), overrides, max_ticks=max_ticks)
 
 
-def load_lab_file(path: Path, overrides: Mapping[str, Any] | None = None) -> LabSpec:
+def load_lab_file(
+    path: Path, overrides: Mapping[str, Any] | None = None, *, max_ticks: int = DEFAULT_MAX_TICKS
+) -> LabSpec:
     """Load a lab TOML file at ``path`` and apply ``overrides``."""
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"The lab file {path} is not valid TOML: {exc}.") from None
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"The lab file {path} is not UTF-8 text ({exc.reason} at byte "
+                        f"{exc.start}); TOML files are UTF-8.") from None
     except OSError as exc:
         raise SpecError(f"The lab file {path} cannot be read: {exc.strerror}.") from None
     data.setdefault("name", path.stem)
-    return build_spec(data, overrides or {}, f"lab file {path}")
+    return build_spec(data, overrides or {}, f"lab file {path}", max_ticks=max_ticks)
 
 
-def custom_spec(overrides: Mapping[str, Any]) -> LabSpec:
+def custom_spec(overrides: Mapping[str, Any], *, max_ticks: int = DEFAULT_MAX_TICKS) -> LabSpec:
     """A spec for ``jacolab run --urdf PATH --tool-link NAME --elbow-joint NAME``."""
     urdf = overrides.get("urdf")
     name = f"custom-{Path(str(urdf)).stem}" if urdf else "custom"
-    return build_spec({"name": name}, overrides, "the command line")
+    return build_spec({"name": name}, overrides, "the command line", max_ticks=max_ticks)
 
 
-def parse_posture(text: str) -> list[float]:
-    """Parse ``--posture 0,-1.2,1.5`` (rad, arm joint order) into floats, or raise SpecError."""
-    try:
-        values = [float(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise SpecError(
-            f"--posture {text!r} is not a comma-separated list of numbers (radians, one per arm "
-            "joint in chain order, e.g. 0,-1.2,1.5,-1,1.2,0.4)."
-        ) from None
-    if not values or not all(math.isfinite(v) for v in values):
-        raise SpecError(f"--posture {text!r} must hold finite numbers, one per arm joint.")
-    return values
+def as_lab_spec(spec: LabSpec | ResolvedSpec) -> LabSpec:
+    """``spec`` as a :class:`LabSpec` (a resolved spec is a valid written one)."""
+    if isinstance(spec, LabSpec):
+        return spec
+    return LabSpec.model_validate(spec.model_dump())
 
 
 def resolve_spec(
-    spec: LabSpec,
+    spec: LabSpec | ResolvedSpec,
     joint_names: Sequence[str],
     lower_rad: Sequence[float],
     upper_rad: Sequence[float],
     posture_list: Sequence[float] | None = None,
-) -> LabSpec:
+) -> ResolvedSpec:
     """Fill every default of ``spec`` from the loaded arm and check it against the joint limits.
 
-    ``posture_list`` (from ``--posture``) gives one value per arm joint in ``joint_names`` order;
-    the elbow's entry is replaced by the sweep. Returns a spec whose ``urdf``, ``tool_link``,
-    ``elbow_joint``, ``posture_rad`` (every non-elbow arm joint), ``elbow_to_deg`` (a number) and
-    ``latency_budget_s`` are all explicit.
+    ``posture_list`` (the ``posture=`` argument) gives one value per arm joint in ``joint_names``
+    order, as a list ``posture_rad`` does; the elbow's entry is replaced by the sweep. Returns a
+    :class:`ResolvedSpec`: ``urdf``, ``tool_link``, ``elbow_joint``, ``posture_rad`` (every
+    non-elbow arm joint), ``elbow_to_deg`` (a number) and ``latency_budget_s`` are all explicit.
+    Resolving a resolved spec changes nothing.
     """
+    spec = as_lab_spec(spec)
     preset = get_preset(spec.robot) if spec.robot else None
     elbow = spec.elbow_joint or (preset.elbow_joint if preset else None)
     names = list(joint_names)
     if elbow not in names:
-        from jacolab.errors import UnknownNameError
-
         raise UnknownNameError("joint", str(elbow), names, "the arm chain of the URDF")
     e = names.index(elbow)
     lo, hi = math.degrees(lower_rad[e]), math.degrees(upper_rad[e])
     limited = lower_rad[e] < upper_rad[e]
 
-    if posture_list is not None:
-        if len(posture_list) != len(names):
+    written = spec.posture_rad if posture_list is None else [float(v) for v in posture_list]
+    p_origin = spec.origin("posture_rad") if posture_list is None else "the posture argument"
+    origins: dict[str, str] = {}
+    if isinstance(written, list):
+        if len(written) != len(names):
             raise SpecError(
-                f"--posture has {len(posture_list)} values but the arm has {len(names)} joints "
-                f"({', '.join(names)}); give one value (rad) per joint, in that order."
+                f"The posture (posture_rad from {p_origin}) has {len(written)} values but the "
+                f"arm has {len(names)} joints ({', '.join(names)}); give one value (rad) per "
+                "joint, in that order."
             )
-        posture = {n: float(v) for n, v in zip(names, posture_list, strict=True) if n != elbow}
+        posture = {n: v for n, v in zip(names, written, strict=True) if n != elbow}
+        origins = dict.fromkeys(posture, p_origin)
     else:
-        posture = dict(preset.posture_rad) if preset and spec.posture_rad is None else {}
-        posture.update(spec.posture_rad or {})
+        posture = dict(preset.posture_rad) if preset and written is None else {}
+        origins = dict.fromkeys(posture, f"the {spec.robot} preset")
+        posture.update(written or {})
+        origins.update(dict.fromkeys(written or {}, p_origin))
     unknown = sorted(set(posture) - set(names))
     if unknown:
-        from jacolab.errors import UnknownNameError
-
-        raise UnknownNameError("joint", unknown[0], names, "the arm chain (posture_rad)")
+        raise UnknownNameError("joint", unknown[0], names,
+                               f"the arm chain (posture_rad from {p_origin})")
     posture.pop(elbow, None)
     for i, n in enumerate(names):
         if n == elbow:
@@ -243,45 +416,52 @@ def resolve_spec(
         value = posture.setdefault(n, 0.0)
         if lower_rad[i] < upper_rad[i] and not lower_rad[i] <= value <= upper_rad[i]:
             raise SpecError(
-                f"The posture of {n} is {value:g} rad, outside its URDF limits "
-                f"[{lower_rad[i]:g}, {upper_rad[i]:g}] rad; choose a value inside them."
+                f"The posture of {n} is {value:g} rad (from {origins.get(n, 'the default')}), "
+                f"outside its URDF limits [{lower_rad[i]:g}, {upper_rad[i]:g}] rad; choose a "
+                "value inside them."
             )
 
     to = spec.elbow_to_deg
     if isinstance(to, str):
         if not limited:
-            raise SpecError(f"elbow_to_deg = {to!r}, but {elbow} has no position limits.")
+            raise SpecError(f"elbow_to_deg = {to!r} (from {spec.origin('elbow_to_deg')}), but "
+                            f"{elbow} has no position limits; give an angle in degrees.")
         to = hi if to == "upper_limit" else lo
     for key, value in (("elbow_from_deg", spec.elbow_from_deg), ("elbow_to_deg", to)):
         if limited and not lo - 1e-9 <= value <= hi + 1e-9:
-            flag = FLAG_NAMES[key]
             raise SpecError(
-                f"{key} ({flag}) = {value:g} deg is outside the limits of {elbow}: "
-                f"[{lo:.4g}, {hi:.4g}] deg from the URDF. Choose an angle inside them, or "
-                "elbow_to_deg = 'upper_limit' / 'lower_limit' to sweep to a limit."
+                f"{key} = {value:g} deg (from {spec.origin(key)}) is outside the limits of "
+                f"{elbow}: [{lo:.4g}, {hi:.4g}] deg from the URDF. Choose an angle inside them, "
+                "or elbow_to_deg = 'upper_limit' / 'lower_limit' to sweep to a limit."
             )
     if spec.elbow_from_deg == to:
         raise SpecError(
-            f"elbow_from_deg and elbow_to_deg are both {to:g} deg: the sweep would not move."
+            f"elbow_from_deg and elbow_to_deg are both {to:g} deg (from "
+            f"{spec.origin('elbow_from_deg')} and {spec.origin('elbow_to_deg')}): the sweep "
+            "would not move."
         )
-    return spec.model_copy(
-        update={
-            "urdf": spec.urdf or (preset.urdf if preset else None),
-            "tool_link": spec.tool_link or (preset.tool_link if preset else None),
-            "elbow_joint": elbow,
-            "posture_rad": {n: posture[n] for n in names if n != elbow},
-            "elbow_to_deg": float(to),
-            "straight_elbow_deg": (
-                math.degrees(preset.straight_elbow_rad)
-                if preset and "straight_elbow_deg" not in spec.model_fields_set
-                else spec.straight_elbow_deg
-            ),
-            "latency_budget_s": spec.latency_budget_s or 1.0 / spec.rate_hz,
-        }
+    urdf, tool = robot_source(spec)
+    data = spec.model_dump()
+    data.update(
+        urdf=urdf,
+        tool_link=tool,
+        elbow_joint=elbow,
+        posture_rad={n: posture[n] for n in names if n != elbow},
+        elbow_to_deg=float(to),
+        straight_elbow_deg=(
+            math.degrees(preset.straight_elbow_rad)
+            if preset and "straight_elbow_deg" not in spec.model_fields_set
+            else spec.straight_elbow_deg
+        ),
+        latency_budget_s=spec.latency_budget_s or 1.0 / spec.rate_hz,
     )
+    try:
+        return ResolvedSpec.model_validate(data)
+    except ValidationError as exc:
+        raise SpecError(_describe(exc, {}, f"the resolved spec of {spec.name}")) from None
 
 
-def robot_source(spec: LabSpec) -> tuple[str, str]:
+def robot_source(spec: LabSpec | ResolvedSpec) -> tuple[str, str]:
     """Return ``(urdf source, tool link)`` of ``spec``, from its preset where not given."""
     preset = get_preset(spec.robot) if spec.robot else None
     urdf = spec.urdf or (preset.urdf if preset else None)

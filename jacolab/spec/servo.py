@@ -4,7 +4,8 @@ A servo lab (``mode = "servo"``) keeps the LabSpec fields it shares with a sweep
 ``posture_rad`` and ``elbow_from_deg`` give the start posture, ``task_speed_mps`` the commanded
 tool speed, ``duration_s`` and ``rate_hz`` the run (one physics step per control tick),
 ``thresholds`` the sigma_min crossings, ``seed`` the encoder noise. This module holds the rest.
-It imports nothing from the rest of jacolab except the errors, so :mod:`jacolab.spec.lab` can nest it.
+It imports nothing from the rest of jacolab except the errors and :mod:`jacolab.spec.choices`, so
+:mod:`jacolab.spec.lab` can nest it.
 """
 
 from __future__ import annotations
@@ -17,9 +18,18 @@ from pydantic import Field, ValidationError, model_validator
 
 from jacolab.base import FrozenModel
 from jacolab.errors import ControllerError, PerturbationError, SpecError
+from jacolab.spec.choices import CONTROLLER_NAMES, ControllerName
 
-CONTROLLER_NAMES: tuple[str, ...] = ("pinv", "dls", "dls-adaptive", "scale")
-ControllerName = Literal["pinv", "dls", "dls-adaptive", "scale"]
+__all__ = [
+    "CONTROLLER_NAMES", "PERTURB_KEYS", "ControllerName", "Perturbations", "ServoSpec",
+    "check_controller", "merge_servo", "parse_perturb", "window_ticks",
+]
+
+MAX_DAMPING = 1e3
+"""Largest damping, damping_max and margin (task units/s per rad/s): lambda**2 must stay finite
+next to J J^T, and no arm has sigma values near this."""
+MAX_KAPPA = 1e12
+"""Largest kappa thresholds of the scale controller (near 1/rank_rtol: beyond, kappa is inf)."""
 
 PositiveFinite = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegFinite = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -30,14 +40,15 @@ class Perturbations(FrozenModel):
 
 
     encoder_noise_rad: NonNegFinite = Field(
-        0.0, description="Std (rad) of zero-mean Gaussian noise added to every measured joint "
-        "position each tick, drawn from numpy default_rng(seed); velocities are not perturbed.")
+        0.0, le=1.0, description="Std (rad) of zero-mean Gaussian noise added to every measured "
+        "joint position each tick, drawn from numpy default_rng(seed); velocities are not "
+        "perturbed.")
     latency_ticks: int = Field(
         0, ge=0, le=1000, description="The controller sees the measured state this many ticks late "
         "(before tick K it sees tick 0).")
     velocity_limit_scale: PositiveFinite = Field(
-        1.0, description="Multiplies every URDF velocity limit used by the clamp, the safety "
-        "monitor and the saturation flags.")
+        1.0, le=1e3, description="Multiplies every URDF velocity limit used by the clamp, the "
+        "safety monitor and the saturation flags.")
 
 
 PERTURB_KEYS: dict[str, str] = {
@@ -54,15 +65,18 @@ class ServoSpec(FrozenModel):
 
     controller: ControllerName = Field(
         "dls-adaptive", description="pinv, dls, dls-adaptive or scale (see jacolab.servo.control).")
-    damping: NonNegFinite = Field(0.05, description="dls: fixed lambda (task units/s per rad/s).")
+    damping: NonNegFinite = Field(
+        0.05, le=MAX_DAMPING, description="dls: fixed lambda (task units/s per rad/s).")
     margin: PositiveFinite = Field(
-        0.05, description="dls-adaptive: sigma_min below which damping engages.")
+        0.05, le=MAX_DAMPING, description="dls-adaptive: sigma_min below which damping engages.")
     damping_max: PositiveFinite = Field(
-        0.1, description="dls-adaptive: lambda at sigma_min = 0.")
-    lower_kappa: PositiveFinite = Field(17.0, description="scale: kappa where slowing starts.")
-    hard_stop_kappa: PositiveFinite = Field(30.0, description="scale: kappa where it halts.")
+        0.1, le=MAX_DAMPING, description="dls-adaptive: lambda at sigma_min = 0.")
+    lower_kappa: PositiveFinite = Field(
+        17.0, le=MAX_KAPPA, description="scale: kappa where slowing starts.")
+    hard_stop_kappa: PositiveFinite = Field(
+        30.0, le=MAX_KAPPA, description="scale: kappa where it halts.")
     leaving_multiplier: float = Field(
-        2.0, ge=1.0, allow_inf_nan=False,
+        2.0, ge=1.0, le=1e6, allow_inf_nan=False,
         description="scale: halt threshold when leaving = lower + multiplier (hard - lower).")
     direction: list[float] | Literal["outward"] = Field(
         "outward", description="Tool velocity direction (world x, y, z; normalised), or outward: "
@@ -72,13 +86,14 @@ class ServoSpec(FrozenModel):
         "full", description="full: 6-row twist [v; omega = 0] (orientation held); position: "
         "3-row linear velocity only.")
     safety_window_s: PositiveFinite = Field(
-        0.05, description="Safety stop when a commanded joint speed stays above its limit for "
-        "more than this long (s).")
+        0.05, le=1e3, description="Safety stop when a commanded joint speed stays above its limit "
+        "for more than this long (s).")
     stop_speed_ratio: PositiveFinite = Field(
-        0.01, description="The arm counts as stopped when every |q_dot| < ratio * limit.")
-    gravity_mps2: NonNegFinite = Field(9.81, description="Gravity along -z (m/s^2).")
-    rcond: PositiveFinite = Field(1e-10, description="pinv cut-off, relative to sigma_max.")
-    perturb: Perturbations = Field(default_factory=Perturbations)
+        0.01, le=1.0, description="The arm counts as stopped when every |q_dot| < ratio * limit.")
+    gravity_mps2: NonNegFinite = Field(9.81, le=1e3, description="Gravity along -z (m/s^2).")
+    rcond: PositiveFinite = Field(
+        1e-10, lt=1.0, description="pinv cut-off, relative to sigma_max.")
+    perturb: Perturbations = Field(default_factory=lambda: Perturbations.model_validate({}))
 
     @model_validator(mode="after")
     def _check(self) -> ServoSpec:
@@ -89,6 +104,9 @@ class ServoSpec(FrozenModel):
         if isinstance(self.direction, list):
             if len(self.direction) != 3:
                 raise ValueError(f"direction needs 3 components (x, y, z), got {self.direction}")
+            if not all(abs(x) <= 1e6 for x in self.direction):
+                raise ValueError(f"direction components must be within +-1e6 (it is normalised), "
+                                 f"got {self.direction}")
             if math.hypot(*self.direction) < 1e-9:
                 raise ValueError("direction must not be the zero vector")
         return self
@@ -139,25 +157,31 @@ def parse_perturb(items: Iterable[str]) -> dict[str, Any]:
     try:
         Perturbations.model_validate(out)
     except ValidationError as exc:
-        item = exc.errors()[0]
-        field = str(item["loc"][0])
+        detail = exc.errors()[0]
+        field = str(detail["loc"][0])
         key = next(k for k, f in PERTURB_KEYS.items() if f == field)
         raise PerturbationError(
-            f"--perturb {key}={item.get('input')!r}: {item['msg']}. Ranges: encoder-noise >= 0 "
-            "(rad), latency an integer 0..1000 (ticks), velocity-limit-scale > 0.") from None
+            f"--perturb {key}={detail.get('input')!r}: {detail['msg']}. Ranges: encoder-noise "
+            "0..1 (rad), latency an integer 0..1000 (ticks), velocity-limit-scale in (0, 1000]."
+        ) from None
     return out
 
 
-def merge_servo(base: ServoSpec | None, overrides: Mapping[str, Any], source: str) -> ServoSpec:
+def merge_servo(
+    base: ServoSpec | None,
+    overrides: Mapping[str, Any],
+    source: str,
+    flag_names: Mapping[str, str] | None = None,
+) -> ServoSpec:
     """Return ``base`` (or the defaults) with ``overrides`` applied; ``perturb`` merges by key.
 
     ``overrides`` holds ServoSpec fields (non-None values win) and optionally ``perturb``, a
-    mapping of :class:`Perturbations` fields.
+    mapping of :class:`Perturbations` fields. A message blames ``source`` for a value of
+    ``base`` and the flag (``flag_names["servo.<field>"]``) for an override.
     """
     data = base.model_dump() if base is not None else {}
-    for key, value in overrides.items():
-        if value is None:
-            continue
+    given = {k: v for k, v in overrides.items() if v is not None}
+    for key, value in given.items():
         if key == "perturb":
             data["perturb"] = {**data.get("perturb", {}), **value}
         else:
@@ -170,7 +194,12 @@ def merge_servo(base: ServoSpec | None, overrides: Mapping[str, Any], source: st
         parts = []
         for item in exc.errors():
             loc = ".".join(str(x) for x in item["loc"]) or "(top level)"
+            key = str(item["loc"][0]) if item["loc"] else ""
+            where = source
+            if key in given:
+                flag = (flag_names or {}).get(f"servo.{key}")
+                where = f"{flag} on the command line" if flag else "the servo overrides"
             got = item.get("input")
             shown = "" if isinstance(got, dict) else f" (got {got!r})"
-            parts.append(f"servo.{loc} in {source}: {item['msg']}{shown}")
+            parts.append(f"servo.{loc} in {where}: {item['msg']}{shown}")
         raise SpecError("Invalid servo settings: " + "; ".join(parts) + ".") from None

@@ -14,9 +14,10 @@ from typer.testing import CliRunner
 from jacolab.cli.app import app
 from jacolab.record.io import load_record
 from jacolab.record.models import RECORD_FILE
+from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
 
 runner = CliRunner()
-JACOLAB = str(Path(sys.executable).with_name("jacolab"))
+JACOLAB = [sys.executable, "-m", "jacolab"]  # this checkout's code (the cwd is on sys.path)
 
 
 def _invoke(*args: str):
@@ -27,7 +28,7 @@ def _invoke(*args: str):
 
 def test_run_lab_ur5_end_to_end_in_a_subprocess(tmp_path: Path) -> None:
     out = tmp_path / "records"
-    done = subprocess.run([JACOLAB, "run", "lab-ur5", "--out", str(out)], capture_output=True,
+    done = subprocess.run([*JACOLAB, "run", "lab-ur5", "--out", str(out)], capture_output=True,
                           text=True, timeout=120, check=False)
     print(done.stdout, done.stderr)
     assert done.returncode == 0
@@ -120,7 +121,7 @@ BAD_INPUTS = {
                       "--elbow-joint", "e"], ["/nonexistent/arm.urdf", "does not exist"]),
     "no lab at all": (["run"], ["Name a lab", "lab-ur5"]),
     "negative length scale": (["run", "lab-ur5", "--length-scale", "-1"],
-                              ["--length-scale", "greater than 0"]),
+                              ["--length-scale", "greater than or equal to 0.001", "-1.0"]),
 }
 
 
@@ -177,7 +178,7 @@ def test_unwritable_output_folder(tmp_path: Path) -> None:
 
 def test_errors_go_to_stderr_with_a_clean_stdout(tmp_path: Path) -> None:
     env = {**os.environ, "COLUMNS": "200"}
-    done = subprocess.run([JACOLAB, "run", "lab-nope"], capture_output=True, text=True,
+    done = subprocess.run([*JACOLAB, "run", "lab-nope"], capture_output=True, text=True,
                           env=env, timeout=60, check=False)
     assert done.returncode == 2
     assert done.stdout == ""
@@ -189,7 +190,7 @@ def test_ctrl_c_mid_run_leaves_no_record(tmp_path: Path) -> None:
     import time
 
     out = tmp_path / "records"
-    proc = subprocess.Popen([JACOLAB, "run", "lab-ur5", "--duration", "200", "--out", str(out)],
+    proc = subprocess.Popen([*JACOLAB, "run", "lab-ur5", "--duration", "200", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(2.0)  # a 200 s sweep at 1 kHz takes far longer than this to finish
     proc.send_signal(signal.SIGINT)
@@ -204,7 +205,7 @@ def test_urdf_importer_noise_is_folded_into_the_message(tmp_path: Path) -> None:
     """PyBullet's C importer prints b3Error lines on stdout; they must land in the one paragraph."""
     broken = tmp_path / "broken.urdf"
     broken.write_text("this is not xml")
-    done = subprocess.run([JACOLAB, "run", "--urdf", str(broken), "--tool-link", "a",
+    done = subprocess.run([*JACOLAB, "run", "--urdf", str(broken), "--tool-link", "a",
                            "--elbow-joint", "j"], capture_output=True, text=True, timeout=60,
                           check=False)
     assert done.returncode == 2
@@ -231,3 +232,151 @@ def test_continuous_joints_without_limits_run(tmp_path: Path) -> None:
     assert record.robot.velocity_limit_rad_s == [None, None]
     assert not any(record.traces.kinds["position"].saturated[:-1])  # only the rank loss
     assert record.traces.kinds["position"].saturated[-1]
+
+
+# --- issue 8: the options derive from one table, choices shown -----------------------------------
+
+
+def test_help_lists_every_override_and_the_choices() -> None:
+    from jacolab.spec.flags import OVERRIDES
+
+    result = runner.invoke(app, ["run", "--help"], env={"COLUMNS": "250"})
+    assert result.exit_code == 0
+    for o in OVERRIDES:
+        assert o.flag in result.output
+    for choices in ("full|position|both", "cosine|linear|ease-out",
+                    "pinv|dls|dls-adaptive|scale"):
+        assert choices in result.output
+    assert "--max-ticks" in result.output
+
+
+# --- issue 11: messages blame the right source, through the CLI ----------------------------------
+
+
+def _no_traceback(result, *needles: str) -> str:
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    text = " ".join(result.output.split())
+    for needle in needles:
+        assert needle in text, needle
+    return text
+
+
+def test_a_lab_file_error_is_blamed_on_the_file_and_key(tmp_path: Path) -> None:
+    lab = tmp_path / "lab-mine.toml"
+    lab.write_text('robot = "ur5"\nduration_s = -1\n')
+    text = _no_traceback(_invoke("run", str(lab), "--no-save"),
+                         f"'duration_s' in lab file {lab}", "(got -1)")
+    assert "--duration" not in text and "command line" not in text
+    env = {**os.environ, "COLUMNS": "300"}
+    done = subprocess.run([*JACOLAB, "run", str(lab), "--no-save"], capture_output=True,
+                          text=True, env=env, timeout=60, check=False)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert f"'duration_s' in lab file {lab}" in " ".join(done.stderr.split())
+    assert "--duration" not in done.stderr
+
+
+def test_a_flag_error_is_blamed_on_the_flag_not_the_lab_file(tmp_path: Path) -> None:
+    lab = tmp_path / "lab-mine.toml"
+    lab.write_text('robot = "ur5"\nduration_s = 2.0\n')
+    text = _no_traceback(_invoke("run", str(lab), "--rate", "1e-9", "--no-save"),
+                         "rate_hz from --rate on the command line", "1e-09",
+                         f"duration_s from lab file {lab}")
+    assert "(top level)" not in text
+    lab.write_text('robot = "ur5"\nelbow_from_deg = 270.0\n')
+    text = _no_traceback(_invoke("run", str(lab), "--no-save"),
+                         "elbow_from_deg = 270 deg", f"from lab file {lab}")
+    assert "--elbow-from" not in text
+    _no_traceback(_invoke("run", str(lab), "--elbow-from", "200", "--no-save"),
+                  "200 deg (from --elbow-from on the command line)")
+
+
+# --- issue 11: resource caps and numeric ranges --------------------------------------------------
+
+
+def _continuous_planar(tmp_path: Path) -> Path:
+    from jacolab.robot.sources import resolve_urdf
+
+    text = resolve_urdf("generated:planar-2link").read_text()
+    text = text.replace('type="revolute"', 'type="continuous"')
+    text = "\n".join(line for line in text.splitlines() if "<limit " not in line)
+    urdf = tmp_path / "continuous.urdf"
+    urdf.write_text(text)
+    return urdf
+
+
+CAPPED_INPUTS = {
+    "tick count from the duration": (["lab-ur5", "--duration", "1e9"],
+                                      ["1,000,000,000,001 control ticks",
+                                       f"cap of {DEFAULT_MAX_TICKS:,} ticks", "--max-ticks",
+                                       "1e+09 s from --duration", "GB"]),
+    "tick count over a lowered cap": (["lab-ur5", "--duration", "0.01", "--max-ticks", "5"],
+                                      ["11 control ticks", "cap of 5 ticks"]),
+    "tick count of a servo lab": (["lab-ur5-servo", "--duration", "600"],
+                                  ["600,001 control ticks", "servo lab",
+                                   f"{BYTES_PER_TICK['servo'] / 1e3:g} kB per tick"]),
+    "rate": (["lab-ur5", "--rate", "1e12"], ["--rate", "1000000000000.0", "1000000"]),
+    "rate times duration overflows": (["lab-ur5", "--rate", "1e6", "--duration", "1e308"],
+                                      ["overflows to infinity", "--duration", "--rate"]),
+    "task speed": (["lab-ur5", "--task-speed", "1e308"],
+                   ["--task-speed", "1e+308", "less than or equal to 100"]),
+    "length scale": (["lab-ur5", "--length-scale", "1e308"],
+                     ["--length-scale", "1e+308", "less than or equal to 1000"]),
+    "negative seed": (["lab-ur5", "--seed", "-1"],
+                      ["--seed", "(got -1)", "greater than or equal to 0"]),
+    "elbow angle": (["lab-ur5", "--elbow-from", "1e300"], ["--elbow-from", "1e+300 deg"]),
+    "max ticks": (["lab-ur5", "--max-ticks", "0"], ["--max-ticks 0", "at least 2"]),
+    "empty out": (["lab-ur5", "--out", ""], ["--out ''", "empty"]),
+    "blank out": (["lab-ur5", "--out", "  "], ["--out '", "is empty"]),
+    "controller": (["lab-ur5-servo", "--controller", "bogus"], ["'bogus'", "dls-adaptive"]),
+    "damping": (["lab-ur5-servo", "--damping", "1e200"],
+                ["servo.damping in --damping on the command line", "1e+200"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CAPPED_INPUTS))
+def test_out_of_range_numbers_exit_2_with_the_value(case: str, tmp_path: Path) -> None:
+    args, needles = CAPPED_INPUTS[case]
+    out = [] if "--out" in args else ["--out", str(tmp_path / "out")]
+    _no_traceback(_invoke("run", *args, *out), *needles)
+    assert not (tmp_path / "out").exists()
+    assert not list(Path.cwd().glob("lab-ur5*"))  # --out "" wrote nothing into the cwd
+
+
+def test_a_huge_posture_on_continuous_joints_is_refused(tmp_path: Path) -> None:
+    urdf = _continuous_planar(tmp_path)
+    args = ["run", "--urdf", str(urdf), "--tool-link", "tool", "--elbow-joint", "elbow_joint",
+            "--jacobian", "position", "--duration", "0.05", "--no-save"]
+    _no_traceback(_invoke(*args, "--posture", "1e300,0"), "--posture", "1e+300 rad", "100 rad")
+    lab = tmp_path / "lab-cont.toml"
+    lab.write_text(f'urdf = "{urdf}"\ntool_link = "tool"\nelbow_joint = "elbow_joint"\n'
+                   'jacobian = "position"\nposture_rad = { shoulder_joint = -1e300 }\n')
+    _no_traceback(_invoke("run", str(lab), "--no-save"),
+                  f"'posture_rad' in lab file {lab}", "shoulder_joint = -1e+300 rad")
+
+
+def test_values_at_the_edges_of_the_ranges_run_to_a_finite_record(tmp_path: Path) -> None:
+    """The largest task speed and length scale, and a posture of 100 rad on a continuous joint,
+    still give a strict-JSON record (every number finite or an explained null)."""
+    from jacolab.spec.choices import LENGTH_SCALE_RANGE_M, MAX_ABS_ANGLE_RAD, MAX_TASK_SPEED_MPS
+
+    result = _invoke("run", "lab-ur5", "--task-speed", f"{MAX_TASK_SPEED_MPS}",
+                     "--length-scale", f"{LENGTH_SCALE_RANGE_M[1]}", "--duration", "0.05",
+                     "--out", str(tmp_path), "-q", "--no-plots")
+    assert result.exit_code == 0
+    record = load_record(result.output.strip())
+    assert record.config.task_speed_mps == MAX_TASK_SPEED_MPS
+    urdf = _continuous_planar(tmp_path)
+    result = _invoke("run", "--urdf", str(urdf), "--tool-link", "tool", "--elbow-joint",
+                     "elbow_joint", "--posture", f"{MAX_ABS_ANGLE_RAD},0", "--jacobian",
+                     "position", "--duration", "0.05", "--out", str(tmp_path), "-q",
+                     "--no-plots")
+    assert result.exit_code == 0
+    assert load_record(result.output.strip()).config.posture_rad == {
+        "shoulder_joint": MAX_ABS_ANGLE_RAD}
+
+
+def test_max_ticks_raises_the_cap(tmp_path: Path) -> None:
+    args = ["run", "lab-kuka", "--duration", "0.01", "--rate", "1000", "--no-save", "-q"]
+    _no_traceback(_invoke(*args, "--max-ticks", "10"), "11 control ticks", "cap of 10 ticks")
+    assert _invoke(*args, "--max-ticks", "11").exit_code == 0

@@ -140,7 +140,7 @@ def test_cli_rejects_bad_servo_input() -> None:
         done = subprocess.run([sys.executable, "-m", "jacolab", "run", UR5, "--no-save", *args],
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, done.stderr
-        assert "Traceback" not in done.stderr and "Error:" in done.stderr
+        assert "Traceback" not in done.stderr and "Error" in done.stderr  # ours or click's box
     done = subprocess.run([sys.executable, "-m", "jacolab", "run", "lab-ur5", "--no-save",
                            "--controller", "pinv"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "servo labs only" in done.stderr

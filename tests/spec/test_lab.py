@@ -1,4 +1,5 @@
-"""LabSpec loading, overrides, resolution against the URDF limits, and bad-input messages."""
+"""LabSpec loading, overrides, resolution into a ResolvedSpec against the URDF limits, the
+override table, messages that blame the right source, and the numeric ranges and tick cap."""
 
 from __future__ import annotations
 
@@ -6,16 +7,21 @@ import math
 from pathlib import Path
 
 import pytest
+from pydantic import ValidationError
 
 from jacolab.errors import SpecError, UnknownLabError, UnknownNameError
 from jacolab.spec.catalog import lab_names
+from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
+from jacolab.spec.flags import FLAG_NAMES, OVERRIDES, overrides_from_options
 from jacolab.spec.lab import (
     DEFAULT_THRESHOLDS,
     LabSpec,
+    ResolvedSpec,
     custom_spec,
     load_lab,
     resolve_spec,
 )
+from jacolab.spec.servo import ServoSpec
 
 UR5_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
               "wrist_2_joint", "wrist_3_joint"]
@@ -86,7 +92,7 @@ def test_bad_toml_and_unknown_key_name_the_file(tmp_path: Path,
     assert "thresholds" in str(info.value)  # the valid keys are listed
 
 
-def _resolve(spec: LabSpec, posture: list[float] | None = None) -> LabSpec:
+def _resolve(spec: LabSpec | ResolvedSpec, posture: list[float] | None = None) -> ResolvedSpec:
     return resolve_spec(spec, UR5_JOINTS, UR5_LO, UR5_HI, posture)
 
 
@@ -131,3 +137,148 @@ def test_a_sweep_that_does_not_move_is_refused() -> None:
 def test_custom_arm_needs_its_names() -> None:
     with pytest.raises(SpecError, match="urdf, tool_link and elbow_joint"):
         custom_spec({"urdf": "a.urdf"})
+
+
+# --- issue 8: typed specs and one declaration per override -------------------------------------
+
+
+def test_resolution_returns_a_resolved_spec_with_the_same_fields_in_order() -> None:
+    spec = load_lab("lab-ur5")
+    resolved = _resolve(spec)
+    assert isinstance(resolved, ResolvedSpec) and not isinstance(resolved, LabSpec)
+    assert list(ResolvedSpec.model_fields) == list(LabSpec.model_fields)
+    # every field a LabSpec may leave open is a plain value in the resolved spec
+    assert isinstance(resolved.urdf, str) and isinstance(resolved.tool_link, str)
+    assert isinstance(resolved.elbow_joint, str) and isinstance(resolved.elbow_to_deg, float)
+    assert isinstance(resolved.latency_budget_s, float)
+    assert isinstance(resolved.posture_rad, dict)
+
+
+def test_a_resolved_spec_requires_every_field() -> None:
+    written = load_lab("lab-ur5").model_dump()  # urdf, tool_link, elbow_joint, posture: None
+    with pytest.raises(ValidationError) as info:
+        ResolvedSpec.model_validate(written)
+    missing = {str(e["loc"][0]) for e in info.value.errors()}
+    assert {"urdf", "tool_link", "elbow_joint", "posture_rad", "latency_budget_s"} <= missing
+    with pytest.raises(ValidationError):
+        ResolvedSpec.model_validate({**_resolve(load_lab("lab-ur5")).model_dump(),
+                                     "elbow_to_deg": "upper_limit"})
+
+
+def test_every_override_sets_a_spec_field_and_has_one_flag() -> None:
+    flags = [o.flag for o in OVERRIDES]
+    assert len(set(flags)) == len(flags) == len(FLAG_NAMES)
+    for o in OVERRIDES:
+        section, _, key = o.field.rpartition(".")
+        model = ServoSpec if section == "servo" else LabSpec
+        assert key in model.model_fields, o.field
+        assert o.flag.startswith("--") and o.param.isidentifier()
+
+
+def test_only_the_options_given_become_overrides() -> None:
+    values = {o.param: None for o in OVERRIDES}
+    assert overrides_from_options(values) == {}
+    values.update(rate=250.0, threshold=[], posture="0,1", damping=0.2, elbow_to="upper_limit")
+    assert overrides_from_options(values) == {
+        "rate_hz": 250.0, "posture_rad": [0.0, 1.0], "elbow_to_deg": "upper_limit",
+        "servo": {"damping": 0.2},
+    }
+
+
+def test_a_posture_list_in_the_lab_resolves_like_the_flag() -> None:
+    values = [0.1, -1.2, 1.5, -1.0, 1.2, 0.4]
+    by_list = _resolve(load_lab("lab-ur5", {"posture_rad": values}))
+    by_argument = _resolve(load_lab("lab-ur5"), values)
+    assert by_list == by_argument
+    assert by_list.posture_rad == {n: v for n, v in zip(UR5_JOINTS, values, strict=True)
+                                   if n != "elbow_joint"}
+
+
+# --- issue 11: messages blame the source of the value ---------------------------------------------
+
+
+def _lab_file(tmp_path: Path, text: str, name: str = "lab-mine") -> Path:
+    path = tmp_path / f"{name}.toml"
+    path.write_text('robot = "ur5"\n' + text)
+    return path
+
+
+def test_a_lab_file_value_is_blamed_on_the_file_not_the_flag(tmp_path: Path) -> None:
+    path = _lab_file(tmp_path, "duration_s = -1\n")
+    with pytest.raises(SpecError) as info:
+        load_lab(str(path))
+    message = str(info.value)
+    assert f"'duration_s' in lab file {path}" in message and "-1" in message
+    assert "--duration" not in message and "command line" not in message
+
+
+def test_a_flag_value_in_a_cross_field_check_is_blamed_on_the_flag(tmp_path: Path) -> None:
+    path = _lab_file(tmp_path, "duration_s = 2.0\n")
+    with pytest.raises(SpecError) as info:
+        load_lab(str(path), {"rate_hz": 1e-9})
+    message = str(info.value)
+    assert "rate_hz from --rate on the command line" in message
+    assert f"duration_s from lab file {path}" in message and "1e-09" in message
+    with pytest.raises(SpecError) as info:
+        load_lab(str(_lab_file(tmp_path, "rate_hz = 1e-9\n", "lab-slow")))
+    assert "rate_hz from lab file" in str(info.value) and "--rate" not in str(info.value)
+    assert "duration_s from the default" in str(info.value)
+
+
+def test_resolution_errors_name_where_the_value_came_from(tmp_path: Path) -> None:
+    path = _lab_file(tmp_path, "elbow_from_deg = 200.0\n")
+    with pytest.raises(SpecError) as info:
+        _resolve(load_lab(str(path)))
+    assert f"from lab file {path}" in str(info.value) and "--elbow-from" not in str(info.value)
+    with pytest.raises(SpecError) as info:
+        _resolve(load_lab(str(path), {"elbow_from_deg": 190.0}))
+    assert "190 deg (from --elbow-from on the command line)" in str(info.value)
+    with pytest.raises(SpecError) as info:
+        _resolve(load_lab("lab-ur5", {"posture_rad": [0.0, 1.0]}))
+    assert "--posture on the command line" in str(info.value) and "6 joints" in str(info.value)
+
+
+# --- issue 11: resource caps and numeric ranges --------------------------------------------------
+
+
+def test_the_tick_cap_is_checked_before_anything_runs_and_can_be_raised() -> None:
+    spec = load_lab("lab-ur5")  # 3 s at 1 kHz: 3001 ticks
+    with pytest.raises(SpecError) as info:
+        load_lab("lab-ur5", max_ticks=spec.n_ticks - 1)
+    message = str(info.value)
+    assert f"{spec.n_ticks:,} control ticks" in message
+    assert f"cap of {spec.n_ticks - 1:,} ticks" in message and "--max-ticks" in message
+    gb = spec.n_ticks * BYTES_PER_TICK["sweep"] / 1e9
+    assert f"about {gb:.3g} GB" in message
+    assert load_lab("lab-ur5", max_ticks=spec.n_ticks).n_ticks == spec.n_ticks
+    big = load_lab("lab-ur5", {"duration_s": 600.0}, max_ticks=10**6)  # raised cap
+    assert big.n_ticks == 600_001 > DEFAULT_MAX_TICKS
+    with pytest.raises(SpecError, match="600,001 control ticks"):
+        load_lab("lab-ur5", {"duration_s": 600.0})
+
+
+@pytest.mark.parametrize(
+    ("overrides", "needles"),
+    [
+        ({"seed": -1}, ["'seed'", "--seed", "-1", "greater than or equal to 0"]),
+        ({"task_speed_mps": 1e308}, ["--task-speed", "1e+308", "less than or equal to 100"]),
+        ({"characteristic_length_m": 1e308}, ["--length-scale", "1e+308", "1000"]),
+        ({"rate_hz": 1e12}, ["--rate", "1000000000000.0", "1000000"]),
+        ({"duration_s": 1e308, "rate_hz": 1e6}, ["overflows to infinity"]),
+        ({"elbow_from_deg": 1e300}, ["--elbow-from", "1e+300 deg", "100 rad"]),
+        ({"posture_rad": [1e300, 0.0]}, ["--posture", "1e+300 rad", "100 rad"]),
+        ({"posture_rad": {"wrist_1_joint": -1e300}}, ["wrist_1_joint = -1e+300 rad"]),
+        ({"rank_rtol": 1.0}, ["rank_rtol", "less than 1"]),
+    ],
+)
+def test_numbers_out_of_range_are_refused_with_the_value(overrides: dict,
+                                                         needles: list[str]) -> None:
+    with pytest.raises(SpecError) as info:
+        load_lab("lab-ur5", overrides)
+    for needle in needles:
+        assert needle in str(info.value)
+
+
+def test_max_ticks_itself_is_checked() -> None:
+    with pytest.raises(SpecError, match="--max-ticks 0"):
+        load_lab("lab-ur5", max_ticks=0)

@@ -1,0 +1,134 @@
+"""The command-line overrides of ``jacolab run``, declared once.
+
+Each :class:`Override` names the spec field it sets, its flag, its help, the type the option
+parses (a ``Literal`` shows its choices in ``--help``) and how the parsed value becomes the spec
+value. The Typer options (:mod:`jacolab.cli.lab_commands`), the overrides dict
+(:func:`overrides_from_options`) and the flag named in messages (:data:`FLAG_NAMES`) all derive
+from :data:`OVERRIDES`, so adding an override is one entry. No pydantic here: ``--help`` is fast.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from jacolab.errors import SpecError
+from jacolab.spec.choices import (
+    LENGTH_SCALE_RANGE_M,
+    MAX_RATE_HZ,
+    MAX_TASK_SPEED_MPS,
+    ControllerName,
+    JacobianKind,
+    Profile,
+)
+
+
+def parse_posture(text: str) -> list[float]:
+    """Parse ``--posture 0,-1.2,1.5`` (rad, arm joint order) into floats, or raise SpecError."""
+    try:
+        values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise SpecError(
+            f"--posture {text!r} is not a comma-separated list of numbers (radians, one per arm "
+            "joint in chain order, e.g. 0,-1.2,1.5,-1,1.2,0.4)."
+        ) from None
+    if not values or not all(math.isfinite(v) for v in values):
+        raise SpecError(f"--posture {text!r} must hold finite numbers, one per arm joint.")
+    return values
+
+
+def _parse_perturb(items: Iterable[str]) -> dict[str, Any]:
+    from jacolab.spec.servo import parse_perturb  # pydantic: only when --perturb is given
+
+    return parse_perturb(items)
+
+
+def parse_elbow_to(text: str) -> float | str:
+    """Parse ``--elbow-to``: an angle in degrees, or ``upper_limit`` / ``lower_limit``."""
+    if text in ("upper_limit", "lower_limit"):
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise SpecError(
+            f"--elbow-to {text!r} is neither an angle in degrees nor one of upper_limit, "
+            "lower_limit."
+        ) from None
+
+
+@dataclass(frozen=True)
+class Override:
+    """One command-line override, declared once: the CLI option and the overrides dict derive
+    from it (:data:`OVERRIDES`).
+
+    ``field`` is a LabSpec field, or ``servo.<field>`` for a ServoSpec field; ``cli_type`` is the
+    type the option parses (a ``Literal`` shows its choices in ``--help``); ``parse`` turns the
+    parsed option into the spec value (None: as is).
+    """
+
+    field: str
+    flag: str
+    help: str
+    cli_type: Any = float
+    parse: Callable[[Any], Any] | None = None
+    short: str | None = None
+
+    @property
+    def param(self) -> str:
+        """The Python parameter name of the option: ``--elbow-from`` -> ``elbow_from``."""
+        return self.flag.lstrip("-").replace("-", "_")
+
+
+OVERRIDES: tuple[Override, ...] = (
+    Override("jacobian", "--jacobian", "Jacobian kind to monitor.", JacobianKind),
+    Override("thresholds", "--threshold", "sigma_min threshold; repeat for several.",
+             list[float], short="-t"),
+    Override("elbow_from_deg", "--elbow-from", "Elbow angle at t = 0 (deg)."),
+    Override("elbow_to_deg", "--elbow-to",
+             "Elbow angle at the end (deg), or upper_limit/lower_limit.", str, parse_elbow_to),
+    Override("rate_hz", "--rate", f"Control rate (Hz), at most {MAX_RATE_HZ:g}."),
+    Override("duration_s", "--duration", "Sweep duration (s)."),
+    Override("seed", "--seed", "Seed of every random draw (>= 0).", int),
+    Override("profile", "--profile", "Sweep profile.", Profile),
+    Override("task_speed_mps", "--task-speed",
+             f"Task command for the joint-speed demand (m/s), at most {MAX_TASK_SPEED_MPS:g}."),
+    Override("characteristic_length_m", "--length-scale",
+             "Characteristic length (m): multiply the full Jacobian's angular rows by it so all "
+             f"rows are m/s ({LENGTH_SCALE_RANGE_M[0]:g} to {LENGTH_SCALE_RANGE_M[1]:g}; default: "
+             "unscaled)."),
+    Override("urdf", "--urdf", "Your own URDF file (custom arm).", str),
+    Override("tool_link", "--tool-link", "Tool link of --urdf.", str),
+    Override("elbow_joint", "--elbow-joint", "Elbow joint of --urdf.", str),
+    Override("posture_rad", "--posture", "Comma-separated arm joint values (rad), chain order.",
+             str, parse_posture),
+    Override("servo.controller", "--controller", "Servo labs: the closed-loop controller.",
+             ControllerName),
+    Override("servo.damping", "--damping", "Servo labs: dls lambda."),
+    Override("servo.margin", "--margin", "Servo labs: dls-adaptive sigma_min margin."),
+    Override("servo.damping_max", "--damping-max",
+             "Servo labs: dls-adaptive lambda at sigma_min = 0."),
+    Override("servo.perturb", "--perturb",
+             "Servo labs: encoder-noise=STD (rad), latency=K (ticks) or velocity-limit-scale=F; "
+             "repeat for several.", list[str], _parse_perturb),
+)
+"""Every command-line override of ``jacolab run``. Adding one is one entry here."""
+
+FLAG_NAMES: dict[str, str] = {o.field: o.flag for o in OVERRIDES}
+"""Spec field (``servo.<field>`` for servo settings) -> its flag."""
+
+
+def overrides_from_options(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The spec overrides of the options given: ``{param: value}`` (None or [] = not given) ->
+    ``{field: spec value}``, servo fields nested under ``"servo"``. Unset options are absent,
+    so messages blame a flag only when it was given."""
+    out: dict[str, Any] = {}
+    for o in OVERRIDES:
+        value = values.get(o.param)
+        if value is None or value == []:
+            continue
+        value = o.parse(value) if o.parse is not None else value
+        section, _, key = o.field.rpartition(".")
+        (out.setdefault(section, {}) if section else out)[key] = value
+    return out
