@@ -7,9 +7,11 @@ import math
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from pydantic import ValidationError
 
-from jacolab.errors import SpecError, UnknownLabError, UnknownNameError
+from jacolab.errors import JacolabError, SpecError, UnknownLabError, UnknownNameError
 from jacolab.spec.catalog import lab_names
 from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
 from jacolab.spec.flags import FLAG_NAMES, OVERRIDES, overrides_from_options
@@ -17,6 +19,7 @@ from jacolab.spec.lab import (
     DEFAULT_THRESHOLDS,
     LabSpec,
     ResolvedSpec,
+    build_spec,
     custom_spec,
     load_lab,
     resolve_spec,
@@ -282,3 +285,57 @@ def test_numbers_out_of_range_are_refused_with_the_value(overrides: dict,
 def test_max_ticks_itself_is_checked() -> None:
     with pytest.raises(SpecError, match="--max-ticks 0"):
         load_lab("lab-ur5", max_ticks=0)
+
+
+def test_servo_settings_blame_the_flag_only_when_given() -> None:
+    from jacolab.spec.servo import merge_servo
+
+    base = ServoSpec.model_validate({"damping": 0.1})
+    with pytest.raises(SpecError) as info:
+        merge_servo(base, {"damping": -1.0, "margin": None}, "lab file x.toml", FLAG_NAMES)
+    assert "servo.damping in --damping on the command line" in str(info.value)
+    with pytest.raises(SpecError) as info:
+        merge_servo(None, {"damping_max": 1e200}, "lab file x.toml", FLAG_NAMES)
+    assert "--damping-max" in str(info.value) and "1e+200" in str(info.value)
+
+
+def test_a_lab_file_that_is_not_utf8_is_refused_by_name(tmp_path: Path) -> None:
+    path = tmp_path / "lab-latin1.toml"
+    path.write_bytes('robot = "ur5"\ndescription = "caf\u00e9"\n'.encode("latin-1"))
+    with pytest.raises(SpecError) as info:
+        load_lab(str(path))
+    assert str(path) in str(info.value) and "not UTF-8" in str(info.value)
+
+
+# --- property: whatever a lab file or flags hold, the spec is built or refused clearly -----------
+
+_NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**30, 10**30))
+_VALUES = st.one_of(
+    st.none(), st.booleans(), _NUMBERS, st.text(max_size=8),
+    st.sampled_from(["ur5", "kuka", "both", "full", "cosine", "upper_limit", "servo", "sweep"]),
+    st.lists(_NUMBERS, max_size=7),
+    st.dictionaries(st.sampled_from([*UR5_JOINTS, "knee"]), _NUMBERS, max_size=4),
+)
+_KEYS = st.sampled_from([*LabSpec.model_fields, "colour"])
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.dictionaries(_KEYS, _VALUES, max_size=6),
+       flags=st.dictionaries(st.sampled_from(list(FLAG_NAMES)), _VALUES, max_size=3))
+def test_any_lab_data_builds_a_spec_or_fails_with_one_clear_paragraph(data: dict,
+                                                                      flags: dict) -> None:
+    data = {"robot": "ur5", **data}
+    overrides = {k: v for k, v in flags.items() if "." not in k}
+    try:
+        spec = build_spec(data, overrides, "lab file prop.toml")
+    except SpecError as exc:
+        message = str(exc)
+        assert message and "\n" not in message and "Traceback" not in message
+        return
+    assert spec.n_ticks <= DEFAULT_MAX_TICKS
+    try:
+        resolved = resolve_spec(spec, UR5_JOINTS, UR5_LO, UR5_HI)
+    except JacolabError as exc:
+        assert str(exc) and "\n" not in str(exc)
+        return
+    assert ResolvedSpec.model_validate_json(resolved.model_dump_json()) == resolved
