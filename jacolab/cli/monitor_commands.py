@@ -10,7 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
-from jacolab.cli.lab_commands import parse_rows, parse_straight_elbow
+from jacolab.spec.flags import parse_rows, parse_straight_elbow
 
 
 @app.command("monitor")
@@ -90,8 +90,9 @@ def monitor_command(
         k: v for k, v in {"jacobian": jacobian, "thresholds": threshold,
                           "task_speed_mps": task_speed,
                           "characteristic_length_m": length_scale,
-                          "straight_elbow_deg": parse_straight_elbow(straight_elbow),
-                          "rows": parse_rows(rows),
+                          "straight_elbow_deg": None if straight_elbow is None
+                          else parse_straight_elbow(straight_elbow),
+                          "rows": None if rows is None else parse_rows(rows),
                           }.items() if v is not None
     }
     target = out if save else None

@@ -1,6 +1,6 @@
 """``jacolab reproduce``: rerun a record's resolved config and compare the new record with it.
 
-The stored ``config`` is a fully resolved :class:`~jacolab.spec.lab.LabSpec` (URDF, tool link,
+The stored ``config`` is a :class:`~jacolab.spec.lab.ResolvedSpec` (URDF, tool link,
 posture, elbow range, seed), so :func:`jacolab.run.lab.run_lab` reruns it without the TOML file.
 The new record is compared with the stored one as the reference (:mod:`jacolab.compare.pair`). The
 environment it ran in (Python, numpy, pybullet, platform, URDF file) is compared too and reported
@@ -8,7 +8,8 @@ before the verdict; it never decides it.
 
 Where the new record is saved (never over the old one): a ``<root>/<lab>/<id>/record.json`` is
 reproduced into ``<root>``; a golden ``<root>/golden/<lab>.json`` into ``<root>``; any other file
-into its own folder; ``out`` overrides.
+into its own folder; ``out`` overrides. A compact golden reference is not a record: it is checked
+by :func:`jacolab.compare.golden.check_golden` (``jacolab reproduce GOLDEN.json`` does that).
 """
 
 from __future__ import annotations
@@ -17,7 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from jacolab.compare.pair import PairComparison, Tolerance, compare_pair
+from jacolab.errors import RecordError
 from jacolab.record.discover import GOLDEN_FOLDER
+from jacolab.record.golden import is_golden_reference
 from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir, save_record
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
 
@@ -40,10 +43,11 @@ class Reproduction:
         return 0 if self.comparison.equivalent else 1
 
 
-def default_out(path: Path, record: EvidenceRecord) -> Path:
+def default_out(path: Path, record: EvidenceRecord | None = None) -> Path:
     """The records root beside ``path`` (see the module docstring)."""
     path = Path(path)
-    if path.name == RECORD_FILE and path.parent.parent.name == record.lab:
+    if (record is not None and path.name == RECORD_FILE
+            and path.parent.parent.name == record.lab):
         return path.parent.parent.parent
     if path.parent.name == GOLDEN_FOLDER:
         return path.parent.parent
@@ -80,6 +84,10 @@ def reproduce(
     from jacolab.run.lab import run_lab
     from jacolab.run.portable import attach_urdf_copy, is_file_source, urdf_for_rerun
 
+    if is_golden_reference(Path(path)):
+        raise RecordError(f"{path} is a compact golden reference, not a record: check it with "
+                          "jacolab.compare.golden.check_golden (`jacolab golden`, or "
+                          "`jacolab reproduce` on the command line).")
     stored = load_one(path)
     target = (out or default_out(stored.path, stored.record)) if save else None
     writer = write_artifacts if save else None

@@ -16,7 +16,7 @@ from pydantic import Field
 from jacolab.base import StrictModel
 from jacolab.record.crosscheck import CrossCheckSection
 from jacolab.record.servo import ServoSection
-from jacolab.spec.lab import LabSpec
+from jacolab.spec.lab import ResolvedSpec
 
 SCHEMA_VERSION = 1
 RECORD_FILE = "record.json"
@@ -127,13 +127,6 @@ class Traces(StrictModel):
     q_rad: list[list[Finite]] = Field(description="Arm joint positions per tick (joint_names).")
     elbow_deg: list[Finite]
     kinds: dict[Kind, KindTrace]
-    limit_distance: list[Finite] | None = Field(
-        None, description="Smallest distance to a joint position limit per tick (rad; m for a "
-        "prismatic joint): min over limited joints of min(q - lower, upper - q); negative "
-        "outside. null when not computed (preset labs, so their golden records are unchanged) "
-        "or when no joint has limits.")
-    limit_joint: list[int] | None = Field(
-        None, description="Index (joint_names) of the joint that distance belongs to, per tick.")
 
 
 class LimitApproach(StrictModel):
@@ -144,6 +137,17 @@ class LimitApproach(StrictModel):
     side: Literal["lower", "upper"]
     tick: int
     t_s: Finite
+
+
+class JointLimitDistance(StrictModel):
+    """Distance to the joint position limits per tick (row ``k`` is tick ``k`` of ``traces``)."""
+
+    distance: list[Finite] = Field(
+        description="Smallest distance to a joint position limit per tick (rad; m for a "
+        "prismatic joint): min over limited joints of min(q - lower, upper - q); negative "
+        "outside the limits.")
+    joint: list[int] = Field(description="Index (joint_names) of the joint it belongs to.")
+    closest: LimitApproach
 
 
 class CrossingEvent(StrictModel):
@@ -268,7 +272,9 @@ class EvidenceRecord(StrictModel):
     seed: int
     provenance: Provenance
     robot: RobotInfo
-    config: LabSpec = Field(description="The fully resolved lab spec; rerunning it reproduces.")
+    config: ResolvedSpec = Field(
+        description="The fully resolved lab spec; rerunning it reproduces."
+    )
     metrics: MetricsInfo
     latency: Latency
     traces: Traces
@@ -282,9 +288,10 @@ class EvidenceRecord(StrictModel):
     servo: ServoSection | None = Field(
         None, description="Closed-loop trace, events and outcome (servo labs only)."
     )
-    limit_approach: LimitApproach | None = Field(
-        None, description="Closest approach to a joint position limit (see "
-        "traces.limit_distance); null when that trace is."
+    joint_limits: JointLimitDistance | None = Field(
+        None, description="Distance to the joint position limits per tick and the closest "
+        "approach; null for preset labs (not yet computed there, so their golden references are "
+        "unchanged) and for arms without position limits."
     )
     straight_elbow: StraightElbowInfo | None = Field(
         None, description="Custom arms: the straight-elbow angle and how it was found; null "

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from jacolab.record.models import CrossingEvent, FailureLabel, StraightElbowInfo
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.straight_elbow import check_elbow_joint, find_straight_elbow
-from jacolab.spec.lab import LabSpec
+from jacolab.spec.lab import LabSpec, SpecBase
 
 
 def prismatic_note(joint_names: Sequence[str], joint_types: Sequence[str]) -> str:
@@ -75,7 +75,7 @@ def straight_elbow_setup(
 
 
 def straight_elbow_findings(
-    info: StraightElbowInfo | None, spec: LabSpec, events: Sequence[CrossingEvent],
+    info: StraightElbowInfo | None, spec: SpecBase, events: Sequence[CrossingEvent],
     swept_deg: tuple[float, float] | None, limits_deg: tuple[float, float] | None = None,
 ) -> list[FailureLabel]:
     """Name each crossing's singularity kind (in place) and label a sweep short of straight.

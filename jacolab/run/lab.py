@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from jacolab.kinematics.metrics import JacobianMetrics, velocity_ellipse_axes
+from jacolab.kinematics.metrics import velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import (
     EvidenceRecord,
@@ -37,12 +37,15 @@ from jacolab.run.assemble import (
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
 from jacolab.run.limits import add_limit_distance
-from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
+from jacolab.run.monitor import LOOP_NOTE, Measurements, Progress, run_sweep
 from jacolab.run.portable import attach_urdf_copy
 from jacolab.run.sweep import sweep_positions
-from jacolab.run.task_rows import RowWatch, apply_task_rows, check_rows_spec
+from jacolab.run.task_rows import apply_task_rows, check_rows_spec, select_rows
 from jacolab.spec.lab import (
+    DEFAULT_MAX_TICKS,
     LabSpec,
+    ResolvedSpec,
+    SpecBase,
     build_spec,
     custom_spec,
     load_lab,
@@ -53,25 +56,25 @@ from jacolab.spec.lab import (
 DEFAULT_OUT = Path("records")
 
 
-def _ellipses(sweep: SweepResult, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
-    sigma_min = np.array([m.sigma_min for m in sweep.kinds[primary]])
+def _ellipses(sweep: Measurements, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
     ticks = [("healthy (start of sweep)", 0),
-             (f"near-singular (min {primary} sigma_min)", int(sigma_min.argmin()))]
+             (f"near-singular (min {primary} sigma_min)",
+              int(sweep.kinds[primary].sigma_min.argmin()))]
     out = []
     for label, k in ticks:
-        s, u = velocity_ellipse_axes(sweep.linear_jacobians[k])
+        s, u = velocity_ellipse_axes(sweep.jacobians[k, :3])
         out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
                                    semi_axes_mps=s.tolist(), directions=u.T.tolist()))
     return out
 
 
-def _limit_failure(spec: LabSpec, arm: KinematicArm) -> list[FailureLabel]:
+def _limit_failure(spec: ResolvedSpec, arm: KinematicArm) -> list[FailureLabel]:
     """planning: the joint limit keeps the elbow from reaching full extension."""
-    e = arm.joint_index(str(spec.elbow_joint))
+    e = arm.joint_index(spec.elbow_joint)
     lo, hi = (math.degrees(x) for x in (arm.limits.lower_rad[e], arm.limits.upper_rad[e]))
     straight = spec.straight_elbow_deg
     if lo < hi and not lo <= straight <= hi:
-        end = float(spec.elbow_to_deg)  # resolved
+        end = spec.elbow_to_deg
         return [FailureLabel(
             category="planning", code="joint_limit_before_straight",
             tick=None,
@@ -84,7 +87,7 @@ def _limit_failure(spec: LabSpec, arm: KinematicArm) -> list[FailureLabel]:
 
 
 def run_lab(
-    lab: str | LabSpec | None = None,
+    lab: str | LabSpec | ResolvedSpec | None = None,
     *,
     out: str | Path | None = DEFAULT_OUT,
     write_artifacts: ArtifactWriter | None = None,
@@ -92,18 +95,21 @@ def run_lab(
     progress: Progress | None = None,
     command: str | None = None,
     servo: Mapping[str, Any] | None = None,
+    max_ticks: int = DEFAULT_MAX_TICKS,
     **overrides: Any,
 ) -> EvidenceRecord:
     """Run a lab and return its EvidenceRecord; saved under ``out`` unless ``out`` is None.
 
-    ``lab`` is a lab name (``labs/<name>.toml``), a :class:`LabSpec`, or None for a custom arm
-    given by ``urdf=``, ``tool_link=``, ``elbow_joint=`` overrides. ``overrides`` are LabSpec
-    fields (``thresholds``, ``jacobian``, ``elbow_from_deg`` ...). ``posture`` gives every arm
-    joint's value (rad, chain order) for a custom arm. ``write_artifacts`` writes files (the
+    ``lab`` is a lab name (``labs/<name>.toml``), a :class:`LabSpec`, a :class:`ResolvedSpec`
+    (a record's ``config``: ``jacolab reproduce``), or None for a custom arm given by ``urdf=``,
+    ``tool_link=``, ``elbow_joint=`` overrides. ``overrides`` are LabSpec fields (``thresholds``,
+    ``jacobian``, ``elbow_from_deg`` ...). ``posture`` gives every arm joint's value (rad, chain
+    order) for a custom arm. ``max_ticks`` caps the tick count before anything is allocated
+    (see :data:`jacolab.spec.lab.DEFAULT_MAX_TICKS`). ``write_artifacts`` writes files (the
     plots) into the record folder before it is renamed into place.
     """
     started = datetime.now(UTC)
-    spec = _initial_spec(lab, overrides)
+    spec = _initial_spec(lab, overrides, max_ticks)
     if spec.mode == "servo" or servo:
         from jacolab.run.servo_lab import (
             run_servo_lab,  # closed loop; ``servo``: ServoSpec overrides
@@ -115,31 +121,20 @@ def run_lab(
     urdf_path = resolve_urdf(urdf_source)
     with KinematicArm(urdf_path, tool_link) as arm:
         spec, straight = straight_elbow_setup(spec, arm)  # custom arms: found on the model
-        spec = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
-                            arm.limits.upper_rad.tolist(), posture)
-        t_s, q_rad = sweep_positions(spec, arm.joint_names)
-        primary = spec.kinds[0]
-        running_min = [math.inf]
-
-        def keep(k: int, tick: Mapping[str, JacobianMetrics]) -> bool:
-            s = tick[primary].sigma_min
-            if k == 0 or s < running_min[0]:
-                running_min[0] = min(running_min[0], s)
-                return True
-            return False
-
-        check_rows_spec(spec)  # custom arms and --rows: rows watched (zero rows explained)
-        watch = RowWatch(arm, spec.rows) if spec.robot is None or spec.rows else None
-        sweep = run_sweep(watch.as_arm() if watch else arm, q_rad, spec.kinds,
-                          task_speed=spec.task_speed_mps,
-                          rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
+        resolved = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
+                                arm.limits.upper_rad.tolist(), posture)
+        check_rows_spec(resolved)
+        t_s, q_rad = sweep_positions(resolved, arm.joint_names)
+        sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
+                          rank_rtol=spec.rank_rtol, progress=progress,
                           characteristic_length_m=spec.characteristic_length_m)
-        ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
+        select_rows(sweep, resolved, arm)  # --rows: the selected rows' metrics
+        ctx = RunContext(resolved, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
         record = _assemble(ctx, t_s, q_rad, sweep, straight)
-        if watch is not None:
-            apply_task_rows(record, watch, arm, q_rad)
-        if spec.robot is None:  # presets: not yet, so their golden records stay unchanged
+        if spec.robot is None or spec.rows:  # presets: as before, so goldens stay unchanged
+            apply_task_rows(record, sweep, resolved.rows)
+        if spec.robot is None:
             add_limit_distance(record, q_rad, arm)
             write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
     if out is not None:
@@ -147,22 +142,25 @@ def run_lab(
     return record
 
 
-def _initial_spec(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> LabSpec:
-    if isinstance(lab, LabSpec):
-        return build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}")
+def _initial_spec(
+    lab: str | SpecBase | None, overrides: Mapping[str, Any], max_ticks: int
+) -> LabSpec:
+    if isinstance(lab, SpecBase):
+        return build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}",
+                          max_ticks=max_ticks)
     if lab is None:
-        return custom_spec(overrides)
-    return load_lab(lab, overrides)
+        return custom_spec(overrides, max_ticks=max_ticks)
+    return load_lab(lab, overrides, max_ticks=max_ticks)
 
 
-def _api_command(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> str:
-    name = lab.name if isinstance(lab, LabSpec) else lab
+def _api_command(lab: str | SpecBase | None, overrides: Mapping[str, Any]) -> str:
+    name = lab.name if isinstance(lab, SpecBase) else lab
     args = ", ".join([repr(name)] + [f"{k}={v!r}" for k, v in overrides.items() if v is not None])
     return f"jacolab.run_lab({args})"
 
 
 def _assemble(
-    ctx: RunContext, t_s: np.ndarray, q_rad: np.ndarray, sweep: SweepResult,
+    ctx: RunContext, t_s: np.ndarray, q_rad: np.ndarray, sweep: Measurements,
     straight: StraightElbowInfo | None = None,
 ) -> EvidenceRecord:
     spec, arm = ctx.spec, ctx.arm
@@ -172,14 +170,14 @@ def _assemble(
         failures += kind_failures(kind, sweep.kinds[kind], arm.joint_names,
                                   arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
     latency = latency_summary(
-        sweep.latency_ns, float(spec.latency_budget_s or 0.0),
-        f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
+        sweep.latency_ns, spec.latency_budget_s,
+        f"set arm state + calculateJacobian + singular values of {' and '.join(spec.kinds)}; "
         f"{LOOP_NOTE}",
     )
     crossings = threshold_sections(spec, sweep.kinds, t_s, elbow_deg)
-    e = arm.joint_index(str(spec.elbow_joint))
+    e = arm.joint_index(spec.elbow_joint)
     failures += straight_elbow_findings(
-        straight, spec, crossings[0], (spec.elbow_from_deg, float(spec.elbow_to_deg)),
+        straight, spec, crossings[0], (spec.elbow_from_deg, spec.elbow_to_deg),
         (math.degrees(arm.limits.lower_rad[e]), math.degrees(arm.limits.upper_rad[e])))
     return assemble_record(
         ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds, crossings=crossings, latency=latency,

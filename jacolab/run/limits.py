@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from jacolab.record.models import EvidenceRecord, LimitApproach
+from jacolab.record.models import EvidenceRecord, JointLimitDistance, LimitApproach
 from jacolab.robot.kinematic import KinematicArm
 
 FloatArray = NDArray[np.float64]
@@ -50,13 +50,13 @@ def closest_approach(
 
 
 def add_limit_distance(record: EvidenceRecord, q_rad: FloatArray, arm: KinematicArm) -> None:
-    """Fill ``traces.limit_distance``/``limit_joint`` and ``limit_approach`` of ``record``."""
+    """Fill ``record.joint_limits`` (distance and joint per tick, the closest approach)."""
     lower, upper = arm.limits.lower_rad, arm.limits.upper_rad
     found = limit_distance(q_rad, lower, upper)
     if found is None:
         return
     distance, joint = found
-    record.traces.limit_distance = distance.tolist()
-    record.traces.limit_joint = joint.tolist()
-    record.limit_approach = closest_approach(distance, joint, q_rad, lower, upper,
-                                             np.asarray(record.traces.t_s), arm.joint_names)
+    record.joint_limits = JointLimitDistance(
+        distance=distance.tolist(), joint=joint.tolist(),
+        closest=closest_approach(distance, joint, q_rad, lower, upper,
+                                 np.asarray(record.traces.t_s), arm.joint_names))

@@ -14,7 +14,6 @@ The record adds a ``motion`` section (file, format, sha256, rate statistics) so 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from jacolab.errors import MotionError
-from jacolab.kinematics.metrics import JacobianMetrics, velocity_ellipse_axes
+from jacolab.kinematics.metrics import velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import EvidenceRecord, VelocityEllipse
 from jacolab.robot.kinematic import KinematicArm
@@ -32,7 +31,7 @@ from jacolab.run.assemble import RunContext, assemble_record, latency_summary, t
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
 from jacolab.run.limits import add_limit_distance
-from jacolab.run.monitor import LOOP_NOTE, Progress, SweepResult, run_sweep
+from jacolab.run.monitor import LOOP_NOTE, Measurements, Progress, run_sweep
 from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
     DEFAULT_TOPIC,
@@ -43,8 +42,8 @@ from jacolab.run.motion_files import (
     read_motion,
 )
 from jacolab.run.portable import attach_urdf_copy
-from jacolab.run.task_rows import RowWatch, apply_task_rows, check_rows_spec
-from jacolab.spec.lab import LabSpec, build_spec, robot_source
+from jacolab.run.task_rows import apply_task_rows, check_rows_spec, select_rows
+from jacolab.spec.lab import LabSpec, ResolvedSpec, build_spec, robot_source
 
 DEFAULT_OUT = Path("records")
 
@@ -54,7 +53,7 @@ MONITOR_FIELDS = ("thresholds", "jacobian", "task_speed_mps", "seed", "rank_rtol
                   "straight_elbow_deg", "rows")
 
 
-def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> LabSpec:
+def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> ResolvedSpec:
     """The resolved spec of a monitored motion: robot fields explicit, timing from the file.
 
     ``posture_rad`` is the first sample; ``elbow_from_deg``/``elbow_to_deg`` the elbow's first and
@@ -70,27 +69,24 @@ def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> La
     straight = spec.straight_elbow_deg
     if preset is not None and "straight_elbow_deg" not in spec.model_fields_set:
         straight = math.degrees(preset.straight_elbow_rad)
-    return spec.model_copy(update={
-        "urdf": spec.urdf or (preset.urdf if preset else None),
-        "tool_link": spec.tool_link or (preset.tool_link if preset else None),
-        "elbow_joint": elbow,
-        "posture_rad": {n: float(q0[i]) for i, n in enumerate(arm.joint_names) if i != e},
-        "elbow_from_deg": math.degrees(q0[e]),
-        "elbow_to_deg": math.degrees(q1[e]),
-        "straight_elbow_deg": straight,
-        "rate_hz": src.rate_hz,
-        "duration_s": src.duration_s,
-        "latency_budget_s": spec.latency_budget_s or src.median_step_s,
-    })
+    urdf, tool = robot_source(spec)
+    data = spec.model_dump()
+    data.update(
+        urdf=urdf, tool_link=tool, elbow_joint=elbow,
+        posture_rad={n: float(q0[i]) for i, n in enumerate(arm.joint_names) if i != e},
+        elbow_from_deg=math.degrees(q0[e]), elbow_to_deg=math.degrees(q1[e]),
+        straight_elbow_deg=straight, rate_hz=src.rate_hz, duration_s=src.duration_s,
+        latency_budget_s=spec.latency_budget_s or src.median_step_s,
+    )
+    return ResolvedSpec.model_validate(data)
 
 
-def _ellipses(sweep: SweepResult, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
-    sigma_min = np.array([m.sigma_min for m in sweep.kinds[primary]])
+def _ellipses(meas: Measurements, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
     ticks = [("start of motion", 0), (f"near-singular (min {primary} sigma_min)",
-                                      int(sigma_min.argmin()))]
+                                      int(meas.kinds[primary].sigma_min.argmin()))]
     out = []
     for label, k in ticks:
-        s, u = velocity_ellipse_axes(sweep.linear_jacobians[k])
+        s, u = velocity_ellipse_axes(meas.jacobians[k, :3])
         out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
                                    semi_axes_mps=s.tolist(), directions=u.T.tolist()))
     return out
@@ -147,45 +143,36 @@ def run_motion(
         recorded = read_motion(path, arm.joint_names, topic=topic, rate_hz=rate_hz)
         source = recorded.source.model_copy(update={"max_gap_factor": max_gap_factor})
         spec, straight = straight_elbow_setup(spec, arm)
-        spec = _motion_spec(spec, arm, recorded)
+        resolved = _motion_spec(spec, arm, recorded)
+        check_rows_spec(resolved)
         t_s, q_rad = recorded.t_s, recorded.q_rad
-        primary = spec.kinds[0]
-        running_min = [math.inf]
-
-        def keep(k: int, tick: Mapping[str, JacobianMetrics]) -> bool:
-            s = tick[primary].sigma_min
-            if k == 0 or s < running_min[0]:
-                running_min[0] = min(running_min[0], s)
-                return True
-            return False
-
-        check_rows_spec(spec)
-        watch = RowWatch(arm, spec.rows)
-        sweep = run_sweep(watch.as_arm(), q_rad, spec.kinds, task_speed=spec.task_speed_mps,
-                          rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
-                          characteristic_length_m=spec.characteristic_length_m)
-        ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
+        primary = resolved.kinds[0]
+        meas = run_sweep(arm, q_rad, resolved.kinds, task_speed=resolved.task_speed_mps,
+                         rank_rtol=resolved.rank_rtol, progress=progress,
+                         characteristic_length_m=resolved.characteristic_length_m)
+        select_rows(meas, resolved, arm)
+        ctx = RunContext(resolved, arm, urdf_source, urdf_path, started,
                          command or f"jacolab.run_motion({str(motion)!r}, robot={robot!r})")
         elbow_deg = ctx.elbow_deg(q_rad)
         failures = [*limit_labels(q_rad, arm.joint_names, arm.limits.lower_rad,
                                   arm.limits.upper_rad, t_s),
                     *gap_labels(t_s, max_gap_factor)]
-        for kind in spec.kinds:
-            failures += kind_failures(kind, sweep.kinds[kind], arm.joint_names,
-                                      arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
+        for kind in resolved.kinds:
+            failures += kind_failures(kind, meas.kinds[kind], arm.joint_names,
+                                      arm.limits.velocity_rad_s, resolved.task_speed_mps, elbow_deg)
         latency = latency_summary(
-            sweep.latency_ns, float(spec.latency_budget_s or 0.0),
-            f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
-            f"{LOOP_NOTE}",
+            meas.latency_ns, resolved.latency_budget_s,
+            "set arm state + calculateJacobian + singular values of "
+            f"{' and '.join(resolved.kinds)}; {LOOP_NOTE}",
         )
-        crossings = threshold_sections(spec, sweep.kinds, t_s, elbow_deg)
-        failures += straight_elbow_findings(straight, spec, crossings[0], None)
+        crossings = threshold_sections(resolved, meas.kinds, t_s, elbow_deg)
+        failures += straight_elbow_findings(straight, resolved, crossings[0], None)
         record = assemble_record(
-            ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds, crossings=crossings, latency=latency,
-            ellipses=_ellipses(sweep, elbow_deg, primary), failures=failures, motion=source,
+            ctx, t_s=t_s, q_rad=q_rad, metrics=meas.kinds, crossings=crossings, latency=latency,
+            ellipses=_ellipses(meas, elbow_deg, primary), failures=failures, motion=source,
             straight_elbow=straight,
         )
-        apply_task_rows(record, watch, arm, q_rad)
+        apply_task_rows(record, meas, resolved.rows)
         add_limit_distance(record, q_rad, arm)
         write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
     if out is not None:

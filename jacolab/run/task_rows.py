@@ -9,24 +9,26 @@ says nothing about a singularity. Such a kind's outcomes become ``zero_rows`` an
 joint-speed labels are replaced by one ``evaluation/zero_task_rows`` label that names the rows and
 the ``--rows`` to pass instead.
 
-Both replay through the unchanged monitor loop: :class:`RowWatch` wraps the arm it is given.
+Both work on what the one monitor loop stores (:class:`~jacolab.run.monitor.Measurements`: the
+6 x n Jacobian of every tick), after the loop.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from jacolab.errors import SpecError
-from jacolab.kinematics.metrics import velocity_ellipse_axes
+from jacolab.kinematics.metrics import stacked_metrics
 from jacolab.kinematics.rows import ROW_NAMES
-from jacolab.record.models import EvidenceRecord, FailureLabel, VelocityEllipse
+from jacolab.record.models import EvidenceRecord, FailureLabel
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.assemble import failures_note
-from jacolab.spec.lab import ROW_KEYS, LabSpec
+from jacolab.run.monitor import Measurements
+from jacolab.spec.choices import ROW_KEYS
+from jacolab.spec.lab import SpecBase
 
 FloatArray = NDArray[np.float64]
 
@@ -39,32 +41,24 @@ KIND_ROWS = {"full": list(range(6)), "position": [0, 1, 2]}
 CONTROL_CODES = ("rank_deficient", "joint_speed_over_limit")
 
 
-class RowWatch:
-    """An arm for the monitor loop: records ``max |J|`` of each 6 x n row over the run and, with
-    ``rows``, hands the loop only those rows. Everything else is the wrapped arm's."""
-
-    def __init__(self, arm: KinematicArm, rows: Sequence[str] | None) -> None:
-        self._arm = arm
-        self.index = None if rows is None else [ROW_KEYS.index(r) for r in rows]
-        self.row_max = np.zeros(6)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._arm, name)
-
-    def set_q(self, q_rad: FloatArray) -> None:
-        self._arm.set_q(q_rad)
-
-    def jacobian(self) -> FloatArray:
-        jac = self._arm.jacobian()
-        np.maximum(self.row_max, np.abs(jac).max(axis=1), out=self.row_max)
-        return jac if self.index is None else jac[self.index]
-
-    def as_arm(self) -> KinematicArm:
-        """This watch, typed as the arm the loop expects (it has the loop's methods)."""
-        return cast(KinematicArm, self)
+def row_index(rows: Sequence[str]) -> list[int]:
+    """Row numbers of ``[J_v; J_omega]`` for row names (``vx`` -> 0 ... ``wz`` -> 5)."""
+    return [ROW_KEYS.index(r) for r in rows]
 
 
-def check_rows_spec(spec: LabSpec) -> None:
+def select_rows(meas: Measurements, spec: SpecBase, arm: KinematicArm) -> None:
+    """With ``spec.rows``: replace the ``full`` kind's metrics by those of the selected rows of
+    the stored Jacobians (one stacked SVD after the loop; in place). Without: nothing."""
+    if spec.rows is None:
+        return
+    sub = meas.jacobians[:, row_index(spec.rows)]
+    meas.kinds["full"] = stacked_metrics(
+        sub, task_speed=spec.task_speed_mps, velocity_limits_rad_s=arm.limits.velocity_rad_s,
+        rank_rtol=spec.rank_rtol)
+    meas.decision_sigma["full"] = meas.kinds["full"].sigma
+
+
+def check_rows_spec(spec: SpecBase) -> None:
     """``--rows`` with ``--length-scale`` is refused (the scale names rows 4-6 of the full J)."""
     if spec.rows is not None and spec.characteristic_length_m is not None:
         raise SpecError(
@@ -74,30 +68,26 @@ def check_rows_spec(spec: LabSpec) -> None:
 
 
 def apply_task_rows(
-    record: EvidenceRecord, watch: RowWatch, arm: KinematicArm, q_rad: FloatArray
+    record: EvidenceRecord, meas: Measurements, rows: Sequence[str] | None
 ) -> None:
     """State the monitored rows in ``record`` and explain identically-zero rows (in place)."""
-    if watch.index is not None:
-        names = [FULL_NAMES[i] for i in watch.index]
+    index = None if rows is None else row_index(rows)
+    if index is not None:
+        names = [FULL_NAMES[i] for i in index]
         record.metrics.row_order["full"] = names
         record.traces.kinds["full"].rows = len(names)
         record.metrics.units_note += (
             f" Monitored task rows (--rows): {', '.join(names)} only; the kind 'full' holds "
-            "this sub-Jacobian, its rows in m/s (v) and rad/s (omega) per rad/s.")
-        ellipses = []
-        for e in record.ellipses:  # the linear velocity ellipse is of J_v, whatever the rows
-            arm.set_q(q_rad[e.tick])
-            s, u = velocity_ellipse_axes(arm.jacobian()[:3])
-            ellipses.append(VelocityEllipse(label=e.label, tick=e.tick, elbow_deg=e.elbow_deg,
-                                            semi_axes_mps=s.tolist(), directions=u.T.tolist()))
-        record.ellipses = ellipses
-    zero = [i for i in range(6) if watch.row_max[i] <= ZERO_ROW_ATOL]
+            "this sub-Jacobian, its rows in m/s (v) and rad/s (omega) per rad/s; its metrics come "
+            "from the stored Jacobians after the loop (the per-tick timing is of the 6-row SVD).")
+    row_max = np.abs(meas.jacobians).max(axis=(0, 2))
+    zero = [i for i in range(6) if row_max[i] <= ZERO_ROW_ATOL]
     if not zero:
         return
     moving = [ROW_KEYS[i] for i in range(6) if i not in zero]
     for kind in record.traces.kinds:
-        rows = watch.index if (kind == "full" and watch.index is not None) else KIND_ROWS[kind]
-        dead = [i for i in zero if i in rows]
+        kind_rows = index if (kind == "full" and index is not None) else KIND_ROWS[kind]
+        dead = [i for i in zero if i in kind_rows]
         if not dead:
             continue
         for o in record.outcomes:
@@ -105,7 +95,7 @@ def apply_task_rows(
                 o.outcome = "zero_rows"
         record.failures = [f for f in record.failures
                            if not (f.kind == kind and f.code in CONTROL_CODES)]
-        shown = "the selected" if kind == "full" and watch.index is not None else (
+        shown = "the selected" if kind == "full" and index is not None else (
             "the full 6xN" if kind == "full" else "the position-only 3xN")
         record.failures.append(FailureLabel(
             category="evaluation", code="zero_task_rows", tick=None, kind=kind,

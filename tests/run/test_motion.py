@@ -286,11 +286,13 @@ def test_limit_distance_per_tick_matches_a_plain_loop(lab: EvidenceRecord, tmp_p
     t, q, names = _tq(lab)
     rec = run_motion(write_csv(tmp_path / "m.csv", t, q, names), robot="ur5", out=None)
     lo, hi = np.array(lab.robot.lower_rad), np.array(lab.robot.upper_rad)
-    assert rec.traces.limit_distance is not None and rec.traces.limit_joint is not None
+    assert rec.joint_limits is not None
+    dist, joint = rec.joint_limits.distance, rec.joint_limits.joint
+    assert len(dist) == len(joint) == len(t)
     for k in (0, 17, len(t) - 1):
         per_joint = [min(q[k, j] - lo[j], hi[j] - q[k, j]) for j in range(len(names))]
-        assert rec.traces.limit_distance[k] == pytest.approx(min(per_joint), abs=1e-15)
-        assert rec.traces.limit_joint[k] == int(np.argmin(per_joint))
-    a = rec.limit_approach
-    assert a is not None and a.distance == min(rec.traces.limit_distance)
-    assert a.t_s == rec.traces.t_s[a.tick] and a.joint in names
+        assert dist[k] == pytest.approx(min(per_joint), abs=1e-15)
+        assert joint[k] == int(np.argmin(per_joint))
+    a = rec.joint_limits.closest
+    assert a.distance == min(dist) and a.tick == int(np.argmin(dist))
+    assert a.t_s == rec.traces.t_s[a.tick] and a.joint == names[joint[a.tick]]
