@@ -37,5 +37,6 @@ nav:
   - Cross-checks: crosscheck.md
   - Compare, reproduce, validate, golden: compare.md
   - Servo labs: servo.md
+  - Recorded motions and custom arms: monitor.md
   - Architecture: architecture.md
   - API reference: api.md
