@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import re
 import secrets
 from collections.abc import Iterator
 from pathlib import Path
@@ -34,3 +35,40 @@ def atomic_write(path: Path) -> Iterator[Path]:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+SAFE_NAME_RULE = (
+    "letters, digits, '-', '_' and '.', not starting with '.', at most 100 characters"
+)
+"""What a lab name or record id may hold: it becomes a folder name under ``--out``."""
+
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,99}")
+
+
+def unsafe_name_reason(name: str) -> str | None:
+    """None when ``name`` is a safe single folder name (:data:`SAFE_NAME_RULE`), else why not.
+
+    A safe name has no path separator, no ``..``, is not absolute and is short enough for every
+    file system (NAME_MAX is 255 bytes; the staging folder adds a prefix and suffix).
+    """
+    if _SAFE_NAME.fullmatch(name):
+        return None
+    if not name:
+        return "it is empty"
+    if name.startswith("."):
+        return "it starts with '.'"
+    if len(name) > 100:
+        return f"it is {len(name)} characters long"
+    bad = sorted({c for c in name if not (c.isascii() and (c.isalnum() or c in "._-"))})
+    return "it contains " + ", ".join(repr(c) for c in bad)
+
+
+def is_inside(base: Path, path: Path) -> bool:
+    """True when ``path``, with every symbolic link and ``..`` resolved, lies inside ``base``.
+
+    A symbolic link loop or an unreadable component counts as outside.
+    """
+    try:
+        return Path(path).resolve().is_relative_to(Path(base).resolve())
+    except (OSError, RuntimeError):  # RuntimeError: symlink loop (Python 3.11)
+        return False

@@ -7,16 +7,58 @@ imports it. Heavy imports (PyBullet, matplotlib) happen inside the commands that
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+
 from jacolab.cli import lab_commands, record_commands  # noqa: F401  (registers the commands)
-from jacolab.cli.app import app, stderr_console
+from jacolab.cli.app import (
+    OS_OUTPUT_ERRNOS,
+    app,
+    install_signal_handlers,
+    interrupt_exit,
+    os_error_message,
+    stderr_console,
+)
 
 __all__ = ["app", "main"]
 
 
 def main() -> None:
-    """Console-script entry point (Ctrl-C outside a command, e.g. during start-up, exits 130)."""
+    """Console-script entry point.
+
+    SIGTERM is handled like Ctrl-C (exit 143, Ctrl-C 130; also outside a command, e.g. during
+    start-up). A stdout that cannot take the output (``> /dev/full``: disk full; a closed pipe)
+    is one paragraph on stderr and exit 2, not a traceback at interpreter shutdown.
+    """
+    install_signal_handlers()
+    code: int | str | None = 0
     try:
         app()
-    except KeyboardInterrupt:
-        stderr_console().print("Interrupted: nothing was written.")
-        raise SystemExit(130) from None
+    except SystemExit as exc:
+        code = exc.code
+    except KeyboardInterrupt as exc:
+        code = interrupt_exit(exc)
+    except OSError as exc:
+        if exc.errno not in OS_OUTPUT_ERRNOS:
+            raise
+        stderr_console().print(os_error_message(exc), soft_wrap=True, markup=False)
+        code = 2
+    try:
+        sys.stdout.flush()
+    except OSError as exc:
+        _detach_stdout()
+        if code in (0, None):
+            stderr_console().print(os_error_message(exc), soft_wrap=True, markup=False)
+            code = 2
+    except KeyboardInterrupt as exc:
+        code = interrupt_exit(exc)
+    raise SystemExit(code)
+
+
+def _detach_stdout() -> None:
+    """Point fd 1 at /dev/null so the interpreter's final flush of stdout cannot fail again."""
+    with contextlib.suppress(OSError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        os.close(devnull)

@@ -1,12 +1,17 @@
 """The Typer application, its consoles, and the one place user errors become exit codes.
 
 Every :class:`~jacolab.errors.JacolabError` becomes a one-paragraph message on stderr and its
-exit code (2 for bad input), Ctrl-C exit 130; never a traceback.
+exit code (2 for bad input); an OS failure writing or reading output (disk full, name too long,
+permission denied, read-only file system, broken pipe) is one paragraph and exit 2; Ctrl-C exits
+130 and SIGTERM 143 (``128 + signal number``), with a message that says whether a record had
+already been saved. Never a traceback.
 """
 
 from __future__ import annotations
 
+import errno
 import functools
+import signal
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -34,8 +39,51 @@ def stderr_console() -> Console:
     return Console(stderr=True, highlight=False)
 
 
+class Terminated(KeyboardInterrupt):
+    """Raised by the SIGTERM handler the CLI installs, so SIGTERM unwinds like Ctrl-C
+    (staging folders removed by ``finally`` blocks), then exits 143."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
+def install_signal_handlers() -> None:
+    """SIGTERM behaves as SIGINT: it raises :class:`Terminated` (a KeyboardInterrupt)."""
+    signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+def interrupt_exit(exc: KeyboardInterrupt) -> int:
+    """Print the truth about what an interrupted command left, and return its exit code."""
+    from jacolab.record.io import saved_this_process
+
+    saved = saved_this_process()
+    what = "Terminated (SIGTERM)" if isinstance(exc, Terminated) else "Interrupted"
+    if saved:
+        where = ", ".join(str(p) for p in saved)
+        message = (f"{what} after the record was saved: {where} is complete and valid; "
+                   "nothing else was written.")
+    else:
+        message = f"{what}: nothing was written (no record, no staging folder left)."
+    stderr_console().print(message, soft_wrap=True, markup=False, highlight=False)
+    return 128 + (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
+
+
+OS_OUTPUT_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.ENAMETOOLONG, errno.EACCES,
+                              errno.EPERM, errno.EROFS, errno.EPIPE, errno.EISDIR})
+"""OS errors that are the environment's, not a bug: reported as one paragraph, exit 2."""
+
+
+def os_error_message(exc: OSError) -> str:
+    """One paragraph for an OS failure (disk full, name too long, ...)."""
+    where = f" ({exc.filename})" if exc.filename else " (writing to stdout)"
+    return (f"Error: cannot complete the output: {exc.strerror or exc}{where} "
+            f"[errno {exc.errno}]. Free space, shorten the name, or choose a writable place.")
+
+
 def user_errors(func: F) -> F:
-    """Turn a JacolabError into a message and exit code, and Ctrl-C into exit 130."""
+    """Turn a JacolabError or an environment OS error into a message and exit code, Ctrl-C into
+    exit 130 and SIGTERM into 143."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -44,8 +92,12 @@ def user_errors(func: F) -> F:
         except JacolabError as exc:
             stderr_console().print(f"[bold red]Error:[/bold red] {exc}", soft_wrap=True)
             raise typer.Exit(exc.exit_code) from None
-        except KeyboardInterrupt:
-            stderr_console().print("Interrupted: nothing was written.")
-            raise typer.Exit(130) from None
+        except KeyboardInterrupt as exc:
+            raise typer.Exit(interrupt_exit(exc)) from None
+        except OSError as exc:
+            if exc.errno not in OS_OUTPUT_ERRNOS:
+                raise
+            stderr_console().print(os_error_message(exc), soft_wrap=True, markup=False)
+            raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]

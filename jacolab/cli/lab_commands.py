@@ -174,6 +174,15 @@ def _run_with_progress(
     finally:
         bar.stop()
     saved = None if out is None else record_dir(out, record) / RECORD_FILE
+    if out is not None:
+        from jacolab.record.io import stale_partials
+
+        stale = stale_partials(out / record.lab)
+        if stale:
+            stderr_console().print(
+                f"Note: {len(stale)} stale staging folder(s) of killed runs in {out / record.lab}"
+                f" ({', '.join(p.name for p in stale[:3])}{' ...' if len(stale) > 3 else ''});"
+                f" `jacolab validate --clean {out}` removes them.", soft_wrap=True, markup=False)
     if quiet:
         if saved is not None:
             print(saved)

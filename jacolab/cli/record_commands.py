@@ -132,9 +132,18 @@ def reproduce_command(
 @user_errors
 def validate_command(
     paths: Annotated[list[Path], typer.Argument(help="Record files or folders (recursive).")],
+    clean: Annotated[
+        bool, typer.Option("--clean", help="Remove stale staging folders (.<id>.<pid>.partial) "
+                           "left by killed runs.")
+    ] = False,
 ) -> None:
-    """Check every record found against the schema and its artifact hashes. Exit 0 or 2."""
-    from jacolab.record.validate import validate_paths
+    """Check every record found against the schema and its artifact hashes. Exit 0 or 2.
+
+    Stale staging folders left by a killed run are reported (exit 2) or, with --clean, removed.
+    """
+    import shutil
+
+    from jacolab.record.validate import stale_staging, validate_paths
 
     console = _console()
     results = validate_paths(paths)
@@ -149,9 +158,22 @@ def validate_command(
             for problem in r.problems:
                 text = problem if str(r.path) in problem else f"{r.path}: {problem}"
                 console.print(f"INVALID  {text}", style="red", soft_wrap=True, markup=False)
+    stale = stale_staging(paths)
+    for folder in stale:
+        if clean:
+            shutil.rmtree(folder, ignore_errors=True)
+            console.print(f"REMOVED  {folder} (stale staging folder of a killed run)",
+                          soft_wrap=True, markup=False)
+        else:
+            console.print(f"STALE    {folder}: staging folder of a killed run (its process is "
+                          "gone); remove it with `jacolab validate --clean`.", style="red",
+                          soft_wrap=True, markup=False)
     bad = sum(not r.ok for r in results)
-    console.print(f"{len(results) - bad} valid, {bad} invalid.")
-    raise typer.Exit(2 if bad else 0)
+    kept = 0 if clean else len(stale)
+    tail = f", {kept} stale staging folders" if kept else ""
+    tail += f", {len(stale)} stale staging folders removed" if clean and stale else ""
+    console.print(f"{len(results) - bad} valid, {bad} invalid{tail}.")
+    raise typer.Exit(2 if bad or kept else 0)
 
 
 @app.command("golden")

@@ -2,19 +2,25 @@
 
 A folder is searched recursively for ``record.json`` files and for ``*.json`` files inside any
 folder named ``golden`` (committed reference records); hidden entries (e.g. the ``.partial``
-staging folders of an interrupted save) are skipped. A file named explicitly is always taken.
+staging folders of an interrupted save) are skipped. Symbolic links to folders are not followed;
+a linked file is taken only if it resolves inside the searched folder; entries that are not
+regular files (a FIFO named ``record.json``) are reported, never opened. A regular file named
+explicitly is always taken.
 Loading is strict: JSON without NaN/Infinity, migrated to the current schema, validated, and
-checked for internal consistency (:mod:`jacolab.record.consistency`). A JSON error names the field it
-happened in, so a truncated file says where it was cut.
+checked for internal consistency (:mod:`jacolab.record.consistency`). A JSON error names the
+field it happened in, so a truncated file says where it was cut.
 """
 
 from __future__ import annotations
 
+import os
+import stat
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from jacolab.errors import RecordError
+from jacolab.files import is_inside
 from jacolab.record.io import LoadedRecord, load_one
 from jacolab.record.models import RECORD_FILE
 
@@ -32,37 +38,91 @@ class InvalidRecord:
 def find_record_files(paths: Iterable[str | Path]) -> tuple[list[Path], list[InvalidRecord]]:
     """Record files named by ``paths`` (files, or folders searched recursively), in order.
 
-    Paths that do not exist are returned as :class:`InvalidRecord` entries.
+    Paths that do not exist, entries that are not regular files (a FIFO or device named
+    ``record.json``), symbolic links that lead outside the searched folder and symbolic link
+    loops are returned as :class:`InvalidRecord` notes, never opened.
     """
     found: list[Path] = []
-    missing: list[InvalidRecord] = []
+    notes: list[InvalidRecord] = []
     for raw in paths:
         path = Path(raw)
-        if path.is_file():
+        if path.is_dir():
+            hits, skipped = _search(path)
+            found += hits
+            notes += skipped
+        elif path.is_file():
             found.append(path)
-        elif path.is_dir():
-            found += _search(path)
+        elif path.is_symlink() and not path.exists():
+            notes.append(InvalidRecord(path, f"{path} is a broken symbolic link or a link loop."))
+        elif path.exists():
+            notes.append(InvalidRecord(path, f"{path} is {_kind(path)}, not a record file; "
+                                       "skipped without opening it."))
         else:
-            missing.append(InvalidRecord(path, f"{path} does not exist."))
+            notes.append(InvalidRecord(path, f"{path} does not exist."))
     seen: set[Path] = set()
     unique = []
     for p in found:
-        key = p.resolve()
+        try:
+            key = p.resolve()
+        except (OSError, RuntimeError):
+            key = p.absolute()
         if key not in seen:
             seen.add(key)
             unique.append(p)
-    return unique, missing
+    return unique, notes
 
 
-def _search(folder: Path) -> list[Path]:
-    hits = []
-    for p in sorted(folder.rglob("*.json")):
-        rel = p.relative_to(folder).parts
-        if any(part.startswith(".") for part in rel):
-            continue
-        if p.name == RECORD_FILE or p.parent.name == GOLDEN_FOLDER:
+def _kind(path: Path) -> str:
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return "unreadable"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def _wanted(path: Path) -> bool:
+    return path.name == RECORD_FILE or (path.suffix == ".json"
+                                        and path.parent.name == GOLDEN_FOLDER)
+
+
+def _search(folder: Path) -> tuple[list[Path], list[InvalidRecord]]:
+    """Walk ``folder`` without following symbolic links to folders (so a link loop cannot trap
+    the walk); a linked file is taken only when it resolves inside ``folder``."""
+    hits: list[Path] = []
+    notes: list[InvalidRecord] = []
+    for root, dirs, files in os.walk(folder, followlinks=False):
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        here = Path(root)
+        linked_dirs = [d for d in dirs if (here / d).is_symlink()]
+        for d in linked_dirs:
+            dirs.remove(d)
+            notes.append(InvalidRecord(here / d, f"{here / d} is a symbolic link to a folder; "
+                                       f"not followed (searching {folder} stays inside it)."))
+        for name in sorted(files):
+            p = here / name
+            if name.startswith(".") or not _wanted(p):
+                continue
+            if p.is_symlink():
+                if not p.exists():
+                    notes.append(InvalidRecord(p, f"{p} is a broken symbolic link or a link "
+                                               "loop; skipped."))
+                    continue
+                if not is_inside(folder, p):
+                    notes.append(InvalidRecord(p, f"{p} is a symbolic link leading outside "
+                                               f"{folder}; not followed."))
+                    continue
+            if not p.is_file():
+                notes.append(InvalidRecord(p, f"{p} is {_kind(p)}, not a record file; skipped "
+                                           "without opening it."))
+                continue
             hits.append(p)
-    return hits
+    return hits, notes
 
 
 def load_many(

@@ -2,7 +2,8 @@
 
 A record is written to ``<out>/<lab>/<record_id>/record.json`` with its plots beside it. The whole
 folder is assembled in a hidden staging folder and renamed into place in one step, so an
-interrupted run leaves nothing half-written and an existing record is never overwritten.
+interrupted run leaves nothing half-written and an existing record is never overwritten. A
+staging folder left by a killed process (SIGKILL) is found by :func:`stale_partials`.
 
 Reading is strict and the same everywhere (the Python API, ``jacolab validate``, ``compare``,
 ``reproduce``): JSON without NaN/Infinity (a syntax error names the field it happened in, so a
@@ -12,27 +13,80 @@ and checked for internal consistency (:mod:`jacolab.record.consistency`).
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import os
 import re
 import shutil
-from collections.abc import Callable
+import signal
+import stat
+import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 
 from jacolab.errors import OutputError, RecordError
+from jacolab.files import SAFE_NAME_RULE, is_inside, unsafe_name_reason
 from jacolab.record.migrations import Migration, migrate, source_version
 from jacolab.record.models import RECORD_FILE, SCHEMA_VERSION, Artifact, EvidenceRecord
 
 ArtifactWriter = Callable[[EvidenceRecord, Path], list[Artifact]]
 
 
+MAX_RECORD_BYTES = 256 * 1024 * 1024
+"""Largest record file read (256 MiB): a bigger file is refused before it is read or parsed."""
+
+MAX_JSON_DEPTH = 32
+"""Deepest ``[``/``{`` nesting accepted (a record nests about 6 deep); deeper is refused."""
+
+PARTIAL_SUFFIX = ".partial"
+"""Staging folders are ``.<record_id>.<pid>.partial`` beside the record folder they become."""
+
+_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+_saved: list[Path] = []
+
+
+def saved_this_process() -> list[Path]:
+    """Every record.json :func:`save_record` has completed in this process (for honest
+    interrupt messages: after the final rename the record exists even if a signal follows)."""
+    return list(_saved)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT/SIGTERM (delivered right after) around steps that must not be cut in half."""
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS) if main else None
+    try:
+        yield
+    finally:
+        if old is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 def record_dir(out: Path, record: EvidenceRecord) -> Path:
-    """``<out>/<lab>/<record_id>``: where :func:`save_record` puts a record."""
-    return Path(out) / record.lab / record.record_id
+    """``<out>/<lab>/<record_id>``: where :func:`save_record` puts a record.
+
+    Raises :class:`~jacolab.errors.OutputError` when ``lab`` or ``record_id`` is not a safe folder
+    name (:data:`~jacolab.files.SAFE_NAME_RULE`), or the folder would resolve outside ``out``.
+    """
+    for what, name in (("lab name", record.lab), ("record id", record.record_id)):
+        reason = unsafe_name_reason(name)
+        if reason is not None:
+            raise OutputError(
+                f"The {what} {name[:120]!r} cannot be a folder name under {out} ({reason}); "
+                f"allowed: {SAFE_NAME_RULE}. Rename the lab (its `name` key or file name)."
+            )
+    final = Path(out) / record.lab / record.record_id
+    if not is_inside(out, final.parent) and Path(out, record.lab).exists():
+        raise OutputError(f"{Path(out, record.lab)} leads outside {out} (a symbolic link?); "
+                          "records are only written inside --out.")
+    return final
 
 
 def to_json(record: EvidenceRecord) -> str:
@@ -40,25 +94,75 @@ def to_json(record: EvidenceRecord) -> str:
     return record.model_dump_json()
 
 
+def _write_failed(exc: OSError, out: Path) -> OutputError:
+    hint = {
+        errno.ENOSPC: "the disk is full; free space or choose another --out",
+        errno.EDQUOT: "the disk quota is exceeded; free space or choose another --out",
+        errno.ENAMETOOLONG: "a name is too long for the file system; use a shorter --out or "
+                            "lab name",
+        errno.EACCES: "permission denied; choose a writable folder with --out",
+        errno.EROFS: "the file system is read-only; choose a writable folder with --out",
+    }.get(exc.errno or 0, "choose a writable folder with --out")
+    where = f" ({exc.filename})" if exc.filename else ""
+    return OutputError(
+        f"Cannot write records under {out}: {exc.strerror or exc}{where}: {hint}. "
+        "Nothing was written (the staging folder was removed)."
+    )
+
+
+def stale_partials(folder: Path) -> list[Path]:
+    """Staging folders under ``folder`` (searched recursively, links not followed) whose writing
+    process no longer runs: leftovers of a killed (SIGKILL) save. A staging folder of a live
+    process (another run saving right now) is not stale. Old-style names without a pid count as
+    stale."""
+    found: list[Path] = []
+    folder = Path(folder)
+    if not folder.is_dir():
+        return found
+    for root, dirs, _files in os.walk(folder, followlinks=False):
+        for d in list(dirs):
+            if d.startswith(".") and d.endswith(PARTIAL_SUFFIX):
+                dirs.remove(d)
+                if not _pid_alive(d):
+                    found.append(Path(root, d))
+    return sorted(found)
+
+
+def _pid_alive(name: str) -> bool:
+    parts = name[: -len(PARTIAL_SUFFIX)].rsplit(".", 1)
+    if len(parts) != 2 or not parts[1].isdigit():
+        return False
+    pid = int(parts[1])
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
+
+
 def save_record(
     record: EvidenceRecord, out: Path, write_artifacts: ArtifactWriter | None = None
 ) -> Path:
     """Write ``record`` (and its artifacts) under ``out`` atomically; return the record.json path.
 
-    The folder is built as ``<out>/<lab>/.<record_id>.partial`` and renamed into place only when
-    complete; on any error or interrupt the staging folder is removed. An existing record folder
-    is never replaced.
+    The folder is built as ``<out>/<lab>/.<record_id>.<pid>.partial`` and renamed into place only
+    when complete; on any error or interrupt (SIGINT, or SIGTERM through the CLI's handler) the
+    staging folder is removed. An existing record folder is never replaced. Any OS failure (disk
+    full, name too long, permission) is one :class:`~jacolab.errors.OutputError` and leaves
+    nothing behind.
     """
+    out = Path(out)
     final = record_dir(out, record)
-    staging = final.with_name(f".{record.record_id}.partial")
+    staging = final.with_name(f".{record.record_id}.{os.getpid()}{PARTIAL_SUFFIX}")
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         staging.mkdir()
     except OSError as exc:
-        raise OutputError(
-            f"Cannot write records under {Path(out)}: {exc.strerror} ({exc.filename}). "
-            "Choose a writable folder with --out."
-        ) from None
+        raise _write_failed(exc, out) from None
     try:
         if write_artifacts is not None:
             record.artifacts = write_artifacts(record, staging)
@@ -69,9 +173,14 @@ def save_record(
             os.fsync(fh.fileno())
         if final.exists():
             raise OutputError(f"A record already exists at {final}; records are never replaced.")
-        os.rename(staging, final)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
+        with _signals_held():
+            os.rename(staging, final)
+            _saved.append(final / RECORD_FILE)
+    except BaseException as exc:
+        with _signals_held():
+            shutil.rmtree(staging, ignore_errors=True)
+        if isinstance(exc, OSError):
+            raise _write_failed(exc, out) from None
         raise
     return final / RECORD_FILE
 
@@ -128,8 +237,32 @@ def json_path_at(text: str, pos: int) -> str:
     return parts or "(top level)"
 
 
+_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def json_depth(text: str) -> int:
+    """Deepest ``[``/``{`` nesting of JSON ``text`` (strings skipped), counted without parsing."""
+    bare = _STRING.sub("", text).encode("ascii", "ignore")
+    codes = np.frombuffer(bare, dtype=np.uint8)
+    step = np.zeros(256, dtype=np.int8)
+    step[[ord("["), ord("{")]] = 1
+    step[[ord("]"), ord("}")]] = -1
+    moves = step[codes]
+    nz = moves[moves != 0].astype(np.int32)
+    return int(np.cumsum(nz).max()) if nz.size else 0
+
+
 def load_json(text: str, source: str) -> dict[str, Any]:
-    """Parse strict JSON text holding an object, or raise RecordError naming file and field."""
+    """Parse strict JSON text holding an object, or raise RecordError naming file and field.
+
+    Text nested deeper than :data:`MAX_JSON_DEPTH` is refused before parsing.
+    """
+    depth = json_depth(text)
+    if depth > MAX_JSON_DEPTH:
+        raise RecordError(
+            f"{source} nests JSON {depth} levels deep; a record nests at most "
+            f"{MAX_JSON_DEPTH} (refused without parsing)."
+        )
     try:
         data = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
@@ -140,6 +273,8 @@ def load_json(text: str, source: str) -> dict[str, Any]:
             f"{source} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}, "
             f"in field {where!r}{cut}."
         ) from None
+    except RecursionError:
+        raise RecordError(f"{source} nests JSON too deeply to parse.") from None
     except ValueError as exc:
         raise RecordError(f"{source} is not valid strict JSON: {exc}.") from None
     if not isinstance(data, dict):
@@ -189,15 +324,48 @@ def parse_record(text: str, source: str = "record") -> EvidenceRecord:
     return parse_loaded(text, Path(source)).record
 
 
+def _kind_of(mode: int) -> str:
+    for test, name in ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"),
+                       (stat.S_ISDIR, "a folder")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
 def read_record_text(path: str | Path) -> tuple[Path, str]:
-    """Return ``(file, text)`` of a record file, or of ``record.json`` in a record folder."""
+    """Return ``(file, text)`` of a record file, or of ``record.json`` in a record folder.
+
+    Only regular files are read (a FIFO or ``/dev/zero`` is refused without blocking or reading),
+    and only up to :data:`MAX_RECORD_BYTES`.
+    """
     path = Path(path)
     if path.is_dir():
         path = path / RECORD_FILE
     try:
-        return path, path.read_text(encoding="utf-8")
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
         raise RecordError(f"Cannot read the record {path}: {exc.strerror}.") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise RecordError(f"{path} is {_kind_of(info.st_mode)}, not a record file; "
+                              "refused without reading it.")
+        if info.st_size > MAX_RECORD_BYTES:
+            raise RecordError(f"{path} is {info.st_size / 2**20:.0f} MiB; records are at most "
+                              f"{MAX_RECORD_BYTES // 2**20} MiB (refused without reading it).")
+        with os.fdopen(fd, "rb", closefd=True) as fh:
+            fd = -1
+            raw = fh.read(MAX_RECORD_BYTES + 1)
+    except OSError as exc:
+        raise RecordError(f"Cannot read the record {path}: {exc.strerror}.") from None
+    finally:
+        if fd >= 0:
+            os.close(fd)
+    if len(raw) > MAX_RECORD_BYTES:
+        raise RecordError(f"{path} grew past {MAX_RECORD_BYTES // 2**20} MiB while being read.")
+    try:
+        return path, raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise RecordError(f"{path} is not UTF-8 text: {exc.reason} at byte {exc.start}.") from None
 

@@ -11,9 +11,10 @@ import secrets
 from datetime import UTC, datetime
 from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from jacolab.base import StrictModel
+from jacolab.files import SAFE_NAME_RULE, unsafe_name_reason
 from jacolab.record.crosscheck import CrossCheckSection
 from jacolab.record.servo import ServoSection
 from jacolab.spec.lab import LabSpec
@@ -196,8 +197,8 @@ class EvidenceRecord(StrictModel):
     """One run of a lab, with everything needed to read, trust and rerun it."""
 
     schema_version: int = Field(SCHEMA_VERSION)
-    record_id: str
-    lab: str
+    record_id: str = Field(description=f"Folder name of the record: {SAFE_NAME_RULE}.")
+    lab: str = Field(description=f"Lab name, the record's parent folder: {SAFE_NAME_RULE}.")
     created_at: datetime = Field(description="UTC time the run started.")
     seed: int
     provenance: Provenance
@@ -220,6 +221,16 @@ class EvidenceRecord(StrictModel):
         None, description="Independent Jacobians (PyBullet, finite differences, Pinocchio, "
         "closed form) compared on a panel of postures, with tolerances and a verdict."
     )
+
+    @field_validator("record_id", "lab")
+    @classmethod
+    def _safe_folder_name(cls, value: str) -> str:
+        """``lab`` and ``record_id`` become folder names: no path may escape ``--out``."""
+        reason = unsafe_name_reason(value)
+        if reason is not None:
+            raise ValueError(f"{value[:120]!r} is not a safe folder name ({reason}); "
+                             f"allowed: {SAFE_NAME_RULE}")
+        return value
 
 
 def new_record_id(now: datetime | None = None) -> str:

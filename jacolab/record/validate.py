@@ -1,9 +1,10 @@
 """``jacolab validate``: every record found is checked against the schema and its artifacts.
 
 A record is valid when it parses as strict JSON, migrates to the current schema version, passes
-the pydantic schema and the consistency checks (:mod:`jacolab.record.consistency`), and every artifact
-it lists (a plot) exists beside it with the SHA-256 the record states: a plot edited or deleted
-after the run is reported by name.
+the pydantic schema and the consistency checks (:mod:`jacolab.record.consistency`), and every
+artifact it lists (a plot) exists inside the record folder with the SHA-256 the record states: a
+plot edited or deleted after the run is reported by name, and an artifact path leading outside
+the record folder (``../../secret.txt``, ``/etc/passwd``) is refused without reading it.
 """
 
 from __future__ import annotations
@@ -13,9 +14,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from jacolab.errors import RecordError
-from jacolab.files import file_sha256
+from jacolab.files import file_sha256, is_inside
 from jacolab.record.discover import find_record_files
-from jacolab.record.io import LoadedRecord, load_one
+from jacolab.record.io import LoadedRecord, load_one, stale_partials
 
 
 @dataclass
@@ -38,7 +39,10 @@ def artifact_problems(loaded: LoadedRecord) -> list[str]:
     problems = []
     for a in loaded.record.artifacts:
         target = folder / a.path
-        if not target.is_file():
+        if Path(a.path).is_absolute() or not is_inside(folder, target):
+            problems.append(f"artifact {a.name!r} has the path {a.path!r}, which leads outside "
+                            f"the record folder {folder}; refused (not read, not hashed)")
+        elif not target.is_file():
             problems.append(f"artifact {a.name!r} ({target}) is missing: deleted or moved "
                             "after the run")
         elif (sha := file_sha256(target)) != a.sha256:
@@ -69,3 +73,12 @@ def validate_paths(paths: Sequence[str | Path]) -> list[ValidationResult]:
         results.append(ValidationResult(Path(shown), None, [
             f"No record files under {shown} (looked for record.json and golden/*.json)."]))
     return results
+
+
+def stale_staging(paths: Sequence[str | Path]) -> list[Path]:
+    """Staging folders (``.<id>.<pid>.partial``) under the folders in ``paths`` whose process is
+    gone: what a killed (SIGKILL) save leaves. ``jacolab validate --clean`` removes them."""
+    found: list[Path] = []
+    for raw in paths:
+        found += stale_partials(Path(raw))
+    return found

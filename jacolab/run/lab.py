@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from jacolab.errors import SpecError
+from jacolab.files import SAFE_NAME_RULE, unsafe_name_reason
 from jacolab.kinematics.metrics import JacobianMetrics, velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import EvidenceRecord, FailureLabel, VelocityEllipse
@@ -131,10 +133,17 @@ def run_lab(
 
 def _initial_spec(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> LabSpec:
     if isinstance(lab, LabSpec):
-        return build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}")
-    if lab is None:
-        return custom_spec(overrides)
-    return load_lab(lab, overrides)
+        spec = build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}")
+    elif lab is None:
+        spec = custom_spec(overrides)
+    else:
+        spec = load_lab(lab, overrides)
+    reason = unsafe_name_reason(spec.name)
+    if reason is not None:  # the name becomes <out>/<name>/: refuse it before running
+        raise SpecError(f"The lab name {spec.name[:120]!r} is not a safe folder name ({reason}); "
+                        f"allowed: {SAFE_NAME_RULE}. Records go to <out>/<name>/, so fix the "
+                        "lab's `name` key (or its file name).")
+    return spec
 
 
 def _api_command(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> str:

@@ -9,6 +9,7 @@ Angles people type are in degrees (``elbow_*_deg``); postures are in radians (``
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -178,7 +179,8 @@ def load_lab_file(path: Path, overrides: Mapping[str, Any] | None = None) -> Lab
 def custom_spec(overrides: Mapping[str, Any]) -> LabSpec:
     """A spec for ``jacolab run --urdf PATH --tool-link NAME --elbow-joint NAME``."""
     urdf = overrides.get("urdf")
-    name = f"custom-{Path(str(urdf)).stem}" if urdf else "custom"
+    stem = re.sub(r"[^A-Za-z0-9._-]", "_", Path(str(urdf)).stem)[:80]  # a safe folder name
+    name = f"custom-{stem}" if urdf else "custom"
     return build_spec({"name": name}, overrides, "the command line")
 
 
