@@ -8,6 +8,8 @@ Conventions (checked against finite differences and Pinocchio in the tests):
 * The arm joints are the movable joints on the kinematic chain from the base to the tool link, in
   chain order; other movable joints (a gripper's fingers) are held at zero and their columns
   dropped.
+* The URDF is checked by :func:`jacolab.robot.urdf_check.check_urdf` before PyBullet loads it
+  (duplicate names, zero axes, non-finite origins, inverted limits, chain size).
 * :meth:`KinematicArm.tool_pose` is the tool link frame's world position (m) and rotation matrix,
   which PyBullet returns in single precision (see ``../shared/FACTS.md``).
 """
@@ -24,6 +26,7 @@ from numpy.typing import NDArray
 
 from jacolab.errors import RobotModelError, UnknownNameError
 from jacolab.robot._quiet import capture_output, import_pybullet
+from jacolab.robot.urdf_check import check_urdf
 
 FloatArray = NDArray[np.float64]
 
@@ -53,8 +56,9 @@ class KinematicArm:
     """
 
     def __init__(self, urdf_path: Path, tool_link: str) -> None:
-        self._p: Any = import_pybullet()
         self.urdf_path = Path(urdf_path)
+        check_urdf(self.urdf_path, tool_link)  # refuse what PyBullet could crash on, first
+        self._p: Any = import_pybullet()
         self._client = self._p.connect(self._p.DIRECT)
         try:
             self._body = self._load(self.urdf_path)

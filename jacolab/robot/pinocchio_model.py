@@ -42,6 +42,9 @@ class PinocchioJacobian:
     ) -> None:
         import pinocchio as pin
 
+        from jacolab.robot.urdf_check import check_urdf
+
+        check_urdf(urdf_path, tool_link)  # Pinocchio trusts its input as PyBullet does
         self._pin: Any = pin
         try:
             self.model = pin.buildModelFromUrdf(str(urdf_path))

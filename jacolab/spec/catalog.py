@@ -4,7 +4,9 @@ Shipped labs are the ``labs/`` folder of the source tree, installed as the packa
 ``jacolab._labs`` and read through :mod:`importlib.resources`, so a wheel finds them as an
 editable checkout does. Extra folders come from ``--labs-dir`` (passed as ``extra``) and from the
 ``JACOLAB_LABS`` environment variable (folders separated by ``os.pathsep``); they **add** labs to
-the shipped ones, and a name defined twice is an error naming both files.
+the shipped ones, and a name defined twice is an error naming both files. Only regular files
+inside each folder count: a symbolic link leading out of the folder, a link loop or a FIFO is
+skipped (never opened).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 
 from jacolab._data import shipped_labs_dir
 from jacolab.errors import SpecError, UnknownLabError
+from jacolab.files import is_inside
 
 ENV_VAR = "JACOLAB_LABS"
 
@@ -39,8 +42,8 @@ def lab_files(extra: Iterable[str | Path] = ()) -> dict[str, Path]:
                 "an existing folder of lab .toml files."
             )
         for path in sorted(folder.glob("*.toml")):
-            if not path.is_file():
-                continue
+            if not path.is_file() or not is_inside(folder, path):
+                continue  # FIFOs, devices, link loops and links leading outside the folder
             if path.stem in found and found[path.stem].resolve() != path.resolve():
                 raise SpecError(
                     f"Two lab files define the lab {path.stem!r}: {found[path.stem]} and {path}. "
