@@ -6,6 +6,7 @@ for every command here: 0 equivalent (or valid), 1 different, 2 invalid input.
 
 from __future__ import annotations
 
+import math
 import os
 import shlex
 import sys
@@ -35,8 +36,12 @@ def _tolerance(rtol: float | None, atol: float | None) -> Tolerance:
     from jacolab.errors import SpecError
 
     tol = Tolerance(DEFAULT_RTOL if rtol is None else rtol, DEFAULT_ATOL if atol is None else atol)
-    if not (tol.rtol >= 0 and tol.atol >= 0):
-        raise SpecError(f"--rtol and --atol must be >= 0 (got {tol.rtol:g}, {tol.atol:g}).")
+    for flag, value, top in (("--rtol", tol.rtol, 1.0), ("--atol", tol.atol, math.inf)):
+        if not (math.isfinite(value) and 0 <= value <= top):
+            limit = " and <= 1 (100 %)" if top < math.inf else ""
+            raise SpecError(f"{flag} {value:g} is not allowed: tolerances must be finite numbers "
+                            f">= 0{limit}; an infinite or huge tolerance would call any two "
+                            "records equivalent.")
     return tol
 
 
@@ -72,6 +77,10 @@ def compare_command(
     if fmt not in ("table", "markdown", "json"):
         raise SpecError(f"--format {fmt!r} is not one of table, markdown, json.")
     tol = _tolerance(rtol, atol)
+    if plot is not None:
+        from jacolab.report.compare_plot import check_plot_target
+
+        check_plot_target(plot)  # refuse a bad target before comparing, not after
     records, invalid = load_many(paths)
     report = build_report(records, invalid, tol, baseline)
     table = build_table(report, only_changed=only_changed)

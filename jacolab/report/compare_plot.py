@@ -8,6 +8,7 @@ Reads records only (matplotlib Agg).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -68,10 +69,38 @@ def plot_overlays(records: Sequence[LoadedRecord], path: Path) -> list[Path]:
     return written
 
 
+PLOT_FORMATS = ("png", "svg", "pdf")
+
+
+def check_plot_target(path: Path) -> Path:
+    """``path`` if a figure can be written there: a ``.png``/``.svg``/``.pdf`` name that is not a
+    folder, device or FIFO (``/dev/full`` would swallow the figure), in a folder that is or can
+    be made. Raises :class:`~jacolab.errors.OutputError` otherwise, before anything is drawn."""
+    path = Path(path)
+    fmt = path.suffix.lower().lstrip(".")
+    if path.is_dir() or fmt not in PLOT_FORMATS:
+        raise OutputError(
+            f"--plot {path}: give a file name ending in {', '.join('.' + f for f in PLOT_FORMATS)}"
+            + (" (it is a folder)." if path.is_dir() else f" (got {path.suffix or 'no suffix'}).")
+        )
+    if path.exists() and not path.is_file():
+        raise OutputError(f"--plot {path} exists and is not a regular file (a device or FIFO); "
+                          "give a file name.")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"Cannot write the plot {path}: {exc.strerror} ({exc.filename}).") \
+            from None
+    if not os.access(path.parent, os.W_OK):
+        raise OutputError(f"Cannot write the plot {path}: its folder is not writable.")
+    return path
+
+
 def plot_overlay(records: Sequence[LoadedRecord], path: Path) -> Path:
     """Write the sigma_min / w overlay PNG to ``path`` and return it."""
     if not records:
         raise OutputError("--plot needs at least one valid record to draw.")
+    path = check_plot_target(path)
     labels = what_differs(records)
     fig, (ax_s, ax_w) = plt.subplots(2, 1, figsize=(9, 8), sharex=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -91,9 +120,7 @@ def plot_overlay(records: Sequence[LoadedRecord], path: Path) -> Path:
     ax_w.set_ylabel("w = prod(sigma)")
     ax_w.set_xlabel("elbow angle [deg]")
     ax_w.grid(alpha=0.3)
-    path = Path(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=110, bbox_inches="tight")
     except OSError as exc:
         raise OutputError(f"Cannot write the plot {path}: {exc.strerror}.") from None
