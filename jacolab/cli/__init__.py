@@ -17,6 +17,7 @@ from jacolab.cli.app import (
     app,
     install_signal_handlers,
     interrupt_exit,
+    interrupted_by_signal,
     os_error_message,
     stderr_console,
 )
@@ -40,10 +41,17 @@ def main() -> None:
     except KeyboardInterrupt as exc:
         code = interrupt_exit(exc)
     except OSError as exc:
-        if exc.errno not in OS_OUTPUT_ERRNOS:
+        if interrupted_by_signal():
+            code = interrupt_exit(exc)
+        elif exc.errno not in OS_OUTPUT_ERRNOS:
             raise
-        stderr_console().print(os_error_message(exc), soft_wrap=True, markup=False)
-        code = 2
+        else:
+            stderr_console().print(os_error_message(exc), soft_wrap=True, markup=False)
+            code = 2
+    except Exception as exc:
+        if not interrupted_by_signal():
+            raise
+        code = interrupt_exit(exc)
     try:
         sys.stdout.flush()
     except OSError as exc:

@@ -44,21 +44,35 @@ class Terminated(KeyboardInterrupt):
     (staging folders removed by ``finally`` blocks), then exits 143."""
 
 
-def _raise_terminated(signum: int, frame: object) -> None:
-    raise Terminated()
+_signals_received: list[int] = []
+
+
+def _on_signal(signum: int, frame: object) -> None:
+    _signals_received.append(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
 def install_signal_handlers() -> None:
-    """SIGTERM behaves as SIGINT: it raises :class:`Terminated` (a KeyboardInterrupt)."""
-    signal.signal(signal.SIGTERM, _raise_terminated)
+    """SIGINT and SIGTERM raise KeyboardInterrupt (SIGTERM: :class:`Terminated`) and are
+    remembered, so an exception the interrupt caused on its way (a C extension's import turning
+    it into ``ImportError``) is still reported as the interrupt, not as a traceback."""
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
 
 
-def interrupt_exit(exc: KeyboardInterrupt) -> int:
+def interrupted_by_signal() -> bool:
+    """True once SIGINT or SIGTERM has arrived in this process (with the handlers installed)."""
+    return bool(_signals_received)
+
+
+def interrupt_exit(exc: BaseException | None = None) -> int:
     """Print the truth about what an interrupted command left, and return its exit code."""
     from jacolab.record.io import saved_this_process
 
+    term = isinstance(exc, Terminated) or (
+        not isinstance(exc, KeyboardInterrupt) and signal.SIGTERM in _signals_received)
     saved = saved_this_process()
-    what = "Terminated (SIGTERM)" if isinstance(exc, Terminated) else "Interrupted"
+    what = "Terminated (SIGTERM)" if term else "Interrupted"
     if saved:
         where = ", ".join(str(p) for p in saved)
         message = (f"{what} after the record was saved: {where} is complete and valid; "
@@ -66,7 +80,7 @@ def interrupt_exit(exc: KeyboardInterrupt) -> int:
     else:
         message = f"{what}: nothing was written (no record, no staging folder left)."
     stderr_console().print(message, soft_wrap=True, markup=False, highlight=False)
-    return 128 + (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
+    return 128 + (signal.SIGTERM if term else signal.SIGINT)
 
 
 OS_OUTPUT_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.ENAMETOOLONG, errno.EACCES,
@@ -95,9 +109,15 @@ def user_errors(func: F) -> F:
         except KeyboardInterrupt as exc:
             raise typer.Exit(interrupt_exit(exc)) from None
         except OSError as exc:
+            if interrupted_by_signal():
+                raise typer.Exit(interrupt_exit(exc)) from None
             if exc.errno not in OS_OUTPUT_ERRNOS:
                 raise
             stderr_console().print(os_error_message(exc), soft_wrap=True, markup=False)
             raise typer.Exit(2) from None
+        except Exception as exc:
+            if interrupted_by_signal():  # e.g. ImportError from an interrupted C extension
+                raise typer.Exit(interrupt_exit(exc)) from None
+            raise
 
     return wrapper  # type: ignore[return-value]

@@ -65,7 +65,15 @@ def resolve_urdf(source: str) -> Path:
         path = GENERATED_URDFS[rest]()
     else:
         path = Path(source).expanduser()
-    path = path.resolve()
+    try:
+        path = path.resolve()
+    except RuntimeError:  # a symbolic link loop (Python 3.11)
+        raise RobotModelError(f"The URDF {source!r} is a symbolic link loop.") from None
+    if path.exists() and not path.is_file():
+        raise RobotModelError(
+            f"The URDF {source!r} ({path}) is not a regular file (a folder, FIFO or device); "
+            "give a .urdf file."
+        )
     if not path.is_file():
         raise RobotModelError(
             f"The URDF {source!r} does not exist (looked for {path}). Give an existing .urdf file, "
