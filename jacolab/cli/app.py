@@ -88,11 +88,24 @@ OS_OUTPUT_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.ENAMETOOLONG, er
 """OS errors that are the environment's, not a bug: reported as one paragraph, exit 2."""
 
 
+_HINTS = {
+    errno.ENOSPC: "the disk (or the file stdout goes to) is full: free space or write elsewhere",
+    errno.EDQUOT: "the disk quota is exceeded: free space or write elsewhere",
+    errno.ENAMETOOLONG: "a name is longer than the file system allows (255 bytes per name): "
+                        "use a shorter path",
+    errno.EACCES: "permission denied: choose a place you can write or read",
+    errno.EPERM: "the operation is not permitted there: choose another place",
+    errno.EROFS: "the file system is read-only: choose a writable place",
+    errno.EPIPE: "the reader of the output went away (a closed pipe)",
+    errno.EISDIR: "a folder was given where a file is needed",
+}
+
+
 def os_error_message(exc: OSError) -> str:
-    """One paragraph for an OS failure (disk full, name too long, ...)."""
+    """One paragraph for an OS failure (disk full, name too long, ...), with what to do."""
     where = f" ({exc.filename})" if exc.filename else " (writing to stdout)"
-    return (f"Error: cannot complete the output: {exc.strerror or exc}{where} "
-            f"[errno {exc.errno}]. Free space, shorten the name, or choose a writable place.")
+    hint = _HINTS.get(exc.errno or 0, "choose another place")
+    return f"Error: {exc.strerror or exc}{where} [errno {exc.errno}]: {hint}."
 
 
 def user_errors(func: F) -> F:
