@@ -20,6 +20,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -352,12 +353,29 @@ def _killed_save(out: Path, tmp: Path) -> None:
     assert hit, "the run ended before its staging folder was seen"
 
 
-def sigkill_then(*args: str, good_first: bool = False) -> Callable[[Path], tuple[int, str]]:
+_STALE_LOCK = threading.Lock()
+
+
+def stale_template() -> Path:
+    """A records folder holding one valid record and the staging folder of a save killed with
+    SIGKILL (made once, really killed; each case copies it)."""
+    with _STALE_LOCK:
+        if "stale" not in _BASE:
+            import tempfile
+
+            root = Path(tempfile.mkdtemp(prefix="jacolab-stale-"))
+            out = root / "out"
+            shutil.copytree(base_record(), out / "lab-planar" / base_record().name)
+            _killed_save(out, root)
+            _BASE["stale"] = out
+    return _BASE["stale"]
+
+
+def sigkill_then(*args: str) -> Callable[[Path], tuple[int, str]]:
     def runner(tmp: Path) -> tuple[int, str]:
         out = tmp / "out"
-        if good_first:
-            shutil.copytree(base_record(), out / "lab-planar" / base_record().name)
-        _killed_save(out, tmp)
+        shutil.copytree(stale_template(), out, symlinks=True)
+        assert list(out.glob("*/.*.partial")), "no stale staging folder to test with"
         argv = [a.replace("{out}", str(out)) for a in args]
         proc = _popen(argv, tmp, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         so, se = proc.communicate(timeout=120)
@@ -576,10 +594,10 @@ CASES: list[Case] = [
          "Interrupted", mode="custom", runner=signal_during_save(signal.SIGINT),
          after=no_partials),
     Case(SIGNAL, "sigkill-stale-validate", "SIGKILL during the save, then `validate`", 2,
-         "STALE", mode="custom", runner=sigkill_then("validate", "{out}", good_first=True)),
+         "STALE", mode="custom", runner=sigkill_then("validate", "{out}")),
     Case(SIGNAL, "sigkill-validate-clean", "SIGKILL during the save, then `validate --clean`",
          0, "REMOVED", mode="custom",
-         runner=sigkill_then("validate", "--clean", "{out}", good_first=True),
+         runner=sigkill_then("validate", "--clean", "{out}"),
          after=no_partials),
     Case(SIGNAL, "sigkill-next-run", "SIGKILL during the save, then a run into the same --out",
          0, "stale staging folder(s) of killed runs", mode="custom",

@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from pydantic import ValidationError
 
 from jacolab.errors import OutputError, RecordError
@@ -240,16 +239,26 @@ def json_path_at(text: str, pos: int) -> str:
 _STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
 
 
-def json_depth(text: str) -> int:
-    """Deepest ``[``/``{`` nesting of JSON ``text`` (strings skipped), counted without parsing."""
-    bare = _STRING.sub("", text).encode("ascii", "ignore")
-    codes = np.frombuffer(bare, dtype=np.uint8)
-    step = np.zeros(256, dtype=np.int8)
-    step[[ord("["), ord("{")]] = 1
-    step[[ord("]"), ord("}")]] = -1
-    moves = step[codes]
-    nz = moves[moves != 0].astype(np.int32)
-    return int(np.cumsum(nz).max()) if nz.size else 0
+_INNERMOST = re.compile(r"\[\]|\{\}")
+_BRACKETS_ONLY = {c: None for c in range(128) if chr(c) not in "[]{}"}
+
+
+def json_too_deep(text: str, limit: int) -> bool:
+    """True when JSON ``text`` nests ``[``/``{`` more than ``limit`` levels, found without parsing.
+
+    Strings are dropped, then everything but brackets; each round deletes every innermost
+    ``[]``/``{}`` pair, so a document of depth d empties in d rounds. A round that changes
+    nothing means unbalanced brackets (a truncated file): left to the parser to describe.
+    """
+    bare = _STRING.sub("", text).translate(_BRACKETS_ONLY)
+    for _ in range(limit):
+        if not bare:
+            return False
+        shorter = _INNERMOST.sub("", bare)  # one pass: exactly one level per round
+        if len(shorter) == len(bare):
+            return False
+        bare = shorter
+    return bool(bare) and ("[]" in bare or "{}" in bare)
 
 
 def load_json(text: str, source: str) -> dict[str, Any]:
@@ -257,11 +266,10 @@ def load_json(text: str, source: str) -> dict[str, Any]:
 
     Text nested deeper than :data:`MAX_JSON_DEPTH` is refused before parsing.
     """
-    depth = json_depth(text)
-    if depth > MAX_JSON_DEPTH:
+    if json_too_deep(text, MAX_JSON_DEPTH):
         raise RecordError(
-            f"{source} nests JSON {depth} levels deep; a record nests at most "
-            f"{MAX_JSON_DEPTH} (refused without parsing)."
+            f"{source} nests JSON more than {MAX_JSON_DEPTH} levels deep; a record nests about "
+            "6 (refused without parsing)."
         )
     try:
         data = json.loads(text, parse_constant=_reject_constant)

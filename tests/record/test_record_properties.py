@@ -87,3 +87,29 @@ def test_accepted_records_round_trip(data: st.DataObject) -> None:
 def test_the_unperturbed_record_round_trips(tmp_path: Path) -> None:
     record = EvidenceRecord.model_validate(base_json())
     assert load_record(save_record(record, tmp_path)) == record
+
+
+def _depth(node: Any) -> int:
+    if isinstance(node, dict):
+        return 1 + max((_depth(v) for v in node.values()), default=0)
+    if isinstance(node, list):
+        return 1 + max((_depth(v) for v in node), default=0)
+    return 0
+
+
+json_values = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.integers(), st.text(alphabet='[]{}"\\ ab', max_size=6)),
+    lambda inner: st.one_of(st.lists(inner, max_size=3),
+                            st.dictionaries(st.text(alphabet="[]{}ab", max_size=3), inner,
+                                            max_size=3)),
+    max_leaves=30,
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(json_values, st.integers(0, 12))
+def test_depth_guard_agrees_with_the_parsed_depth(value: Any, limit: int) -> None:
+    from jacolab.record.io import json_too_deep
+
+    text = json.dumps(value)
+    assert json_too_deep(text, limit) == (_depth(value) > limit)
