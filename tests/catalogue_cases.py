@@ -109,6 +109,10 @@ def nothing_outside(tmp: Path) -> None:
     assert not out.exists() or not any(out.rglob("record.json")), "a record was written"
 
 
+def _empty(folder: Path) -> None:
+    assert not any(folder.iterdir()), f"written through a link into {folder}"
+
+
 def no_partials(tmp: Path) -> None:
     left = [p for p in tmp.rglob("*.partial")]
     assert not left, f"staging folders left: {left}"
@@ -497,6 +501,16 @@ CASES: list[Case] = [
          lambda tmp: ["validate", "/dev/zero"], mode="subprocess"),
     Case(CONTAIN, "dev-zero-link", "record.json linking to /dev/zero", 2, "leading outside",
          tree(_dev_zero_link), mode="subprocess"),
+    Case(CONTAIN, "fifo-lab-file", "run ./lab.toml where lab.toml is a FIFO", 2,
+         "is not a regular file", lambda tmp: (os.mkfifo(tmp / "lab.toml"),
+                                               ["run", "./lab.toml", "--no-save"])[1],
+         mode="subprocess"),
+    Case(CONTAIN, "out-lab-link-out", "--out whose lab folder is a link to a folder outside", 2,
+         "leads outside", lambda tmp: ((tmp / "elsewhere").mkdir(), (tmp / "out").mkdir(),
+                                       (tmp / "out" / "lab-planar").symlink_to(tmp / "elsewhere"),
+                                       ["run", "lab-planar", *TINY, "--no-plots", "--out",
+                                        str(tmp / "out")])[-1],
+         after=lambda tmp: _empty(tmp / "elsewhere")),
     Case(CONTAIN, "huge-record", "a 257 MiB record.json (sparse)", 2, "at most 256 MiB",
          huge_record),
     Case(CONTAIN, "deep-json", "JSON nested 100 000 levels deep", 2, "levels deep",

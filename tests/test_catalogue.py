@@ -41,15 +41,17 @@ def _child(case: Case, tmp: Path) -> tuple[int, str]:
 
 
 @pytest.fixture(scope="module")
-def children(tmp_path_factory: pytest.TempPathFactory
+def children(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
              ) -> Iterator[dict[str, tuple[Path, Future[tuple[int, str]]]]]:
-    """Start every child-process case at once (they mostly wait on interpreter start-up), so the
-    catalogue costs the slowest child, not the sum of all of them."""
+    """Start every selected child-process case at once (they mostly wait on interpreter
+    start-up), so the catalogue costs the slowest child, not the sum of all of them."""
+    selected = {item.callspec.params["case"].id for item in request.session.items
+                if getattr(item, "callspec", None) and "case" in item.callspec.params}
     base_record()
     jobs: dict[str, tuple[Path, Future[tuple[int, str]]]] = {}
     with ThreadPoolExecutor(max_workers=8) as pool:
         for case in CASES:
-            if case.mode in CHILD_MODES:
+            if case.mode in CHILD_MODES and case.id in selected:
                 tmp = tmp_path_factory.mktemp(case.id)
                 jobs[case.id] = (tmp, pool.submit(_child, case, tmp))
         yield jobs

@@ -67,6 +67,9 @@ def find_lab(name: str, extra: Iterable[str | Path] = ()) -> Path:
     """The TOML file of lab ``name``, or of the path ``name`` (``./my-lab.toml``)."""
     if is_lab_path(name):
         path = Path(name)
+        if path.exists() and not path.is_file():
+            raise SpecError(f"The lab file {name} is not a regular file (a folder, FIFO or "
+                            "device); give the path of a .toml file.")
         if not path.is_file():
             raise SpecError(f"The lab file {name} does not exist; give the path of a .toml file "
                             "or a lab name (`jacolab labs` lists them).")
