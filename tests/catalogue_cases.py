@@ -341,8 +341,7 @@ def signal_during_save(sig: int) -> Callable[[Path], tuple[int, str]]:
             assert "after the record was saved" in text and str(records[0]) in text, text
         elif proc.returncode != 0:
             assert "nothing was written" in text, text
-        if not hit:  # the run finished before the staging folder was seen: not a signal case
-            return 128 + sig, f"(staging folder never observed) {text}"
+        assert hit, f"the run ended before its staging folder was seen: {text}"
         return proc.returncode, text
     return runner
 
