@@ -38,5 +38,6 @@ nav:
   - Compare, reproduce, validate, golden: compare.md
   - Servo labs: servo.md
   - Recorded motions and custom arms: monitor.md
+  - Failure catalogue: failure-catalogue.md
   - Architecture: architecture.md
   - API reference: api.md

@@ -39,8 +39,6 @@ the current schema version, the schema below, and the record's own consistency.
 # own description wins; render() checks that HOLDS covers exactly the undescribed fields).
 HOLDS: dict[str, str] = {
     "schema_version": "integer; older versions are migrated on load, newer ones refused",
-    "record_id": "`YYYYmmddTHHMMSSZ-xxxxxx` (UTC start time + 6 random hex digits), unique",
-    "lab": "lab name",
     "seed": "the seed of every random draw",
     "provenance": "jacolab, Python, numpy, pybullet, pydantic versions; platform; git commit and dirty flag of the checkout; the command line",
     "robot": "name, URDF source and SHA-256, tool link, elbow joint, `joint_names`, `lower_rad`/`upper_rad` (rad), `velocity_limit_rad_s` (rad/s), `effort_limit_nm` (N m)",

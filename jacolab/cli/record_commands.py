@@ -6,6 +6,7 @@ same for every command here: 0 equivalent (or valid), 1 different, 2 invalid inp
 
 from __future__ import annotations
 
+import math
 import os
 import shlex
 import sys
@@ -35,8 +36,12 @@ def _tolerance(rtol: float | None, atol: float | None) -> Tolerance:
     from jacolab.errors import SpecError
 
     tol = Tolerance(DEFAULT_RTOL if rtol is None else rtol, DEFAULT_ATOL if atol is None else atol)
-    if not (tol.rtol >= 0 and tol.atol >= 0):
-        raise SpecError(f"--rtol and --atol must be >= 0 (got {tol.rtol:g}, {tol.atol:g}).")
+    for flag, value, top in (("--rtol", tol.rtol, 1.0), ("--atol", tol.atol, math.inf)):
+        if not (math.isfinite(value) and 0 <= value <= top):
+            limit = " and <= 1 (100 %)" if top < math.inf else ""
+            raise SpecError(f"{flag} {value:g} is not allowed: tolerances must be finite numbers "
+                            f">= 0{limit}; an infinite or huge tolerance would call any two "
+                            "records equivalent.")
     return tol
 
 
@@ -72,6 +77,10 @@ def compare_command(
     if fmt not in ("table", "markdown", "json"):
         raise SpecError(f"--format {fmt!r} is not one of table, markdown, json.")
     tol = _tolerance(rtol, atol)
+    if plot is not None:
+        from jacolab.report.compare_plot import check_plot_target
+
+        check_plot_target(plot)  # refuse a bad target before comparing, not after
     skipped: list[InvalidRecord] = []
     records, invalid = load_many(paths, skipped=skipped)
     for note in skipped:
@@ -172,9 +181,18 @@ def _reproduce_golden(
 @user_errors
 def validate_command(
     paths: Annotated[list[Path], typer.Argument(help="Record files or folders (recursive).")],
+    clean: Annotated[
+        bool, typer.Option("--clean", help="Remove stale staging folders (.<id>.<pid>.partial) "
+                           "left by killed runs.")
+    ] = False,
 ) -> None:
-    """Check every record found against the schema and its artifact hashes. Exit 0 or 2."""
-    from jacolab.record.validate import validate_paths
+    """Check every record found against the schema and its artifact hashes. Exit 0 or 2.
+
+    Stale staging folders left by a killed run are reported (exit 2) or, with --clean, removed.
+    """
+    import shutil
+
+    from jacolab.record.validate import stale_staging, validate_paths
 
     console = _console()
     results = validate_paths(paths)
@@ -195,9 +213,22 @@ def validate_command(
             for problem in r.problems:
                 text = problem if str(r.path) in problem else f"{r.path}: {problem}"
                 console.print(f"INVALID  {text}", style="red", soft_wrap=True, markup=False)
+    stale = stale_staging(paths)
+    for folder in stale:
+        if clean:
+            shutil.rmtree(folder, ignore_errors=True)
+            console.print(f"REMOVED  {folder} (stale staging folder of a killed run)",
+                          soft_wrap=True, markup=False)
+        else:
+            console.print(f"STALE    {folder}: staging folder of a killed run (its process is "
+                          "gone); remove it with `jacolab validate --clean`.", style="red",
+                          soft_wrap=True, markup=False)
     bad = sum(not r.ok for r in results)
-    console.print(f"{len(results) - bad} valid, {bad} invalid.")
-    raise typer.Exit(2 if bad else 0)
+    kept = 0 if clean else len(stale)
+    tail = f", {kept} stale staging folders" if kept else ""
+    tail += f", {len(stale)} stale staging folders removed" if clean and stale else ""
+    console.print(f"{len(results) - bad} valid, {bad} invalid{tail}.")
+    raise typer.Exit(2 if bad or kept else 0)
 
 
 @app.command("golden")

@@ -144,10 +144,13 @@ def stacked_metrics(
     flip = u_min[rows, np.argmax(np.abs(u_min), axis=1)] < 0.0
     u_min[flip] = -u_min[flip]
     v_min[flip] = -v_min[flip]
-    bounded = (rank == k) & (sigma_min > 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = np.where(bounded, sigma_max / sigma_min, np.nan)
-        demand = np.where(bounded, task_speed / sigma_min, np.nan)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        kappa_all = sigma_max / sigma_min
+        demand_all = task_speed / sigma_min
+    # a ratio that overflows float64 is as unbounded as a rank loss
+    bounded = (rank == k) & (sigma_min > 0.0) & np.isfinite(kappa_all) & np.isfinite(demand_all)
+    kappa = np.where(bounded, kappa_all, np.nan)
+    demand = np.where(bounded, demand_all, np.nan)
     joint_speed = demand[:, None] * v_min
     limits = np.asarray(velocity_limits_rad_s, dtype=np.float64)
     saturated = ~bounded | (np.abs(np.where(bounded[:, None], joint_speed, 0.0)) > limits).any(

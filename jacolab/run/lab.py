@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from jacolab.errors import SpecError
+from jacolab.files import SAFE_NAME_RULE, unsafe_name_reason
 from jacolab.kinematics.metrics import velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import (
@@ -146,11 +148,18 @@ def _initial_spec(
     lab: str | SpecBase | None, overrides: Mapping[str, Any], max_ticks: int
 ) -> LabSpec:
     if isinstance(lab, SpecBase):
-        return build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}",
+        spec = build_spec(lab.model_dump(exclude_unset=False), overrides, f"lab {lab.name}",
                           max_ticks=max_ticks)
-    if lab is None:
-        return custom_spec(overrides, max_ticks=max_ticks)
-    return load_lab(lab, overrides, max_ticks=max_ticks)
+    elif lab is None:
+        spec = custom_spec(overrides, max_ticks=max_ticks)
+    else:
+        spec = load_lab(lab, overrides, max_ticks=max_ticks)
+    reason = unsafe_name_reason(spec.name)
+    if reason is not None:  # the name becomes <out>/<name>/: refuse it before running
+        raise SpecError(f"The lab name {spec.name[:120]!r} is not a safe folder name ({reason}); "
+                        f"allowed: {SAFE_NAME_RULE}. Records go to <out>/<name>/, so fix the "
+                        "lab's `name` key (or its file name).")
+    return spec
 
 
 def _api_command(lab: str | SpecBase | None, overrides: Mapping[str, Any]) -> str:

@@ -201,8 +201,9 @@ def test_ctrl_c_mid_run_leaves_no_record(tmp_path: Path) -> None:
     assert not out.exists() or not list(out.rglob(RECORD_FILE))
 
 
-def test_urdf_importer_noise_is_folded_into_the_message(tmp_path: Path) -> None:
-    """PyBullet's C importer prints b3Error lines on stdout; they must land in the one paragraph."""
+def test_a_file_that_is_not_xml_gets_one_paragraph_and_a_clean_stdout(tmp_path: Path) -> None:
+    """The URDF check refuses it before PyBullet's importer (which prints b3Error lines on
+    stdout) ever sees it: one paragraph on stderr naming the file and the XML error."""
     broken = tmp_path / "broken.urdf"
     broken.write_text("this is not xml")
     done = subprocess.run([*JACOLAB, "run", "--urdf", str(broken), "--tool-link", "a",
@@ -211,7 +212,8 @@ def test_urdf_importer_noise_is_folded_into_the_message(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert done.stdout == ""
     assert "b3Error" not in done.stderr
-    assert "XML_ERROR" in done.stderr and str(broken) in " ".join(done.stderr.split())
+    message = " ".join(done.stderr.split())
+    assert "not well-formed XML" in message and str(broken) in message
 
 
 def test_continuous_joints_without_limits_run(tmp_path: Path) -> None:
