@@ -3,7 +3,7 @@
 Two panels (sigma_min on top, w below), one line per record and Jacobian kind, each record's
 thresholds drawn as dashed lines in its colour. The legend names each record by id and by the
 config fields in which it differs from the others (robot, thresholds, elbow range, kind ...).
-Reads records only (matplotlib Agg).
+Reads records only (matplotlib Figure API, fixed margins).
 """
 
 from __future__ import annotations
@@ -13,11 +13,9 @@ from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
 from jacolab.errors import OutputError
 from jacolab.record.io import LoadedRecord
+from jacolab.report.plots import new_figure
 
 LINESTYLE = {"full": "-", "position": ":"}
 SHOWN_FIELDS = ("lab", "robot", "jacobian", "thresholds", "elbow_from_deg", "elbow_to_deg",
@@ -73,8 +71,9 @@ def plot_overlay(records: Sequence[LoadedRecord], path: Path) -> Path:
     if not records:
         raise OutputError("--plot needs at least one valid record to draw.")
     labels = what_differs(records)
-    fig, (ax_s, ax_w) = plt.subplots(2, 1, figsize=(9, 8), sharex=True)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig = new_figure(9, 8, hspace=0.1)
+    ax_s, ax_w = fig.subplots(2, 1, sharex=True)
+    colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, (r, label) in enumerate(zip(records, labels, strict=True)):
         color = colors[i % len(colors)]
         elbow = r.record.traces.elbow_deg
@@ -94,9 +93,7 @@ def plot_overlay(records: Sequence[LoadedRecord], path: Path) -> Path:
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110, bbox_inches="tight")
+        fig.savefig(path, dpi=110)
     except OSError as exc:
         raise OutputError(f"Cannot write the plot {path}: {exc.strerror}.") from None
-    finally:
-        plt.close(fig)
     return path

@@ -1,18 +1,18 @@
-"""Figures drawn from an EvidenceRecord alone (matplotlib, headless Agg backend).
+"""Figures drawn from an EvidenceRecord alone (matplotlib's object API, no pyplot).
 
 Each writer takes a record and a folder, writes PNG files, and returns their
-:class:`~jacolab.record.models.Artifact` entries (relative path and SHA-256). Nothing is recomputed from
-the simulator: a plot shows exactly what the record holds.
+:class:`~jacolab.record.models.Artifact` entries (relative path and SHA-256). Nothing is
+recomputed from the simulator: a plot shows exactly what the record holds.
+
+Figures are built with :class:`matplotlib.figure.Figure` directly (importing ``pyplot`` costs
+about a tenth of a run and keeps a global figure registry) and laid out with fixed margins given
+in inches (:func:`new_figure`) instead of ``bbox_inches="tight"``, which draws every figure twice.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
@@ -28,10 +28,34 @@ KIND_STYLE = {
 THRESHOLD_STYLE = {"color": "0.35", "linestyle": "--", "linewidth": 0.8}
 
 
-def _save(fig: Figure, folder: Path, name: str, description: str) -> Artifact:
+def new_figure(
+    width_in: float,
+    height_in: float,
+    *,
+    left_in: float = 0.9,
+    right_in: float = 0.25,
+    top_in: float = 0.5,
+    bottom_in: float = 0.6,
+    hspace: float | None = None,
+    wspace: float | None = None,
+) -> Figure:
+    """A figure of ``width_in`` x ``height_in`` inches whose subplots keep fixed margins (inches).
+
+    The margins are turned into figure fractions here, so they stay the same absolute size
+    whatever the figure size; ``hspace`` / ``wspace`` are matplotlib's gaps between subplot rows
+    / columns (fractions of the mean axes height / width). Call :meth:`Figure.subplots` on the
+    result; the margins apply to it.
+    """
+    fig = Figure(figsize=(width_in, height_in))
+    fig.subplots_adjust(left=left_in / width_in, right=1 - right_in / width_in,
+                        top=1 - top_in / height_in, bottom=bottom_in / height_in,
+                        hspace=hspace, wspace=wspace)
+    return fig
+
+
+def _save(fig: Figure, folder: Path, name: str, description: str, dpi: int = 110) -> Artifact:
     path = folder / name
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    fig.savefig(path, dpi=dpi)
     return Artifact(name=name.removesuffix(".png"), path=name, sha256=file_sha256(path),
                     description=description)
 
@@ -50,8 +74,9 @@ def _title(record: EvidenceRecord) -> str:
 def plot_sigma_w(record: EvidenceRecord, folder: Path) -> Artifact:
     """sigma_min and w against time, thresholds as lines, crossings marked; elbow angle below."""
     t = np.array(record.traces.t_s)
-    fig, (ax_s, ax_w, ax_e) = plt.subplots(3, 1, figsize=(8, 8.5), sharex=True,
-                                           gridspec_kw={"height_ratios": [3, 2, 1.3]})
+    fig = new_figure(8, 8.5, top_in=0.45, hspace=0.12)
+    ax_s, ax_w, ax_e = fig.subplots(3, 1, sharex=True,
+                                    gridspec_kw={"height_ratios": [3, 2, 1.3]})
     for kind, trace in record.traces.kinds.items():
         style = KIND_STYLE[kind]
         ax_s.plot(t, trace.sigma_min, color=style["color"], label=f"sigma_min, {style['label']}")
@@ -79,7 +104,8 @@ def plot_sigma_w(record: EvidenceRecord, folder: Path) -> Artifact:
 def plot_kappa(record: EvidenceRecord, folder: Path) -> Artifact:
     """Condition number against time on a log scale; rank-loss ticks (kappa null) marked."""
     t = np.array(record.traces.t_s)
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig = new_figure(8, 4)
+    ax = fig.subplots()
     for kind, trace in record.traces.kinds.items():
         kappa = np.array([np.nan if k is None else k for k in trace.kappa])
         style = KIND_STYLE[kind]
@@ -99,7 +125,8 @@ def plot_kappa(record: EvidenceRecord, folder: Path) -> Artifact:
 def plot_kinds_overlay(record: EvidenceRecord, folder: Path) -> Artifact:
     """Full vs position-only sigma_min against the elbow angle: which task directions degenerate."""
     elbow = np.array(record.traces.elbow_deg)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = new_figure(8, 4.5)
+    ax = fig.subplots()
     for kind, trace in record.traces.kinds.items():
         style = KIND_STYLE[kind]
         ax.plot(elbow, trace.sigma_min, color=style["color"], label=f"sigma_min, {style['label']}")
@@ -118,8 +145,8 @@ def plot_kinds_overlay(record: EvidenceRecord, folder: Path) -> Artifact:
 def plot_ellipses(record: EvidenceRecord, folder: Path) -> Artifact:
     """Linear velocity ellipse (largest and smallest axes, to scale) at a healthy and a
     near-singular tick, on common axes."""
-    fig, axes = plt.subplots(1, len(record.ellipses), figsize=(5 * len(record.ellipses), 5))
-    axes = np.atleast_1d(axes)
+    fig = new_figure(5 * len(record.ellipses), 5, top_in=0.95, left_in=0.8, wspace=0.3)
+    axes = np.atleast_1d(fig.subplots(1, len(record.ellipses)))
     reach = max(max(e.semi_axes_mps) for e in record.ellipses) * 1.15
     for ax, e in zip(axes, record.ellipses, strict=True):
         a, b = e.semi_axes_mps[0], e.semi_axes_mps[-1]

@@ -1,4 +1,4 @@
-"""Closed-loop figures from a record's ``servo`` section alone (matplotlib, Agg), and overlays.
+"""Closed-loop figures from a record's ``servo`` section alone (matplotlib Figure API); overlays.
 
 Per record: commanded vs achieved tool speed; joint speeds against their limits with saturated
 ticks shaded; sigma_min with the margin and the fallback / stop ticks; distance from the line;
@@ -12,17 +12,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.figure import Figure
+from matplotlib.axes import Axes
 from matplotlib.patches import Ellipse
 
 from jacolab.record.models import Artifact, EvidenceRecord
 from jacolab.record.servo import ServoSection
-from jacolab.report.plots import _save, _title
+from jacolab.report.plots import _save, _title, new_figure
 
 CONTROLLER_COLOR = {"pinv": "tab:red", "dls": "tab:blue", "dls-adaptive": "tab:green",
                     "scale": "tab:purple"}
@@ -38,7 +34,7 @@ def _speed(twists: list[list[float]]) -> np.ndarray:
     return np.linalg.norm(np.array(twists)[:, :3], axis=1)
 
 
-def _mark_stops(ax: plt.Axes, record: EvidenceRecord) -> None:
+def _mark_stops(ax: Axes, record: EvidenceRecord) -> None:
     s = _servo(record)
     o = s.outcome
     t = record.traces.t_s
@@ -53,7 +49,8 @@ def plot_speed(record: EvidenceRecord, folder: Path) -> Artifact:
     """Commanded, achieved (J q_dot) and FK-differenced tool speed against time."""
     s = _servo(record)
     t = np.array(record.traces.t_s)
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig = new_figure(8, 4)
+    ax = fig.subplots()
     ax.axhline(s.speed_mps, color="0.6", linestyle="--", linewidth=0.8, label="nominal task speed")
     ax.plot(t, _speed(s.trace.twist_cmd), color="k", label="commanded (after scaling/halt)")
     ax.plot(t, _speed(s.trace.twist_achieved), color="tab:blue", label="achieved, J(q) q_dot")
@@ -75,7 +72,8 @@ def plot_joint_speeds(record: EvidenceRecord, folder: Path) -> Artifact:
     qd = np.abs(np.array(s.trace.qd_measured_rad_s)) / np.array(s.velocity_limit_rad_s)
     cmd = np.abs(np.array(s.trace.qd_cmd_rad_s)) / np.array(s.velocity_limit_rad_s)
     sat = np.array(s.trace.saturated).any(axis=1)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = new_figure(8, 4.5)
+    ax = fig.subplots()
     for i, name in enumerate(record.robot.joint_names):
         ax.plot(t, qd[:, i], linewidth=1.0, label=name)
     ax.plot(t, cmd.max(axis=1), color="k", linestyle="--", linewidth=0.7,
@@ -100,7 +98,8 @@ def plot_sigma(record: EvidenceRecord, folder: Path) -> Artifact:
     s = _servo(record)
     cfg = record.config.servo
     t = np.array(record.traces.t_s)
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig = new_figure(8, 4)
+    ax = fig.subplots()
     ax.semilogy(t, np.maximum(s.trace.control_sigma_min, 1e-6), color="k",
                 label=f"sigma_min ({s.control_kind}, as the controller saw it)")
     if cfg is not None:
@@ -119,11 +118,13 @@ def plot_deviation(record: EvidenceRecord, folder: Path) -> Artifact:
     """Distance from the commanded line, and distance along it, against time."""
     s = _servo(record)
     t = np.array(record.traces.t_s)
-    fig, (ax_d, ax_a) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    fig = new_figure(8, 5.5, hspace=0.1)
+    ax_d, ax_a = fig.subplots(2, 1, sharex=True)
     ax_d.plot(t, np.array(s.trace.line_deviation_m) * 1e3, color="tab:red")
     ax_d.set_ylabel("distance from line [mm]")
     _mark_stops(ax_d, record)
-    ax_d.legend(fontsize=8)
+    if ax_d.get_legend_handles_labels()[0]:
+        ax_d.legend(fontsize=8)
     ax_d.grid(alpha=0.3)
     ax_a.plot(t, np.array(s.trace.line_along_m) * 1e3, color="tab:blue")
     ax_a.plot(t, t * s.speed_mps * 1e3, color="0.6", linestyle="--", label="nominal")
@@ -139,7 +140,9 @@ def plot_dual_ellipses(record: EvidenceRecord, folder: Path) -> Artifact:
     """Velocity ellipse (left) and force ellipse (right), largest and smallest axes, per tick."""
     s = _servo(record)
     n = len(s.ellipses)
-    fig, axes = plt.subplots(n, 2, figsize=(9.5, 4.8 * n), squeeze=False, layout="constrained")
+    fig = new_figure(9.5, 4.8 * n, left_in=0.8, top_in=0.85, bottom_in=0.55, wspace=0.35,
+                     hspace=0.45)
+    axes = fig.subplots(n, 2, squeeze=False)
     for row, e in zip(axes, s.ellipses, strict=True):
         for ax, axes_len, unit, color in (
             (row[0], e.velocity_semi_axes_mps, "m/s per rad/s", "tab:blue"),
@@ -175,8 +178,8 @@ def plot_overlay(
 ) -> Path:
     """One figure, one panel per quantity, one line per record (labelled by controller, or by
     ``labels``; coloured by controller unless labels are given)."""
-    fig: Figure
-    fig, axes = plt.subplots(4, 1, figsize=(8.5, 11), sharex=True)
+    fig = new_figure(8.5, 11, hspace=0.12)
+    axes = fig.subplots(4, 1, sharex=True)
     for i, record in enumerate(records):
         s = _servo(record)
         t = np.array(record.traces.t_s)
@@ -204,6 +207,5 @@ def plot_overlay(
     axes[0].legend(fontsize=8)
     axes[0].set_title(f"{_title(first)}: controllers compared (dotted: safety stop)")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
+    fig.savefig(path, dpi=100)
     return path

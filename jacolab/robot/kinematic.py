@@ -10,6 +10,9 @@ Conventions (checked against finite differences and Pinocchio in the tests):
   dropped.
 * :meth:`KinematicArm.tool_pose` is the tool link frame's world position (m) and rotation matrix,
   which PyBullet returns in single precision (see ``../shared/FACTS.md``).
+* The URDF is loaded with ``URDF_IGNORE_VISUAL_SHAPES``: visual meshes only feed PyBullet's
+  renderer, never kinematics or Jacobians, and parsing them was most of the load time (UR5
+  182 -> 8 ms, Panda 276 -> 7 ms, measured; the golden records reproduce unchanged).
 """
 
 from __future__ import annotations
@@ -69,7 +72,7 @@ class KinematicArm:
             try:
                 return p.loadURDF(
                     str(path), useFixedBase=True, physicsClientId=self._client,
-                    flags=p.URDF_USE_INERTIA_FROM_FILE,
+                    flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_IGNORE_VISUAL_SHAPES,
                 )
             except p.error as exc:
                 failure = str(exc)
