@@ -78,6 +78,11 @@ def run_command(
         typer.Option(help="Characteristic length [m]: multiply the full Jacobian's angular rows "
                      "by it so all rows are m/s (default: unscaled)."),
     ] = None,
+    engine: Annotated[
+        str | None,
+        typer.Option(help="Kinematics library of the per-tick loop: pybullet (default) or "
+                     "pinocchio (same Jacobian, computeFrameJacobian)."),
+    ] = None,
     urdf: Annotated[str | None, typer.Option(help="Your own URDF file (custom arm).")] = None,
     tool_link: Annotated[str | None, typer.Option(help="Tool link of --urdf.")] = None,
     elbow_joint: Annotated[str | None, typer.Option(help="Elbow joint of --urdf.")] = None,
@@ -122,7 +127,7 @@ def run_command(
         "elbow_to_deg": _elbow_to(elbow_to), "rate_hz": rate, "duration_s": duration,
         "seed": seed, "profile": profile, "task_speed_mps": task_speed, "urdf": urdf,
         "tool_link": tool_link, "elbow_joint": elbow_joint,
-        "characteristic_length_m": length_scale,
+        "characteristic_length_m": length_scale, "engine": engine,
     }
     posture_list = parse_posture(posture) if posture is not None else None
     if controller is not None or damping is not None or margin is not None \

@@ -1,4 +1,5 @@
-"""Pinocchio's frame Jacobian of the very URDF file PyBullet loaded, columns matched by joint name.
+"""Pinocchio's frame Jacobian of the very URDF file PyBullet loaded, columns matched by joint name;
+and :class:`PinocchioArm`, the same arm interface as the PyBullet one (``--engine pinocchio``).
 
 ``pin.buildModelFromUrdf`` orders joints depth-first through the kinematic tree and lays out its
 configuration vector by ``idx_q`` (a continuous joint takes two entries, ``cos q`` and ``sin q``),
@@ -92,3 +93,121 @@ class PinocchioJacobian:
         pin.updateFramePlacements(self.model, self.data)
         full = pin.getFrameJacobian(self.model, self.data, self._frame, self._ref)
         return np.asarray(full, dtype=np.float64)[:, self._columns]
+
+
+class PinocchioArm:
+    """A URDF arm in Pinocchio with :class:`jacolab.robot.kinematic.KinematicArm`'s interface.
+
+    ``jacolab run --engine pinocchio`` monitors with it: :meth:`set_q` / :meth:`jacobian` give the
+    6 x dof Jacobian at the **origin of the tool link's URDF frame, world-aligned axes**
+    (``computeFrameJacobian(..., LOCAL_WORLD_ALIGNED)``), rows ``[v; omega]``, one column per arm
+    joint in :attr:`joint_names` order, which is PyBullet's convention (they agree to ~1e-16,
+    see ``jacolab check``). The arm joints are the joints on the chain from the base to the tool
+    frame, in chain order; other joints (a gripper's fingers) stay at Pinocchio's neutral value
+    (zero) and their columns are dropped. Limits come from the URDF as Pinocchio reads them:
+    positions (rad; ``lower > upper`` marks a continuous joint without limits, as PyBullet
+    reports it), velocities (rad/s, ``inf`` where none is stated), efforts (N m).
+    """
+
+    def __init__(self, urdf_path: Path, tool_link: str) -> None:
+        import pinocchio as pin
+
+        from jacolab.robot.kinematic import JointLimits
+
+        self._pin: Any = pin
+        self.urdf_path = Path(urdf_path)
+        try:
+            self.model = pin.buildModelFromUrdf(str(urdf_path))
+        except (RuntimeError, ValueError) as exc:
+            raise RobotModelError(
+                f"Pinocchio could not load the URDF {urdf_path}: {exc}."
+            ) from None
+        model = self.model
+        self.data = model.createData()
+        frames = [f.name for f in model.frames]
+        if not model.existFrame(tool_link):
+            raise UnknownNameError("link", tool_link, frames, f"Pinocchio's model of {urdf_path}")
+        self.tool_link = tool_link
+        self._frame = model.getFrameId(tool_link)
+        self._ref = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        chain: list[int] = []
+        j = model.frames[self._frame].parentJoint
+        while j > 0:
+            chain.append(j)
+            j = model.parents[j]
+        chain.reverse()
+        if not chain:
+            raise RobotModelError(f"No joint moves the tool link {tool_link!r} in {urdf_path}.")
+        joints = [model.joints[j] for j in chain]
+        for j, joint in zip(chain, joints, strict=True):
+            if joint.nv != 1 or joint.nq not in (1, 2):
+                raise RobotModelError(
+                    f"Joint {model.names[j]!r} has nq = {joint.nq}, nv = {joint.nv} in "
+                    "Pinocchio; the Pinocchio engine handles one-degree-of-freedom joints only."
+                )
+        self.joint_names: list[str] = [str(model.names[j]) for j in chain]
+        self._idx_q = np.array([joint.idx_q for joint in joints], dtype=np.intp)
+        self._idx_v = np.array([joint.idx_v for joint in joints], dtype=np.intp)
+        self._continuous = [(int(joint.idx_q), i) for i, joint in enumerate(joints)
+                            if joint.nq == 2]
+        plain = [i for i, joint in enumerate(joints) if joint.nq == 1]
+        self._plain_q = self._idx_q[plain]
+        self._plain = np.array(plain, dtype=np.intp)
+        self._all_columns = bool(model.nv == len(chain)
+                                 and (self._idx_v == np.arange(model.nv)).all())
+        lower = model.lowerPositionLimit[self._idx_q].astype(np.float64)
+        upper = model.upperPositionLimit[self._idx_q].astype(np.float64)
+        for _, i in self._continuous:
+            lower[i], upper[i] = 0.0, -1.0
+        velocity = model.velocityLimit[self._idx_v].astype(np.float64)
+        self.limits = JointLimits(
+            lower_rad=lower, upper_rad=upper,
+            velocity_rad_s=np.where((velocity > 0.0) & (velocity < 1e300), velocity, np.inf),
+            effort_nm=model.effortLimit[self._idx_v].astype(np.float64),
+        )
+        self._q = pin.neutral(model)
+
+    @property
+    def dof(self) -> int:
+        """Number of arm joints (Jacobian columns)."""
+        return len(self.joint_names)
+
+    def joint_index(self, name: str) -> int:
+        """Return the position of arm joint ``name`` in :attr:`joint_names`."""
+        if name not in self.joint_names:
+            raise UnknownNameError(
+                "joint", name, self.joint_names, f"the arm chain to {self.tool_link!r}"
+            )
+        return self.joint_names.index(name)
+
+    def set_q(self, q_rad: FloatArray) -> None:
+        """Set the arm joints to ``q_rad`` (rad, :attr:`joint_names` order)."""
+        if self._continuous:  # (cos q, sin q) entries
+            for idx, i in self._continuous:
+                self._q[idx], self._q[idx + 1] = math.cos(q_rad[i]), math.sin(q_rad[i])
+            self._q[self._plain_q] = np.asarray(q_rad)[self._plain]
+        else:
+            self._q[self._idx_q] = q_rad
+
+    def jacobian(self) -> FloatArray:
+        """Return a new 6 x dof Jacobian at the state last set by :meth:`set_q` (class docs)."""
+        full = self._pin.computeFrameJacobian(self.model, self.data, self._q, self._frame,
+                                              self._ref)
+        return full if self._all_columns else full[:, self._idx_v]
+
+    def tool_pose(self) -> tuple[FloatArray, FloatArray]:
+        """Return the tool frame's world position (m) and 3 x 3 rotation (double precision)."""
+        pin = self._pin
+        pin.framesForwardKinematics(self.model, self.data, self._q)
+        placement = self.data.oMf[self._frame]
+        return (np.array(placement.translation, dtype=np.float64),
+                np.array(placement.rotation, dtype=np.float64))
+
+    def close(self) -> None:
+        """Nothing to release (the interface matches :class:`KinematicArm`)."""
+
+    def __enter__(self) -> PinocchioArm:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

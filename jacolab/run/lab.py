@@ -14,10 +14,11 @@ import math
 from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
+from jacolab.errors import SpecError
 from jacolab.kinematics.metrics import JacobianMetrics, velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import EvidenceRecord, FailureLabel, VelocityEllipse
@@ -42,6 +43,10 @@ from jacolab.spec.lab import (
 )
 
 DEFAULT_OUT = Path("records")
+
+ENGINE_CALL = {"pybullet": "calculateJacobian",
+               "pinocchio": "Pinocchio computeFrameJacobian (--engine pinocchio)"}
+"""What the record's latency note says the tick's Jacobian call was, per engine."""
 
 
 def _ellipses(sweep: SweepResult, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
@@ -95,6 +100,11 @@ def run_lab(
     """
     started = datetime.now(UTC)
     spec = _initial_spec(lab, overrides)
+    if spec.engine != "pybullet" and (spec.mode == "servo" or servo):
+        raise SpecError(
+            f"engine = {spec.engine!r} applies to sweep labs only; {spec.name} is closed-loop and "
+            "runs in PyBullet physics. Use engine = 'pybullet' (the default) for it."
+        )
     if spec.mode == "servo" or servo:
         from jacolab.run.servo_lab import (
             run_servo_lab,  # closed loop; ``servo``: ServoSpec overrides
@@ -118,7 +128,8 @@ def run_lab(
                 return True
             return False
 
-        sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
+        monitored = arm if spec.engine == "pybullet" else _pinocchio_arm(arm, urdf_path)
+        sweep = run_sweep(monitored, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
                           rank_rtol=spec.rank_rtol, keep_linear_at=keep, progress=progress,
                           characteristic_length_m=spec.characteristic_length_m)
         ctx = RunContext(spec, arm, urdf_source, urdf_path, started,
@@ -127,6 +138,24 @@ def run_lab(
     if out is not None:
         save_record(record, Path(out), write_artifacts)
     return record
+
+
+def _pinocchio_arm(arm: KinematicArm, urdf_path: Path) -> KinematicArm:
+    """The Pinocchio model of the arm PyBullet loaded, for ``engine = "pinocchio"``.
+
+    Typed as the arm it stands in for (same interface, see
+    :class:`jacolab.robot.pinocchio_model.PinocchioArm`); its joints must be PyBullet's.
+    """
+    from jacolab.errors import RobotModelError
+    from jacolab.robot.pinocchio_model import PinocchioArm
+
+    model = PinocchioArm(urdf_path, arm.tool_link)
+    if model.joint_names != arm.joint_names:
+        raise RobotModelError(
+            f"Pinocchio and PyBullet find different arm joints in {urdf_path}: "
+            f"{model.joint_names} vs {arm.joint_names}; use engine = 'pybullet'."
+        )
+    return cast(KinematicArm, model)
 
 
 def _initial_spec(lab: str | LabSpec | None, overrides: Mapping[str, Any]) -> LabSpec:
@@ -154,7 +183,8 @@ def _assemble(
                                   arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
     latency = latency_summary(
         sweep.latency_ns, float(spec.latency_budget_s or 0.0),
-        f"set arm state + calculateJacobian + SVD metrics of {' and '.join(spec.kinds)}; "
+        f"set arm state + {ENGINE_CALL[spec.engine]} + SVD metrics of "
+        f"{' and '.join(spec.kinds)}; "
         f"{LOOP_NOTE}",
     )
     return assemble_record(

@@ -76,6 +76,10 @@ class LabSpec(FrozenModel):
         "every row is in m/s per rad/s and its sigma, kappa and thresholds are unit-consistent; "
         "None (default) monitors the unscaled J. Sweep labs only."
     )
+    engine: Literal["pybullet", "pinocchio"] = Field(
+        "pybullet", description="Kinematics library the monitor loop calls every tick: PyBullet "
+        "calculateJacobian or Pinocchio computeFrameJacobian (same point and axes). Sweep labs."
+    )
     mode: Literal["sweep", "servo"] = Field(
         "sweep", description="sweep: scripted elbow replay; servo: closed-loop Cartesian "
         "velocity control in PyBullet physics (settings in [servo], see jacolab.spec.servo)."
@@ -127,6 +131,7 @@ FLAG_NAMES: dict[str, str] = {
     "elbow_joint": "--elbow-joint",
     "posture_rad": "--posture",
     "characteristic_length_m": "--length-scale",
+    "engine": "--engine",
 }
 
 
