@@ -1,20 +1,32 @@
-"""The speed benchmark keeps running (its numbers are ratios for people to read, never asserted)."""
+"""The benchmark harness keeps running: its tiny mode finishes and writes valid JSON.
+
+Its numbers are ratios for people to read (``python benchmarks/run.py``); no test asserts a
+time or a ratio.
+"""
 
 from __future__ import annotations
 
+import json
+import math
 import subprocess
 import sys
 from pathlib import Path
 
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_tick.py"
+ROOT = Path(__file__).resolve().parent.parent
+HARNESS = ROOT / "benchmarks" / "run.py"
 
 
-def test_benchmark_reports_ratios_against_its_reference() -> None:
-    done = subprocess.run([sys.executable, str(BENCH), "--ticks", "20", "--rounds", "1"],
-                          capture_output=True, text=True, timeout=120, check=False)
+def test_harness_tiny_mode_writes_every_ratio_as_json(tmp_path: Path) -> None:
+    out = tmp_path / "bench.json"
+    done = subprocess.run([sys.executable, str(HARNESS), "--tiny", "--json", str(out)],
+                          capture_output=True, text=True, timeout=300, check=False, cwd=ROOT)
     print(done.stdout, done.stderr)
     assert done.returncode == 0
-    rows = {line.split()[0]: line.split() for line in done.stdout.splitlines()[2:]}
-    assert set(rows) == {"bare", "pinocchio", "jacolab"}
-    assert rows["bare"][2] == "1.00"  # the reference is measured in the same run
-    assert all(float(r[2]) > 0 for r in rows.values())
+    result = json.loads(out.read_text(encoding="utf-8"))
+    assert set(result["sections"]) == {"tick", "scaling", "sweep", "atlas"}
+    loops = result["sections"]["tick"]["loops"]
+    assert "raw PyBullet, SVD with U,V" in loops and "jacolab run_sweep (PyBullet)" in loops
+    assert result["ratios"], "the harness reports ratios"
+    for ratio in result["ratios"]:
+        assert math.isfinite(ratio["value"]) and ratio["value"] > 0, ratio
+        assert ratio["name"] in done.stdout  # every ratio is printed

@@ -1,0 +1,490 @@
+"""jacolab's speed, as ratios against references measured in the same run.
+
+Run from the repository root::
+
+    python benchmarks/run.py                 # everything, about 3 minutes on 2 cores
+    python benchmarks/run.py --only tick     # one section (tick, process, scaling, sweep, atlas)
+    python benchmarks/run.py --tiny          # seconds: the smoke mode the test suite runs
+
+It prints one table per section, then every ratio with its target, and writes the figures to a
+JSON file (``--json``, default ``benchmarks/results.json``). Absolute times are context only:
+the machine is shared, so each reference is timed **in the same process, in interleaved rounds**
+(round r runs every variant once, in an order rotated by r) and only ratios are read.
+
+Sections
+
+* ``tick``: the lab-ur5 trajectory (3001 ticks) through :func:`jacolab.run.monitor.run_sweep`
+  (both kinds, everything the record holds), with the PyBullet and the Pinocchio arm, against
+  loops written here from raw library calls doing exactly the record's per-tick work:
+  ``resetJointStatesMultiDof`` + ``calculateJacobian`` + ``np.linalg.svd`` with U, V of the 6x6
+  and the 3x6; the same with singular values only; Pinocchio ``computeFrameJacobian`` + the same
+  SVDs; and batched variants (Jacobians in the loop, one stacked SVD after it). Per variant: the
+  whole loop's time per tick (median over rounds) and per-tick samples (``perf_counter_ns``
+  around each tick's work, pooled over rounds: p50, p95). jacolab's per-tick samples are the
+  record's own latency samples (the in-loop work, the decision path when directions are batched
+  after the loop).
+* ``process``: whole ``python`` processes, interleaved: ``jacolab run lab-ur5`` (4 plots),
+  ``--no-plots``, ``benchmarks/handout_lab.py`` (a handout-style script: one kind, one plot) and
+  ``benchmarks/lean_lab.py`` (the record's traces with raw calls, to JSON). Median wall times.
+* ``scaling``: ``run_lab("lab-ur5", out=None)`` in this process at 300, 3k and 30k ticks; the
+  marginal per-tick cost between 3k and 30k against that between 300 and 3k; peak traced memory
+  per tick at 30k (``tracemalloc``).
+* ``sweep``: ``jacolab.scale`` on a 40-run grid: 1 vs 2 local worker processes, and a Dask
+  ``LocalCluster`` of 2 worker processes against the 2-process pool.
+* ``atlas``: a 512 x 512 UR5 atlas (elbow x wrist 2), whole call, and per grid point.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # run from a checkout: this tree's jacolab, not an installed one
+    sys.path.insert(0, str(ROOT))
+
+SECTIONS = ("tick", "process", "scaling", "sweep", "atlas")
+
+Loop = Callable[[np.ndarray], tuple[float, np.ndarray]]
+"""A timed loop: trajectory (ticks x joints) -> (wall seconds, per-tick samples in ns)."""
+
+
+def _p(values: np.ndarray | list[float], q: float) -> float:
+    return float(np.percentile(np.asarray(values, dtype=np.float64), q))
+
+
+# ---------------------------------------------------------------- the lab-ur5 trajectory
+
+
+def lab_trajectory(lab: str, ticks: int | None) -> dict[str, Any]:
+    """The resolved lab spec, its URDF path and tool link, and its trajectory (ticks x joints)."""
+    from jacolab.robot.kinematic import KinematicArm
+    from jacolab.robot.sources import resolve_urdf
+    from jacolab.run.sweep import sweep_positions
+    from jacolab.spec.lab import load_lab, resolve_spec, robot_source
+
+    spec = load_lab(lab)
+    if ticks is not None:
+        spec = spec.model_copy(update={"rate_hz": (ticks - 1) / spec.duration_s})
+    source, tool = robot_source(spec)
+    urdf = resolve_urdf(source)
+    with KinematicArm(urdf, tool) as arm:
+        spec = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
+                            arm.limits.upper_rad.tolist())
+        _, q = sweep_positions(spec, arm.joint_names)
+        names = list(arm.joint_names)
+    return {"spec": spec, "urdf": urdf, "tool": tool, "q": q, "joint_names": names}
+
+
+# ---------------------------------------------------------------- raw reference loops
+
+
+def raw_pybullet_loops(urdf: Path, tool_link: str) -> dict[str, Loop]:
+    """Loops over raw PyBullet calls (own DIRECT client), the record's per-tick work."""
+    import pybullet as p
+
+    client = p.connect(p.DIRECT)
+    body = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=client,
+                      flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_IGNORE_VISUAL_SHAPES)
+    infos = [p.getJointInfo(body, j, physicsClientId=client)
+             for j in range(p.getNumJoints(body, physicsClientId=client))]
+    joints = [j for j, info in enumerate(infos) if info[2] != p.JOINT_FIXED]
+    tool = [info[12].decode() for info in infos].index(tool_link)
+    zeros = [0.0] * len(joints)
+    origin = [0.0, 0.0, 0.0]
+    svd = np.linalg.svd
+    clock = time.perf_counter_ns
+
+    def jac_at(row: list[float]) -> np.ndarray:
+        p.resetJointStatesMultiDof(body, joints, [[v] for v in row], physicsClientId=client)
+        lin, ang = p.calculateJacobian(body, tool, origin, row, zeros, zeros,
+                                       physicsClientId=client)
+        return np.array((lin, ang), dtype=np.float64).reshape(6, -1)
+
+    def with_uv(q: np.ndarray) -> tuple[float, np.ndarray]:
+        lat = np.empty(len(q), dtype=np.int64)
+        start = time.perf_counter()
+        for k in range(len(q)):
+            t0 = clock()
+            jac = jac_at(q[k].tolist())
+            svd(jac, full_matrices=False)
+            svd(jac[:3], full_matrices=False)
+            lat[k] = clock() - t0
+        return time.perf_counter() - start, lat
+
+    def sv_only(q: np.ndarray) -> tuple[float, np.ndarray]:
+        lat = np.empty(len(q), dtype=np.int64)
+        start = time.perf_counter()
+        for k in range(len(q)):
+            t0 = clock()
+            jac = jac_at(q[k].tolist())
+            svd(jac, compute_uv=False)
+            svd(jac[:3], compute_uv=False)
+            lat[k] = clock() - t0
+        return time.perf_counter() - start, lat
+
+    def batched(q: np.ndarray) -> tuple[float, np.ndarray]:
+        lat = np.empty(len(q), dtype=np.int64)
+        start = time.perf_counter()
+        stack = np.empty((len(q), 6, len(joints)))
+        for k in range(len(q)):
+            t0 = clock()
+            stack[k] = jac_at(q[k].tolist())
+            lat[k] = clock() - t0
+        svd(stack, full_matrices=False)
+        svd(stack[:, :3], full_matrices=False)
+        return time.perf_counter() - start, lat
+
+    return {"raw PyBullet, SVD with U,V": with_uv, "raw PyBullet, singular values only": sv_only,
+            "raw PyBullet, batched SVD after the loop": batched}
+
+
+def raw_pinocchio_loops(urdf: Path, tool_link: str, names: list[str]) -> dict[str, Loop]:
+    """Loops over raw Pinocchio calls: ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED)."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    frame = model.getFrameId(tool_link)
+    idx = np.array([model.joints[model.getJointId(n)].idx_q for n in names])
+    ref = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    svd = np.linalg.svd
+    clock = time.perf_counter_ns
+    cfj = pin.computeFrameJacobian
+
+    def with_uv(q: np.ndarray) -> tuple[float, np.ndarray]:
+        full = pin.neutral(model)
+        lat = np.empty(len(q), dtype=np.int64)
+        start = time.perf_counter()
+        for k in range(len(q)):
+            t0 = clock()
+            full[idx] = q[k]
+            jac = cfj(model, data, full, frame, ref)
+            svd(jac, full_matrices=False)
+            svd(jac[:3], full_matrices=False)
+            lat[k] = clock() - t0
+        return time.perf_counter() - start, lat
+
+    def sv_only(q: np.ndarray) -> tuple[float, np.ndarray]:
+        full = pin.neutral(model)
+        lat = np.empty(len(q), dtype=np.int64)
+        start = time.perf_counter()
+        for k in range(len(q)):
+            t0 = clock()
+            full[idx] = q[k]
+            jac = cfj(model, data, full, frame, ref)
+            svd(jac, compute_uv=False)
+            svd(jac[:3], compute_uv=False)
+            lat[k] = clock() - t0
+        return time.perf_counter() - start, lat
+
+    def batched(q: np.ndarray) -> tuple[float, np.ndarray]:
+        full = pin.neutral(model)
+        lat = np.empty(len(q), dtype=np.int64)
+        start = time.perf_counter()
+        stack = np.empty((len(q), 6, model.nv))
+        for k in range(len(q)):
+            t0 = clock()
+            full[idx] = q[k]
+            stack[k] = cfj(model, data, full, frame, ref)
+            lat[k] = clock() - t0
+        svd(stack, full_matrices=False)
+        svd(stack[:, :3], full_matrices=False)
+        return time.perf_counter() - start, lat
+
+    return {"raw Pinocchio, SVD with U,V": with_uv, "raw Pinocchio, singular values only": sv_only,
+            "raw Pinocchio, batched SVD after the loop": batched}
+
+
+def jacolab_loops(lab: dict[str, Any]) -> tuple[dict[str, Loop], list[Any]]:
+    """``run_sweep`` with the PyBullet arm and with the Pinocchio arm (both kinds)."""
+    from jacolab.robot.kinematic import KinematicArm
+    from jacolab.robot.pinocchio_model import PinocchioArm
+    from jacolab.run.monitor import run_sweep
+
+    spec = lab["spec"]
+    pb_arm = KinematicArm(lab["urdf"], lab["tool"])
+    pin_arm = PinocchioArm(lab["urdf"], lab["tool"])
+
+    def loop(arm: Any) -> Loop:
+        def run(q: np.ndarray) -> tuple[float, np.ndarray]:
+            start = time.perf_counter()
+            result = run_sweep(arm, q, spec.kinds, task_speed=spec.task_speed_mps,
+                               rank_rtol=spec.rank_rtol)
+            return time.perf_counter() - start, np.asarray(result.latency_ns)
+        return run
+
+    return ({"jacolab run_sweep (PyBullet)": loop(pb_arm),
+             "jacolab run_sweep (--engine pinocchio)": loop(pin_arm)}, [pb_arm, pin_arm])
+
+
+def interleaved(loops: dict[str, Loop], q: np.ndarray, rounds: int) -> dict[str, dict[str, Any]]:
+    """Run every loop once per round, in an order rotated by the round; summarise per loop."""
+    names = list(loops)
+    walls: dict[str, list[float]] = {n: [] for n in names}
+    samples: dict[str, list[np.ndarray]] = {n: [] for n in names}
+    for name in names:  # warm-up, not counted
+        loops[name](q[: min(len(q), 50)])
+    for r in range(rounds):
+        for name in names[r % len(names):] + names[: r % len(names)]:
+            wall, lat = loops[name](q)
+            walls[name].append(wall / len(q))
+            samples[name].append(lat)
+    out = {}
+    for name in names:
+        pooled = np.concatenate(samples[name]) * 1e-3
+        out[name] = {"wall_us_per_tick_median": statistics.median(walls[name]) * 1e6,
+                     "wall_us_per_tick_rounds": [w * 1e6 for w in walls[name]],
+                     "tick_us_p50": _p(pooled, 50), "tick_us_p95": _p(pooled, 95),
+                     "samples": int(pooled.size)}
+    return out
+
+
+def section_tick(args: argparse.Namespace) -> dict[str, Any]:
+    lab = lab_trajectory("lab-ur5", args.ticks)
+    loops = raw_pybullet_loops(lab["urdf"], lab["tool"])
+    loops |= raw_pinocchio_loops(lab["urdf"], lab["tool"], lab["joint_names"])
+    mine, arms = jacolab_loops(lab)
+    loops |= mine
+    try:
+        rows = interleaved(loops, lab["q"], args.rounds)
+    finally:
+        for arm in arms:
+            arm.close()
+    w = {k: v["wall_us_per_tick_median"] for k, v in rows.items()}
+    p50 = {k: v["tick_us_p50"] for k, v in rows.items()}
+    ratios = [
+        ("per tick, all record outputs: jacolab / raw PyBullet loop with U,V",
+         w["jacolab run_sweep (PyBullet)"] / w["raw PyBullet, SVD with U,V"], 1.15),
+        ("per tick, decision path (in-loop tick p50): jacolab / raw singular-values-only loop",
+         p50["jacolab run_sweep (PyBullet)"] / p50["raw PyBullet, singular values only"], 1.25),
+        ("per tick, --engine pinocchio / raw Pinocchio loop with U,V",
+         w["jacolab run_sweep (--engine pinocchio)"] / w["raw Pinocchio, SVD with U,V"], 1.3),
+        ("per tick: jacolab (PyBullet) / raw PyBullet batched SVD",
+         w["jacolab run_sweep (PyBullet)"] / w["raw PyBullet, batched SVD after the loop"], None),
+        ("per tick: jacolab --engine pinocchio / raw Pinocchio batched SVD",
+         w["jacolab run_sweep (--engine pinocchio)"]
+         / w["raw Pinocchio, batched SVD after the loop"], None),
+        ("per tick: raw PyBullet with U,V / raw Pinocchio with U,V",
+         w["raw PyBullet, SVD with U,V"] / w["raw Pinocchio, SVD with U,V"], None),
+    ]
+    return {"ticks": len(lab["q"]), "rounds": args.rounds, "loops": rows,
+            "ratios": [_ratio(*r) for r in ratios]}
+
+
+# ---------------------------------------------------------------- whole processes
+
+
+def section_process(args: argparse.Namespace) -> dict[str, Any]:
+    lab = lab_trajectory("lab-ur5", None)
+    spec = lab["spec"]
+    names = lab["joint_names"]
+    elbow = names.index(str(spec.elbow_joint))
+    posture = ",".join(repr(spec.posture_rad.get(n, 0.0)) for n in names)
+    common = ["--urdf", str(lab["urdf"]), "--tool-link", lab["tool"], "--elbow", str(elbow),
+              "--posture", posture, "--from-deg", repr(spec.elbow_from_deg),
+              "--to-deg", repr(spec.elbow_to_deg), "--duration", repr(spec.duration_s),
+              "--rate", repr(spec.rate_hz)]
+    py = sys.executable
+    bench = ROOT / "benchmarks"
+    tmp = Path(tempfile.mkdtemp(prefix="jacolab-bench-"))
+    commands = {
+        "jacolab run lab-ur5": [py, "-m", "jacolab", "run", "lab-ur5", "-q", "--out",
+                                str(tmp / "run")],
+        "jacolab run lab-ur5 --no-plots": [py, "-m", "jacolab", "run", "lab-ur5", "-q",
+                                           "--no-plots", "--out", str(tmp / "noplots")],
+        "handout-style script": [py, str(bench / "handout_lab.py"), *common, "--out",
+                                 str(tmp / "handout")],
+        "lean script (same traces, JSON)": [py, str(bench / "lean_lab.py"), *common,
+                                            "--task-speed", repr(spec.task_speed_mps),
+                                            "--out", str(tmp / "lean")],
+    }
+    times: dict[str, list[float]] = {k: [] for k in commands}
+    keys = list(commands)
+    try:
+        for r in range(args.reps):
+            for key in keys[r % len(keys):] + keys[: r % len(keys)]:
+                start = time.perf_counter()
+                subprocess.run(commands[key], cwd=ROOT, check=True, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
+                times[key].append(time.perf_counter() - start)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    rows = {k: {"median_s": med[k], "p95_s": _p(v, 95), "runs_s": v} for k, v in times.items()}
+    h, lean = med["handout-style script"], med["lean script (same traces, JSON)"]
+    ratios = [
+        ("process: jacolab run lab-ur5 (4 plots) / handout-style script",
+         med["jacolab run lab-ur5"] / h, 1.2),
+        ("process: jacolab run lab-ur5 --no-plots / handout-style script",
+         med["jacolab run lab-ur5 --no-plots"] / h, 0.6),
+        ("process: lean script / jacolab run lab-ur5", lean / med["jacolab run lab-ur5"], None),
+        ("process: lean script / jacolab run --no-plots",
+         lean / med["jacolab run lab-ur5 --no-plots"], None),
+    ]
+    return {"reps": args.reps, "commands": {k: " ".join(v) for k, v in commands.items()},
+            "processes": rows, "ratios": [_ratio(*r) for r in ratios]}
+
+
+# ---------------------------------------------------------------- cost against ticks
+
+
+def section_scaling(args: argparse.Namespace) -> dict[str, Any]:
+    import gc
+    import tracemalloc
+
+    from jacolab.run.lab import run_lab
+
+    rates = (20.0, 40.0, 80.0) if args.tiny else (100.0, 1000.0, 10000.0)
+    duration = 1.0 if args.tiny else 3.0
+    run_lab("lab-ur5", out=None, duration_s=duration, rate_hz=rates[0])  # warm-up
+    times: dict[float, list[float]] = {r: [] for r in rates}
+    for rep in range(args.reps):
+        for rate in rates[rep % 3:] + rates[: rep % 3]:
+            gc.collect()
+            start = time.perf_counter()
+            run_lab("lab-ur5", out=None, duration_s=duration, rate_hz=rate)
+            times[rate].append(time.perf_counter() - start)
+    ticks = [round(duration * r) + 1 for r in rates]
+    med = [statistics.median(times[r]) for r in rates]
+    low = (med[1] - med[0]) / (ticks[1] - ticks[0])
+    high = (med[2] - med[1]) / (ticks[2] - ticks[1])
+    gc.collect()
+    tracemalloc.start()
+    run_lab("lab-ur5", out=None, duration_s=duration, rate_hz=rates[2])
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {
+        "ticks": ticks, "median_s": med, "reps": args.reps,
+        "marginal_us_per_tick": {f"{ticks[0]}-{ticks[1]}": low * 1e6,
+                                 f"{ticks[1]}-{ticks[2]}": high * 1e6},
+        "peak_traced_bytes": peak, "peak_bytes_per_tick": peak / ticks[2],
+        "ratios": [_ratio(f"marginal cost per tick, {ticks[1]}-{ticks[2]} ticks / "
+                          f"{ticks[0]}-{ticks[1]} ticks", high / low, 1.1)],
+    }
+
+
+# ---------------------------------------------------------------- sweeps and atlases
+
+
+def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
+    from jacolab.scale.bench import time_sweep_engines
+
+    return time_sweep_engines(tiny=args.tiny)
+
+
+def section_atlas(args: argparse.Namespace) -> dict[str, Any]:
+    from jacolab.scale.atlas import compute_atlas
+
+    sizes = (16, 32) if args.tiny else (128, 512)
+    compute_atlas("ur5", ("elbow_joint", "wrist_2_joint"), 8)  # warm-up
+    out: dict[str, Any] = {"grids": {}}
+    for n in sizes:
+        runs = []
+        for _ in range(1 if args.tiny else 3):
+            start = time.perf_counter()
+            compute_atlas("ur5", ("elbow_joint", "wrist_2_joint"), n)
+            runs.append(time.perf_counter() - start)
+        out["grids"][str(n)] = {"median_s": statistics.median(runs),
+                                "us_per_point": statistics.median(runs) / n / n * 1e6}
+    a, b = (out["grids"][str(n)]["us_per_point"] for n in sizes)
+    out["ratios"] = [
+        _ratio(f"atlas {sizes[1]}x{sizes[1]} UR5: seconds / 5 s target",
+               out["grids"][str(sizes[1])]["median_s"] / 5.0, 1.0),
+        _ratio(f"atlas cost per point, {sizes[1]}^2 / {sizes[0]}^2 grid", b / a, None),
+    ]
+    return out
+
+
+# ---------------------------------------------------------------- report
+
+
+def _ratio(name: str, value: float, target: float | None) -> dict[str, Any]:
+    return {"name": name, "value": value, "target": target,
+            "met": None if target is None else bool(value <= target)}
+
+
+def _print_section(name: str, result: dict[str, Any]) -> None:
+    print(f"\n== {name} ==")
+    if "loops" in result:
+        print(f"{result['ticks']} ticks x {result['rounds']} interleaved rounds")
+        print(f"{'loop':<44} {'wall us/tick':>12} {'tick p50 us':>12} {'tick p95 us':>12}")
+        for loop, row in result["loops"].items():
+            print(f"{loop:<44} {row['wall_us_per_tick_median']:12.2f} "
+                  f"{row['tick_us_p50']:12.2f} {row['tick_us_p95']:12.2f}")
+    if "processes" in result:
+        print(f"{result['reps']} interleaved repetitions")
+        print(f"{'process':<36} {'median s':>9} {'p95 s':>9}")
+        for proc, row in result["processes"].items():
+            print(f"{proc:<36} {row['median_s']:9.3f} {row['p95_s']:9.3f}")
+    if "marginal_us_per_tick" in result:
+        for ticks, med in zip(result["ticks"], result["median_s"], strict=True):
+            print(f"run_lab at {ticks:>6} ticks: {med:7.3f} s")
+        for span, value in result["marginal_us_per_tick"].items():
+            print(f"marginal cost {span} ticks: {value:7.1f} us/tick")
+        print(f"peak traced memory {result['peak_traced_bytes'] / 1e6:.1f} MB = "
+              f"{result['peak_bytes_per_tick']:.0f} B/tick")
+    for key in ("engines", "grids"):
+        for what, row in result.get(key, {}).items():
+            print(f"{what:<36} " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()
+                                             if isinstance(v, int | float)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", default=",".join(SECTIONS),
+                    help=f"comma-separated sections ({', '.join(SECTIONS)})")
+    ap.add_argument("--ticks", type=int, default=None, help="ticks of the tick section")
+    ap.add_argument("--rounds", type=int, default=7, help="interleaved rounds (tick section)")
+    ap.add_argument("--reps", type=int, default=5, help="repetitions (process, scaling)")
+    ap.add_argument("--tiny", action="store_true", help="smoke mode: tiny sizes, 1 round")
+    ap.add_argument("--json", type=Path, default=ROOT / "benchmarks" / "results.json")
+    args = ap.parse_args(argv)
+    only = [s.strip() for s in args.only.split(",") if s.strip()]
+    bad = sorted(set(only) - set(SECTIONS))
+    if bad:
+        ap.error(f"unknown section(s) {', '.join(bad)}; choose from {', '.join(SECTIONS)}")
+    if args.tiny:
+        args.ticks, args.rounds, args.reps = args.ticks or 40, 1, 1
+        only = [s for s in only if s != "process"]  # whole processes take seconds each
+    runners = {"tick": section_tick, "process": section_process, "scaling": section_scaling,
+               "sweep": section_sweep, "atlas": section_atlas}
+    results: dict[str, Any] = {
+        "machine": {"python": platform.python_version(), "platform": platform.platform(),
+                    "cpus": os.cpu_count(), "numpy": np.__version__},
+        "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "tiny": args.tiny, "sections": {},
+    }
+    for name in only:
+        start = time.perf_counter()
+        results["sections"][name] = runners[name](args)
+        results["sections"][name]["section_s"] = time.perf_counter() - start
+        _print_section(name, results["sections"][name])
+    ratios = [r for s in results["sections"].values() for r in s.get("ratios", [])]
+    results["ratios"] = ratios
+    print("\n== ratios (measured in this run) ==")
+    for r in ratios:
+        target = "" if r["target"] is None else f"  target <= {r['target']:g}: " + (
+            "met" if r["met"] else "NOT met")
+        print(f"{r['value']:7.3f}  {r['name']}{target}")
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(results, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    print(f"\nwrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
