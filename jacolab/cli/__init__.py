@@ -7,7 +7,7 @@ imports it. Heavy imports (PyBullet, matplotlib) happen inside the commands that
 
 from __future__ import annotations
 
-from jacolab.cli import lab_commands, record_commands  # noqa: F401  (registers the commands)
+from jacolab.cli import lab_commands, record_commands, scale_commands  # noqa: F401  (registers the commands)
 from jacolab.cli.app import app, stderr_console
 
 __all__ = ["app", "main"]

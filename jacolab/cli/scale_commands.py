@@ -1,0 +1,97 @@
+"""``jacolab sweep`` and ``jacolab atlas``: many runs, on local processes or a Dask cluster."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
+
+
+def _bar(what: str, quiet: bool) -> Any:
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    return Progress(TextColumn(what), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    TextColumn("ETA"), TimeRemainingColumn(), console=stderr_console(),
+                    transient=True, disable=quiet)
+
+
+@app.command("sweep")
+@user_errors
+def sweep_command(
+    lab: Annotated[str, typer.Argument(help="Lab name (see `jacolab labs`).")],
+    grid: Annotated[
+        list[str],
+        typer.Option("--grid", "-g", help="key=v1,v2 or key=a:b (integers a..b-1); repeat for "
+                     "more keys, e.g. --grid elbow_to_deg=0,2,5 --grid seed=0:20."),
+    ],
+    workers: Annotated[
+        int | None, typer.Option(help="Local worker processes (default: the core count).")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Dask scheduler tcp://HOST:PORT (needs jacolab[dask]).")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="Folder that records go under.")] = Path("records"),
+    plots: Annotated[
+        bool, typer.Option(help="Also write every run's PNG plots (on the client).")
+    ] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="Print only the summary path.")
+    ] = False,
+) -> None:
+    """Run a lab over a grid of settings; one record per run, a summary and a summary plot.
+
+    Runs whose records already exist under --out (same resolved config) are skipped, so an
+    interrupted sweep resumes where it stopped.
+    """
+    from jacolab.report.sweep_plot import plot_sweep
+    from jacolab.scale.grid import parse_grid
+    from jacolab.scale.sweep import run_grid
+
+    parsed = parse_grid(grid)
+    if out.exists() and not out.is_dir():
+        from jacolab.errors import OutputError
+
+        raise OutputError(f"--out {out} is a file, not a folder; give a folder for the records.")
+    writer = None
+    if plots:
+        from jacolab.report.plots import write_plots
+
+        writer = write_plots
+    bar = _bar(f"{lab}: sweep", quiet)
+    task: list[Any] = []
+
+    def progress(done: int, total: int, entry: Any) -> None:
+        if not task:
+            bar.start()
+            task.append(bar.add_task("runs", total=total))
+        bar.update(task[0], completed=done, total=total)
+        if entry.status == "failed":
+            bar.console.print(f"run {entry.index} {entry.params} failed: {entry.error}",
+                              markup=False, highlight=False)
+
+    try:
+        summary, path = run_grid(lab, parsed, out=out, workers=workers, scheduler=scheduler,
+                                 progress=progress, write_artifacts=writer, write_plot=plot_sweep)
+    finally:
+        bar.stop()
+    if quiet:
+        print(path)
+        return
+    counts = summary.counts
+    console = stdout_console()
+    console.print(f"Sweep of {lab}: {len(summary.runs)} runs ({counts['ran']} ran, "
+                  f"{counts['skipped']} already recorded, {counts['failed']} failed) in "
+                  f"{summary.wall_s:.1f} s on {summary.engine}.", markup=False)
+    console.print(f"Summary: {path}\nPlot: {path.with_name('sweep.png')}", markup=False)
+    if counts["failed"]:
+        raise typer.Exit(1)

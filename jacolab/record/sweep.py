@@ -1,0 +1,92 @@
+"""The sweep summary (``jacolab sweep``): every run of a grid, its config hash and its outcome.
+
+A summary is not an evidence record: it indexes records (each run is one record as usual, under
+``<out>/<lab>/<record_id>/``) and is rewritten atomically as runs finish, so an interrupted sweep
+leaves a valid summary of the runs done so far. Strict JSON, validated on write and read.
+"""
+
+from __future__ import annotations
+
+import json
+from datetime import datetime
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, ValidationError
+
+from jacolab.base import StrictModel
+from jacolab.errors import OutputError
+from jacolab.files import atomic_write
+
+SWEEP_FILE = "sweep.json"
+GridValue = float | int | str
+
+
+class FirstCrossing(StrictModel):
+    """Where the sigma_min of one kind first fell below one threshold (null: never)."""
+
+    kind: Literal["full", "position"]
+    threshold: float
+    first_down_elbow_deg: float | None
+    first_down_tick: int | None
+
+
+class SweepRun(StrictModel):
+    """One point of the grid."""
+
+    index: int = Field(description="Position in the grid's expansion order (first key slowest).")
+    params: dict[str, GridValue] = Field(description="The swept keys' values at this point.")
+    config_sha256: str = Field(description="SHA-256 of the resolved spec's canonical JSON.")
+    status: Literal["ran", "skipped", "failed"] = Field(
+        description="ran: recorded now; skipped: its record already existed (resume); failed."
+    )
+    record: str | None = Field(description="record.json path relative to the sweep's --out.")
+    min_sigma_min: dict[str, float] = Field(default_factory=dict,
+                                            description="Minimum sigma_min over the run per kind.")
+    crossings: list[FirstCrossing] = Field(default_factory=list)
+    error: str | None = None
+
+
+class SweepSummary(StrictModel):
+    """A grid of lab runs and what each gave."""
+
+    lab: str
+    grid: dict[str, list[GridValue]]
+    grid_sha256: str = Field(description="SHA-256 of the lab name and the grid (summary folder).")
+    created_at: datetime
+    engine: str = Field(description="local (processes) or dask (scheduler address).")
+    workers: int
+    wall_s: float
+    runs: list[SweepRun]
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Number of runs per status."""
+        out = {"ran": 0, "skipped": 0, "failed": 0}
+        for run in self.runs:
+            out[run.status] += 1
+        return out
+
+
+def save_summary(summary: SweepSummary, path: Path) -> Path:
+    """Validate and write ``summary`` to ``path`` atomically (a summary may be rewritten)."""
+    text = SweepSummary.model_validate(summary.model_dump()).model_dump_json(indent=1)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with atomic_write(path) as tmp:
+            tmp.write_text(text + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise OutputError(f"Cannot write the sweep summary {path}: {exc.strerror}.") from None
+    return path
+
+
+def load_summary(path: Path) -> SweepSummary:
+    """Read and validate a sweep summary (strict JSON: no NaN, no Infinity)."""
+    def refuse(value: str) -> float:
+        raise ValueError(f"non-finite number {value}")
+
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=refuse)
+        return SweepSummary.model_validate(data)
+    except (OSError, ValueError, ValidationError) as exc:
+        raise OutputError(f"{path} is not a valid sweep summary: {exc}") from None

@@ -1,0 +1,149 @@
+"""Where the work runs: local worker processes or a Dask distributed cluster.
+
+:func:`run_tasks` maps a picklable top-level function over items and yields ``(index, result,
+error)`` as each finishes (completion order). Results travel back to the client, which writes
+every file itself, so workers need no shared disk.
+
+* ``local``: :class:`concurrent.futures.ProcessPoolExecutor` with ``workers`` processes
+  (default: the machine's core count), started by a ``forkserver`` that has already imported
+  jacolab's runner, so a worker starts in milliseconds and never inherits the client's threads.
+* ``dask``: a ``distributed.Client`` connected to ``scheduler`` (``tcp://HOST:8786``), or to a
+  given client object; the optional extra ``pip install jacolab[dask]``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Any
+
+from jacolab.errors import JacolabError, SpecError
+
+PRELOAD = ["jacolab.run.lab", "jacolab.robot.pinocchio_model"]
+"""Modules the local forkserver imports once, before it forks workers."""
+
+
+def default_workers() -> int:
+    """The number of usable cores (``os.sched_getaffinity`` where available)."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def describe_error(exc: BaseException) -> str:
+    """One line for a failed task: a JacolabError's message, else the exception type and text."""
+    if isinstance(exc, JacolabError):
+        return str(exc)
+    return f"{type(exc).__name__}: {exc}"
+
+
+def _local(fn: Callable[[Any], Any], items: Sequence[Any],
+           workers: int) -> Iterator[tuple[int, Any, str | None]]:
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(PRELOAD)
+    with ProcessPoolExecutor(max_workers=min(workers, max(len(items), 1)),
+                             mp_context=context) as pool:
+        pending: dict[Future[Any], int] = {pool.submit(fn, item): i for i, item in
+                                           enumerate(items)}
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    index = pending.pop(future)
+                    exc = future.exception()
+                    yield (index, None, describe_error(exc)) if exc else (
+                        index, future.result(), None)
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            raise
+
+
+def dask_client(scheduler: str) -> Any:
+    """A ``distributed.Client`` connected to ``scheduler``; errors say how to fix it."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SpecError(
+            f"--scheduler {scheduler} needs Dask distributed, which is not installed; install "
+            "the extra with `pip install 'jacolab[dask]'`, or drop --scheduler to use local "
+            "worker processes."
+        ) from None
+    try:
+        return Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SpecError(
+            f"Cannot reach the Dask scheduler {scheduler!r} ({exc}). Give its address as "
+            "tcp://HOST:PORT (`dask scheduler` prints it; the default port is 8786)."
+        ) from None
+
+
+def _dask(fn: Callable[[Any], Any], items: Sequence[Any],
+          client: Any) -> Iterator[tuple[int, Any, str | None]]:
+    from distributed import as_completed
+
+    futures = client.map(fn, list(items), pure=False)
+    index = {f.key: i for i, f in enumerate(futures)}
+    try:
+        for future in as_completed(futures):
+            i = index[future.key]
+            if future.status == "error":
+                yield i, None, describe_error(future.exception())
+            else:
+                yield i, future.result(), None
+            future.release()
+    except BaseException:
+        client.cancel(futures)
+        raise
+
+
+def run_tasks(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    *,
+    workers: int | None = None,
+    scheduler: str | Any | None = None,
+) -> Iterator[tuple[int, Any, str | None]]:
+    """Yield ``(index, result, error)`` for ``fn(items[index])`` as each task finishes.
+
+    ``scheduler`` (an address or a ``distributed.Client``) selects Dask; otherwise ``workers``
+    local processes (default :func:`default_workers`). ``error`` is None on success.
+    """
+    if not items:
+        return iter(())
+    if scheduler is None:
+        n = default_workers() if workers is None else workers
+        if n < 1:
+            raise SpecError(f"--workers {n}: give at least 1 worker process.")
+        return _local(fn, items, n)
+    if not isinstance(scheduler, str):
+        return _dask(fn, items, scheduler)
+    return _dask_own_client(fn, items, scheduler)
+
+
+def _dask_own_client(fn: Callable[[Any], Any], items: Sequence[Any],
+                     scheduler: str) -> Iterator[tuple[int, Any, str | None]]:
+    client = dask_client(scheduler)
+    try:
+        yield from _dask(fn, items, client)
+    finally:
+        client.close()
+
+
+def engine_workers(scheduler: str | Any | None, workers: int | None) -> int:
+    """Worker processes (local) or threads across the cluster (Dask) a sweep runs on."""
+    if scheduler is None:
+        return default_workers() if workers is None else workers
+    if isinstance(scheduler, str):
+        return 0  # counted by the client once connected; 0 = not known here
+    return int(sum(scheduler.nthreads().values()))
+
+
+def engine_name(scheduler: str | Any | None) -> str:
+    """``local`` or ``dask <address>`` for the summary."""
+    if scheduler is None:
+        return "local"
+    return f"dask {scheduler if isinstance(scheduler, str) else scheduler.scheduler.address}"

@@ -1,0 +1,135 @@
+"""``jacolab sweep``: run a grid of lab runs on workers; records and a summary written here.
+
+The unit of work is :func:`record_of`, a pure function from a resolved spec to an
+EvidenceRecord (the run depends only on the spec), shipped to local processes or Dask workers.
+The client writes each record as it arrives (``save_record``: atomic, never overwritten), keeps
+the summary (``<out>/sweeps/<lab>-<grid hash>/sweep.json``) up to date after every run, and at
+the end draws the summary plot beside it. Resume: a point whose config hash matches a record
+already under ``<out>/<lab>/`` is skipped and listed with that record.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any, Literal
+
+from jacolab.record.io import ArtifactWriter, record_dir, save_record
+from jacolab.record.models import RECORD_FILE, EvidenceRecord
+from jacolab.record.sweep import (
+    SWEEP_FILE,
+    FirstCrossing,
+    GridValue,
+    SweepRun,
+    SweepSummary,
+    save_summary,
+)
+from jacolab.scale.engines import engine_name, engine_workers, run_tasks
+from jacolab.scale.grid import GridPoint, existing_records, grid_hash, resolve_grid
+from jacolab.spec.lab import LabSpec
+
+Progress = Callable[[int, int, SweepRun], None]
+PLOT_FILE = "sweep.png"
+
+
+def record_of(spec: LabSpec) -> EvidenceRecord:
+    """Run one resolved spec and return its record, unsaved (the workers' unit of work)."""
+    from jacolab.run.lab import run_lab
+
+    return run_lab(spec, out=None, command=f"jacolab sweep {spec.name} (one grid point)")
+
+
+def summary_folder(out: Path, lab: str, grid: Mapping[str, Sequence[GridValue]]) -> Path:
+    """Where a sweep's summary and plot go: ``<out>/sweeps/<lab>-<first 12 of grid hash>``."""
+    return Path(out) / "sweeps" / f"{lab}-{grid_hash(lab, grid)[:12]}"
+
+
+Status = Literal["ran", "skipped", "failed"]
+
+
+def _run_entry(point: GridPoint, status: Status, record: EvidenceRecord | None,
+               path: str | None, error: str | None = None) -> SweepRun:
+    mins: dict[str, float] = {s.kind: s.min_sigma_min for s in record.summary} if record else {}
+    crossings = [FirstCrossing(kind=o.kind, threshold=o.threshold,
+                               first_down_elbow_deg=o.first_down_elbow_deg,
+                               first_down_tick=o.first_down_tick)
+                 for o in record.outcomes] if record else []
+    return SweepRun(index=point.index, params=point.params, config_sha256=point.config_sha256,
+                    status=status, record=path, min_sigma_min=mins, crossings=crossings,
+                    error=error)
+
+
+def _skipped_entry(point: GridPoint, out: Path, path: str) -> SweepRun:
+    """A resumed point: its outcome read back from the record already on disk."""
+    from jacolab.record.io import load_record
+
+    try:
+        record = load_record(Path(out) / path)
+    except Exception:  # an unreadable record is listed without its outcome
+        record = None
+    return _run_entry(point, "skipped", record, path)
+
+
+def run_grid(
+    lab: str,
+    grid: Mapping[str, Sequence[GridValue]],
+    *,
+    out: Path,
+    workers: int | None = None,
+    scheduler: str | Any | None = None,
+    progress: Progress | None = None,
+    write_artifacts: ArtifactWriter | None = None,
+    write_plot: Callable[[SweepSummary, Path], Path] | None = None,
+) -> tuple[SweepSummary, Path]:
+    """Run every point of ``grid`` on lab ``lab``; return the summary and its path.
+
+    ``workers`` local processes (default: the core count) unless ``scheduler`` (a Dask address
+    or ``distributed.Client``) is given. ``progress(done, total, entry)`` is called after each
+    point (skipped ones first). ``write_artifacts`` writes each record's plots (on the client);
+    ``write_plot(summary, path)`` draws the summary plot.
+    """
+    started = time.perf_counter()
+    created = datetime.now(UTC)
+    points = resolve_grid(lab, grid)
+    out = Path(out)
+    folder = summary_folder(out, lab, grid)
+    path = folder / SWEEP_FILE
+    have = existing_records(out, points[0].spec.name) if points else {}
+    entries: dict[int, SweepRun] = {}
+    todo: list[GridPoint] = []
+    for point in points:
+        if point.config_sha256 in have:
+            entries[point.index] = _skipped_entry(point, out, have[point.config_sha256])
+            if progress:
+                progress(len(entries), len(points), entries[point.index])
+        else:
+            todo.append(point)
+
+    def summary() -> SweepSummary:
+        return SweepSummary(
+            lab=lab, grid={k: list(v) for k, v in grid.items()},
+            grid_sha256=grid_hash(lab, grid), created_at=created,
+            engine=engine_name(scheduler), workers=engine_workers(scheduler, workers),
+            wall_s=time.perf_counter() - started,
+            runs=[entries[i] for i in sorted(entries)],
+        )
+
+    for i, record, error in run_tasks(record_of, [p.spec for p in todo], workers=workers,
+                                      scheduler=scheduler):
+        point = todo[i]
+        if error is not None or record is None:
+            entries[point.index] = _run_entry(point, "failed", None, None, error)
+        else:
+            save_record(record, out, write_artifacts)
+            saved = str((record_dir(out, record) / RECORD_FILE).relative_to(out))
+            entries[point.index] = _run_entry(point, "ran", record, saved)
+        save_summary(summary(), path)
+        if progress:
+            progress(len(entries), len(points), entries[point.index])
+    final = summary()
+    save_summary(final, path)
+    if write_plot is not None:
+        write_plot(final, folder / PLOT_FILE)
+    return final, path

@@ -1,0 +1,104 @@
+"""``jacolab sweep``: grids, local processes, a real Dask LocalCluster, resume, summary, plot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import jacolab.cli  # noqa: F401  (registers every command)
+from jacolab.cli.app import app
+from jacolab.errors import SpecError
+from jacolab.record.io import load_record
+from jacolab.record.sweep import load_summary
+from jacolab.report.sweep_plot import plot_sweep
+from jacolab.run.lab import run_lab
+from jacolab.scale.grid import config_hash, expand, parse_grid, resolve_grid
+from jacolab.scale.sweep import run_grid
+
+GRID = {"elbow_to_deg": [0.0, 5.0], "seed": [0, 1], "duration_s": [0.05]}
+
+
+def test_grid_items_parse_into_lists_and_ranges() -> None:
+    grid = parse_grid(["elbow_to_deg=0,2.5,upper_limit", "seed=0:3", "rate_hz=100:400:100"])
+    assert grid == {"elbow_to_deg": [0, 2.5, "upper_limit"], "seed": [0, 1, 2],
+                    "rate_hz": [100, 200, 300]}
+    assert parse_grid(["task_speed_mps=0.1:0.3:0.1"])["task_speed_mps"] == pytest.approx(
+        [0.1, 0.2])
+    points = expand({"a": [1, 2], "b": ["x", "y", "z"]})
+    assert len(points) == 6 and points[0] == {"a": 1, "b": "x"} and points[1]["b"] == "y"
+
+
+@pytest.mark.parametrize("item, says", [
+    ("foo=1", "valid keys"), ("robot=kuka", "cannot be swept"), ("seed", "key=v1,v2"),
+    ("seed=5:2", "empty range"), ("seed=0:4:0", "step > 0"), ("seed=a:b", "a range is"),
+])
+def test_bad_grid_items_name_the_item(item: str, says: str) -> None:
+    with pytest.raises(SpecError, match=says):
+        parse_grid([item])
+
+
+def test_bad_grid_value_exits_2_without_a_traceback(tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["sweep", "lab-ur5", "--grid", "elbow_to_deg=500",
+                                      "--out", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "elbow_to_deg=500" in result.output and "Traceback" not in result.output
+
+
+def _records(out: Path, summary_path: Path) -> dict[str, object]:
+    summary = load_summary(summary_path)
+    return {run.config_sha256: load_record(out / str(run.record)) for run in summary.runs}
+
+
+def test_local_sweep_records_every_point_and_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "records"
+    summary, path = run_grid("lab-ur5", GRID, out=out, workers=2, write_plot=plot_sweep)
+    assert load_summary(path) == summary
+    assert [r.status for r in summary.runs] == ["ran"] * 4
+    assert [r.params for r in summary.runs] == expand(GRID)
+    assert path.with_name("sweep.png").stat().st_size > 0
+    records = _records(out, path)
+    for run in summary.runs:  # the hash is the record's own resolved config
+        assert config_hash(records[run.config_sha256].config) == run.config_sha256
+    # deterministic: a point's record is what running its resolved spec in-process gives
+    point = resolve_grid("lab-ur5", GRID)[3]
+    direct = run_lab(point.spec, out=None)
+    swept = records[point.config_sha256]
+    for kind, trace in direct.traces.kinds.items():
+        assert swept.traces.kinds[kind].sigma == trace.sigma
+    assert swept.outcomes == direct.outcomes
+    # an interrupted sweep resumes: existing records are skipped, not rerun
+    again, _ = run_grid("lab-ur5", GRID, out=out, workers=1)
+    assert [r.status for r in again.runs] == ["skipped"] * 4
+    assert [r.record for r in again.runs] == [r.record for r in summary.runs]
+    assert [r.crossings for r in again.runs] == [r.crossings for r in summary.runs]
+    assert len(list(out.glob("lab-ur5/*/record.json"))) == 4
+
+
+def test_dask_local_cluster_gives_the_same_records(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        summary, path = run_grid("lab-ur5", GRID, out=tmp_path / "dask", scheduler=client)
+    assert summary.engine.startswith("dask tcp://") and summary.workers == 2
+    assert [r.status for r in summary.runs] == ["ran"] * 4
+    local, _ = run_grid("lab-ur5", GRID, out=tmp_path / "local", workers=1)
+    assert [r.config_sha256 for r in local.runs] == [r.config_sha256 for r in summary.runs]
+    dask_records = _records(tmp_path / "dask", path)
+    for run in local.runs:
+        theirs = dask_records[run.config_sha256]
+        mine = load_record(tmp_path / "local" / str(run.record))
+        for kind, trace in mine.traces.kinds.items():
+            np.testing.assert_array_equal(theirs.traces.kinds[kind].sigma, trace.sigma)
+
+
+def test_sweep_command_prints_the_summary_path(tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["sweep", "lab-ur5", "--grid", "duration_s=0.05",
+                                      "--grid", "seed=0:2", "--workers", "1", "-q",
+                                      "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    summary = load_summary(Path(result.output.strip()))
+    assert [r.params["seed"] for r in summary.runs] == [0, 1]
