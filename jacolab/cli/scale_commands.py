@@ -95,3 +95,69 @@ def sweep_command(
     console.print(f"Summary: {path}\nPlot: {path.with_name('sweep.png')}", markup=False)
     if counts["failed"]:
         raise typer.Exit(1)
+
+
+@app.command("atlas")
+@user_errors
+def atlas_command(
+    robot: Annotated[str, typer.Argument(help="Robot preset (ur5, kuka, panda) or lab name.")],
+    joints: Annotated[
+        str, typer.Option(help="The two swept arm joints, e.g. elbow_joint,wrist_2_joint.")
+    ],
+    grid: Annotated[int, typer.Option(help="Points per joint axis.")] = 256,
+    posture: Annotated[
+        str | None, typer.Option(help="Every arm joint's value [rad], chain order (others held).")
+    ] = None,
+    chunk: Annotated[int, typer.Option(help="Grid points per chunk (task).")] = 32768,
+    workers: Annotated[
+        int | None, typer.Option(help="Local worker processes for the chunks (default: this "
+                                 "process).")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Dask scheduler tcp://HOST:PORT for the chunks.")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="Folder that records go under.")] = Path("records"),
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="Print only the atlas record path.")
+    ] = False,
+) -> None:
+    """Map sigma_min and w of the full and position Jacobians over a 2-D joint slice."""
+    import shlex
+    import sys
+
+    from jacolab.report.atlas_plot import plot_atlas
+    from jacolab.scale.atlas import run_atlas
+    from jacolab.spec.lab import parse_posture
+
+    names = [j.strip() for j in joints.split(",") if j.strip()]
+    values = parse_posture(posture) if posture is not None else None
+    bar = _bar(f"{robot}: atlas chunks", quiet)
+    task: list[Any] = []
+
+    def progress(done: int, total: int) -> None:
+        if not task:
+            bar.start()
+            task.append(bar.add_task("chunks", total=total))
+        bar.update(task[0], completed=done, total=total)
+
+    try:
+        record, path = run_atlas(robot, names, grid, out=out, posture=values, chunk_points=chunk,
+                                 workers=workers, scheduler=scheduler, progress=progress,
+                                 command=shlex.join(["jacolab", *sys.argv[1:]]),
+                                 write_plot=plot_atlas)
+    finally:
+        bar.stop()
+    if quiet:
+        print(path)
+        return
+    console = stdout_console()
+    console.print(f"Atlas of {robot}: {record.axis_a.joint} x {record.axis_b.joint}, "
+                  f"{record.axis_a.n} x {record.axis_b.n} points in {record.wall_s:.2f} s "
+                  f"({record.engine}).", markup=False)
+    for entry in record.arrays:
+        console.print(f"  {entry.name:<20} min {entry.min:.3g}  max {entry.max:.3g}",
+                      markup=False)
+    named = ", ".join(z.kind for z in record.zero_sets if z.drawn)
+    if named:
+        console.print(f"Closed-form zero sets in the slice: {named}.", markup=False)
+    console.print(f"Record: {path}\nPlot: {path.with_name('atlas.png')}", markup=False)

@@ -70,6 +70,18 @@ def ur5_factors(q_rad: Sequence[float]) -> dict[str, float]:
     return {"elbow": math.sin(q3), "wrist": math.sin(q5), "shoulder": shoulder / scale}
 
 
+def ur5_factor_arrays(q_rad: FloatArray) -> dict[str, FloatArray]:
+    """:func:`ur5_factors` over many postures at once: ``q_rad`` is ... x 6 (URDF order).
+
+    Unnormalised shoulder factor ``a2 c2 + a3 c23 + d5 s234`` (m); elbow ``sin q3``, wrist
+    ``sin q5``. Their zero sets are the UR5's singular sets (an atlas draws them).
+    """
+    q = np.asarray(q_rad, dtype=np.float64)
+    q2, q3, q4, q5 = q[..., 1], q[..., 2], q[..., 3], q[..., 4]
+    shoulder = UR5_A2_M * np.cos(q2) + UR5_A3_M * np.cos(q2 + q3) + UR5_D5_M * np.sin(q2 + q3 + q4)
+    return {"elbow": np.sin(q3), "wrist": np.sin(q5), "shoulder": shoulder}
+
+
 def ur5_det(q_rad: Sequence[float]) -> float:
     """The UR5 determinant factorization (module docstring), in m^3 (three rows are m per rad)."""
     q2, q3, q4, q5 = (float(q_rad[i]) for i in (1, 2, 3, 4))

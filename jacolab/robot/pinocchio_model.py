@@ -195,6 +195,24 @@ class PinocchioArm:
                                               self._ref)
         return full if self._all_columns else full[:, self._idx_v]
 
+    def jacobians(self, q_rad: FloatArray, out: FloatArray | None = None) -> FloatArray:
+        """Jacobians at many postures: ``q_rad`` (N x dof, rad) -> N x 6 x dof (see
+        :meth:`jacobian`); the arm is left at the last posture. ``out`` may be given to fill."""
+        q_rad = np.asarray(q_rad, dtype=np.float64)
+        stack = np.empty((q_rad.shape[0], 6, self.dof)) if out is None else out
+        cfj, model, data, frame, ref = (self._pin.computeFrameJacobian, self.model, self.data,
+                                        self._frame, self._ref)
+        q, idx = self._q, self._idx_q
+        if self._continuous or not self._all_columns:
+            for k in range(q_rad.shape[0]):
+                self.set_q(q_rad[k])
+                stack[k] = self.jacobian()
+        else:
+            for k in range(q_rad.shape[0]):
+                q[idx] = q_rad[k]
+                stack[k] = cfj(model, data, q, frame, ref)
+        return stack
+
     def tool_pose(self) -> tuple[FloatArray, FloatArray]:
         """Return the tool frame's world position (m) and 3 x 3 rotation (double precision)."""
         pin = self._pin

@@ -1,0 +1,153 @@
+"""The singularity atlas record (``jacolab atlas``): metrics over a 2-D slice of joint space.
+
+``atlas.json`` (this model, strict JSON) describes the slice and lists the arrays; the arrays
+themselves are float32 in ``atlas.npz`` beside it (``numpy.savez``), whose SHA-256 the JSON
+states, so a 512 x 512 atlas is about 5 MB instead of tens of MB of JSON numbers. Array
+``<kind>.<metric>`` has shape ``(n_b, n_a)``: row ``i`` is ``joints[1] = axis_b[i]``, column
+``j`` is ``joints[0] = axis_a[j]`` (image order). Loading checks the hash, the names, shapes and
+dtypes, so an edited or truncated array file is refused by name.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Callable, Sequence
+from datetime import datetime
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import Field, ValidationError
+
+from jacolab.base import StrictModel
+from jacolab.errors import OutputError
+from jacolab.files import file_sha256
+from jacolab.record.models import Provenance
+
+ATLAS_FILE = "atlas.json"
+ARRAYS_FILE = "atlas.npz"
+
+
+class AtlasAxis(StrictModel):
+    """One swept joint: ``n`` values ``linspace(start_rad, stop_rad, n)``, both ends included."""
+
+    joint: str
+    start_rad: float
+    stop_rad: float
+    n: int = Field(ge=2)
+
+    def values(self) -> NDArray[np.float64]:
+        """The joint values (rad)."""
+        return np.linspace(self.start_rad, self.stop_rad, self.n)
+
+
+class AtlasArray(StrictModel):
+    """One array of ``atlas.npz``, with its range for a quick look."""
+
+    name: str = Field(description="<kind>.<metric>, e.g. full.sigma_min, position.w, full.det.")
+    kind: Literal["full", "position"]
+    metric: Literal["sigma_min", "w", "det"]
+    unit: str
+    shape: list[int]
+    dtype: Literal["float32"]
+    min: float
+    max: float
+
+
+class ZeroSet(StrictModel):
+    """A closed-form factor whose zero set is a singular set of the arm, named by kind."""
+
+    kind: str = Field(description="elbow, wrist or shoulder (UR5).")
+    formula: str
+    drawn: bool = Field(description="True when the factor changes sign inside the slice.")
+
+
+class AtlasRecord(StrictModel):
+    """A singularity atlas: sigma_min and w of the full and position Jacobians over a slice."""
+
+    schema_version: Literal[1] = 1
+    record_id: str
+    created_at: datetime
+    robot: str
+    urdf_source: str
+    urdf_sha256: str
+    tool_link: str
+    joint_names: list[str]
+    posture_rad: list[float] = Field(description="Every arm joint (joint_names order); the two "
+                                     "swept joints' entries are replaced by the grid.")
+    axis_a: AtlasAxis = Field(description="Columns of every array.")
+    axis_b: AtlasAxis = Field(description="Rows of every array.")
+    method: str
+    point: str
+    arrays: list[AtlasArray]
+    arrays_file: str = ARRAYS_FILE
+    arrays_sha256: str
+    closed_form: str | None = Field(description="The closed form whose factors label the zero "
+                                    "sets, if the arm has one.")
+    zero_sets: list[ZeroSet]
+    wall_s: float = Field(description="Time to compute the arrays (s), chunks and engines "
+                          "included, plotting excluded.")
+    engine: str
+    chunk_points: int
+    provenance: Provenance
+    artifacts: list[str] = Field(default_factory=list, description="Figures beside the record.")
+
+
+def save_atlas(record: AtlasRecord, arrays: dict[str, NDArray[np.float32]], out: Path,
+               figures: Sequence[tuple[str, Callable[[Path], object]]] = ()) -> Path:
+    """Write ``atlas.json`` + ``atlas.npz`` into ``<out>/<record_id>/`` atomically (a staging
+    folder renamed into place; an existing folder is never replaced); return the JSON path.
+
+    ``figures`` are ``(file name, writer(path))`` pairs drawn into the staging folder.
+    """
+    final = Path(out) / record.record_id
+    staging = final.with_name(f".{record.record_id}.partial")
+    if final.exists():
+        raise OutputError(f"{final} already exists; an atlas record is never overwritten.")
+    try:
+        staging.mkdir(parents=True)
+        with open(staging / ARRAYS_FILE, "wb") as fh:
+            np.savez(fh, **arrays)  # type: ignore[arg-type]  # numpy's stub mistypes **kwds
+        record.arrays_sha256 = file_sha256(staging / ARRAYS_FILE)
+        for name, writer in figures:
+            writer(staging / name)
+            record.artifacts.append(name)
+        text = AtlasRecord.model_validate(record.model_dump()).model_dump_json(indent=1)
+        (staging / ATLAS_FILE).write_text(text + "\n", encoding="utf-8")
+        os.replace(staging, final)
+    except OSError as exc:
+        raise OutputError(f"Cannot write the atlas under {out}: {exc.strerror}.") from None
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return final / ATLAS_FILE
+
+
+def load_atlas(path: Path) -> tuple[AtlasRecord, dict[str, NDArray[np.float32]]]:
+    """Read an atlas record and its arrays; refuse a hash, name, shape or dtype mismatch."""
+    path = Path(path)
+
+    def refuse(value: str) -> float:
+        raise ValueError(f"non-finite number {value}")
+
+    try:
+        record = AtlasRecord.model_validate(
+            json.loads(path.read_text(encoding="utf-8"), parse_constant=refuse))
+    except (OSError, ValueError, ValidationError) as exc:
+        raise OutputError(f"{path} is not a valid atlas record: {exc}") from None
+    npz = path.with_name(record.arrays_file)
+    if not npz.is_file() or file_sha256(npz) != record.arrays_sha256:
+        raise OutputError(f"{npz} is missing or its SHA-256 is not the one {path} states; the "
+                          "arrays were changed after the atlas was made.")
+    with np.load(npz) as data:
+        arrays = {name: data[name] for name in data.files}
+    listed = {a.name: a for a in record.arrays}
+    if set(listed) != set(arrays):
+        raise OutputError(f"{npz} holds {sorted(arrays)}, {path} lists {sorted(listed)}.")
+    for name, entry in listed.items():
+        if list(arrays[name].shape) != entry.shape or str(arrays[name].dtype) != entry.dtype:
+            raise OutputError(f"{npz}: array {name} is {arrays[name].dtype} "
+                              f"{arrays[name].shape}, not {entry.dtype} {tuple(entry.shape)}.")
+    return record, arrays

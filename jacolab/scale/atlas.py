@@ -1,0 +1,266 @@
+"""``jacolab atlas``: sigma_min and w of the full and position Jacobians over a 2-D joint slice.
+
+Two arm joints ``a`` and ``b`` sweep ``n`` values each (``linspace`` over their URDF limits,
+clipped to [-pi, pi]); every other joint holds the posture: a lab's resolved posture with its
+elbow at ``elbow_from_deg`` when ROBOT is a lab name, or the preset's posture with the elbow bent
+90 deg from straight (where the sweep labs start) when ROBOT is a preset. Every grid point's 6 x n
+Jacobian is Pinocchio's ``computeFrameJacobian`` at the tool frame origin, world-aligned axes
+(the monitor's convention, :class:`jacolab.robot.pinocchio_model.PinocchioArm`); its metrics come
+from one stacked SVD per chunk (:mod:`jacolab.kinematics.batch`), singular values only.
+
+The grid is cut into chunks of whole rows (``chunk_points`` points each): in this process by
+default, or as tasks on local worker processes / a Dask cluster (:mod:`jacolab.scale.engines`),
+each a pure function of its inputs returning float32 arrays that the client stitches together.
+Where the arm has a closed form (UR5), its factors' zero sets are named: elbow ``sin q3 = 0``,
+wrist ``sin q5 = 0``, shoulder ``a2 c2 + a3 c23 + d5 s234 = 0``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jacolab.errors import SpecError, UnknownNameError
+from jacolab.files import file_sha256
+from jacolab.kinematics.batch import stacked_metrics
+from jacolab.kinematics.closed_forms import UR5_CLOSED_FORM, ur5_factor_arrays
+from jacolab.record.atlas import AtlasArray, AtlasAxis, AtlasRecord, ZeroSet, save_atlas
+from jacolab.record.models import new_record_id
+from jacolab.scale.engines import engine_name, run_tasks
+
+DEFAULT_CHUNK_POINTS = 32768
+UNITS = {"sigma_min": "task unit/s per rad/s", "w": "product of sigma units",
+         "det": "det of the 6x6 (m^3 per rad^6 for the UR5's rows)"}
+UR5_ZERO_SETS = (
+    ("elbow", "sin(q3) = 0 (elbow straight or folded)"),
+    ("wrist", "sin(q5) = 0 (wrist axes 4 and 6 parallel)"),
+    ("shoulder", "a2*cos(q2) + a3*cos(q2+q3) + d5*sin(q2+q3+q4) = 0 (wrist centre over the "
+     "shoulder axis)"),
+)
+
+
+@dataclass(frozen=True)
+class AtlasSlice:
+    """What an atlas samples: the arm, the two swept axes and the posture of the others."""
+
+    robot: str
+    urdf_source: str
+    urdf_path: Path
+    tool_link: str
+    joint_names: tuple[str, ...]
+    posture_rad: tuple[float, ...]
+    axis_a: AtlasAxis
+    axis_b: AtlasAxis
+    closed_form: str | None = None
+    """``ur5-determinant`` when the arm is the UR5 the closed form was derived for (recognised
+    by URDF bytes and joint names, as the cross-check does)."""
+
+    def postures(self, rows: slice | None = None) -> NDArray[np.float64]:
+        """Grid postures (rows x n_a x dof) for rows ``rows`` of axis b (all by default)."""
+        b = self.axis_b.values()[rows or slice(None)]
+        a = self.axis_a.values()
+        q = np.empty((b.size, a.size, len(self.joint_names)))
+        q[:] = self.posture_rad
+        q[:, :, self.joint_names.index(self.axis_a.joint)] = a[None, :]
+        q[:, :, self.joint_names.index(self.axis_b.joint)] = b[:, None]
+        return q
+
+
+def atlas_slice(robot: str, joints: Sequence[str], n: int,
+                posture: Sequence[float] | None = None) -> AtlasSlice:
+    """Resolve ROBOT (preset or lab name), the two joints and the posture into a slice."""
+    from jacolab.robot.pinocchio_model import PinocchioArm
+    from jacolab.robot.sources import PRESETS, resolve_urdf
+    from jacolab.spec.catalog import lab_names
+    from jacolab.spec.lab import load_lab, robot_source
+
+    if len(joints) != 2 or joints[0] == joints[1]:
+        raise SpecError(f"--joints {','.join(joints)!r}: give two different arm joints, "
+                        "e.g. --joints elbow_joint,wrist_2_joint.")
+    if n < 2 or n > 4096:
+        raise SpecError(f"--grid {n}: give 2 to 4096 points per axis.")
+    if robot in PRESETS:
+        preset = PRESETS[robot]
+        source, tool = preset.urdf, preset.tool_link
+        fixed = dict(preset.posture_rad)
+        fixed[preset.elbow_joint] = preset.straight_elbow_rad + math.pi / 2
+    elif robot in lab_names():
+        spec = load_lab(robot)
+        source, tool = robot_source(spec)
+        fixed = {}
+    else:
+        raise SpecError(f"Unknown robot {robot!r}: give a robot preset "
+                        f"({', '.join(sorted(PRESETS))}) or a lab ({', '.join(lab_names())}).")
+    path = resolve_urdf(source)
+    arm = PinocchioArm(path, tool)
+    names = arm.joint_names
+    if robot not in PRESETS:
+        from jacolab.spec.lab import resolve_spec
+
+        spec = resolve_spec(spec, names, arm.limits.lower_rad.tolist(),
+                            arm.limits.upper_rad.tolist())
+        fixed = dict(spec.posture_rad or {})
+        fixed[str(spec.elbow_joint)] = math.radians(spec.elbow_from_deg)
+    for j in joints:
+        if j not in names:
+            raise UnknownNameError("joint", j, names, f"the arm chain of {robot}")
+    if posture is not None:
+        if len(posture) != len(names):
+            raise SpecError(f"--posture has {len(posture)} values but {robot} has {len(names)} "
+                            f"arm joints ({', '.join(names)}); give one value (rad) per joint.")
+        fixed = dict(zip(names, (float(v) for v in posture), strict=True))
+    axes = []
+    for j in joints:
+        i = names.index(j)
+        lo, hi = float(arm.limits.lower_rad[i]), float(arm.limits.upper_rad[i])
+        lo, hi = (max(lo, -math.pi), min(hi, math.pi)) if lo < hi else (-math.pi, math.pi)
+        axes.append(AtlasAxis(joint=j, start_rad=lo, stop_rad=hi, n=n))
+    from jacolab.crosscheck.cross_check import closed_form_for
+
+    form = closed_form_for(path, tool, names)
+    return AtlasSlice(robot=robot, urdf_source=source, urdf_path=path, tool_link=tool,
+                      joint_names=tuple(names),
+                      posture_rad=tuple(float(fixed.get(nm, 0.0)) for nm in names),
+                      axis_a=axes[0], axis_b=axes[1],
+                      closed_form=form.name if form is UR5_CLOSED_FORM else None)
+
+
+@functools.lru_cache(maxsize=4)
+def _arm(urdf_path: str, tool_link: str) -> Any:
+    from jacolab.robot.pinocchio_model import PinocchioArm
+
+    return PinocchioArm(Path(urdf_path), tool_link)
+
+
+def chunk_metrics(task: tuple[AtlasSlice, int, int]) -> dict[str, NDArray[np.float32]]:
+    """The unit of work: metrics of rows ``start .. stop-1`` of the slice (float32 arrays, rows x
+    n_a). Pure: it depends only on its arguments (the arm is cached per process)."""
+    where, start, stop = task
+    arm = _arm(str(where.urdf_path), where.tool_link)
+    q = where.postures(slice(start, stop))
+    shape = q.shape[:2]
+    jac = arm.jacobians(q.reshape(-1, q.shape[-1]))
+    out: dict[str, NDArray[np.float32]] = {}
+    for kind, block in (("full", jac), ("position", jac[:, :3])):
+        for metric, values in stacked_metrics(block).items():
+            out[f"{kind}.{metric}"] = values.reshape(shape).astype(np.float32)
+    return out
+
+
+@dataclass
+class AtlasResult:
+    """The computed arrays (float32, n_b x n_a) and how they were computed."""
+
+    where: AtlasSlice
+    arrays: dict[str, NDArray[np.float32]]
+    wall_s: float
+    engine: str
+    chunk_points: int
+
+
+def compute_atlas(
+    robot: str,
+    joints: Sequence[str],
+    n: int,
+    *,
+    posture: Sequence[float] | None = None,
+    chunk_points: int = DEFAULT_CHUNK_POINTS,
+    workers: int | None = None,
+    scheduler: str | Any | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> AtlasResult:
+    """Compute the atlas arrays; chunks run here unless ``workers`` > 1 or ``scheduler``."""
+    start = time.perf_counter()
+    where = atlas_slice(robot, joints, n, posture)
+    rows = max(1, chunk_points // where.axis_a.n)
+    tasks = [(where, r, min(r + rows, where.axis_b.n)) for r in range(0, where.axis_b.n, rows)]
+    parts: dict[int, dict[str, NDArray[np.float32]]] = {}
+    if scheduler is None and (workers is None or workers <= 1):
+        engine = "in-process"
+        for i, task in enumerate(tasks):
+            parts[i] = chunk_metrics(task)
+            if progress:
+                progress(i + 1, len(tasks))
+    else:
+        engine = engine_name(scheduler) if scheduler is not None else f"local x{workers}"
+        for i, result, error in run_tasks(chunk_metrics, tasks, workers=workers,
+                                          scheduler=scheduler):
+            if error is not None:
+                raise SpecError(f"An atlas chunk failed on a worker: {error}")
+            parts[i] = result
+            if progress:
+                progress(len(parts), len(tasks))
+    arrays = {name: np.concatenate([parts[i][name] for i in range(len(tasks))])
+              for name in parts[0]}
+    return AtlasResult(where, arrays, time.perf_counter() - start, engine, rows * where.axis_a.n)
+
+
+def zero_set_fields(where: AtlasSlice) -> dict[str, NDArray[np.float64]]:
+    """The closed-form factors over the slice's grid (n_b x n_a each), if the arm has one."""
+    if where.closed_form is None:
+        return {}
+    return ur5_factor_arrays(where.postures())
+
+
+def atlas_record(result: AtlasResult, command: str) -> AtlasRecord:
+    """The record describing ``result`` (the arrays' hash is filled in when saved)."""
+    from jacolab.run.provenance import collect_provenance
+
+    where = result.where
+    factors = zero_set_fields(where)
+    zero_sets = [ZeroSet(kind=k, formula=f, drawn=bool(
+        np.nanmin(factors[k]) < 0 < np.nanmax(factors[k]))) for k, f in UR5_ZERO_SETS] \
+        if factors else []
+    arrays = [AtlasArray.model_validate(
+        {"name": name, "kind": name.split(".")[0], "metric": name.split(".")[1],
+         "unit": UNITS[name.split(".")[1]], "shape": list(a.shape), "dtype": "float32",
+         "min": float(a.min()), "max": float(a.max())}) for name, a in result.arrays.items()]
+    return AtlasRecord(
+        record_id=new_record_id(), created_at=datetime.now(UTC), robot=where.robot,
+        urdf_source=where.urdf_source, urdf_sha256=file_sha256(where.urdf_path),
+        tool_link=where.tool_link, joint_names=list(where.joint_names),
+        posture_rad=list(where.posture_rad), axis_a=where.axis_a, axis_b=where.axis_b,
+        method="Pinocchio computeFrameJacobian (LOCAL_WORLD_ALIGNED) per grid point; stacked "
+        "numpy SVD (singular values only) per chunk; w = prod(sigma); det = np.linalg.det of "
+        "the 6x6 (square full Jacobians only)",
+        point=f"origin of the URDF frame of link {where.tool_link!r}, world-aligned axes; full "
+        "= rows [v; omega] (unscaled, mixed units), position = rows v",
+        arrays=arrays, arrays_sha256="", closed_form=where.closed_form, zero_sets=zero_sets,
+        wall_s=result.wall_s, engine=result.engine, chunk_points=result.chunk_points,
+        provenance=collect_provenance(command),
+    )
+
+
+def run_atlas(
+    robot: str,
+    joints: Sequence[str],
+    n: int,
+    *,
+    out: Path,
+    command: str,
+    write_plot: Callable[[AtlasRecord, dict[str, Any], dict[str, Any], Path], Path] | None = None,
+    **kwargs: Any,
+) -> tuple[AtlasRecord, Path]:
+    """Compute, record and save an atlas under ``<out>/atlas/<robot>/<record_id>/``."""
+    result = compute_atlas(robot, joints, n, **kwargs)
+    record = atlas_record(result, command)
+    figures: list[tuple[str, Callable[[Path], object]]] = []
+    if write_plot is not None:
+        fields = zero_set_fields(result.where)
+        plot = write_plot
+
+        def draw(path: Path) -> Path:
+            return plot(record, result.arrays, fields, path)
+
+        figures.append(("atlas.png", draw))
+    path = save_atlas(record, result.arrays, Path(out) / "atlas" / robot, figures)
+    return record, path

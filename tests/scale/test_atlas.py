@@ -1,0 +1,111 @@
+"""``jacolab atlas``: the UR5's singular sets fall where its closed form puts them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import jacolab.cli  # noqa: F401  (registers every command)
+from jacolab.cli.app import app
+from jacolab.errors import OutputError
+from jacolab.kinematics.closed_forms import ur5_det, ur5_factors
+from jacolab.kinematics.metrics import jacobian_metrics
+from jacolab.record.atlas import load_atlas
+from jacolab.report.atlas_plot import plot_atlas
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.scale.atlas import atlas_slice, run_atlas
+
+JOINTS = ("elbow_joint", "wrist_2_joint")
+N = 40
+
+
+@pytest.fixture(scope="module")
+def atlas(tmp_path_factory: pytest.TempPathFactory):
+    out = tmp_path_factory.mktemp("atlas")
+    _record, path = run_atlas("ur5", JOINTS, N, out=out, command="test", chunk_points=300,
+                             write_plot=plot_atlas)
+    return path, *load_atlas(path)
+
+
+def _sign_changes(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    s = np.sign(values)
+    return np.diff(s, axis=1) != 0, np.diff(s, axis=0) != 0
+
+
+def test_full_det_changes_sign_exactly_where_the_closed_form_does(atlas) -> None:
+    path, record, arrays = atlas
+    q = atlas_slice("ur5", JOINTS, N).postures()
+    closed = np.array([[ur5_det(q[i, j]) for j in range(N)] for i in range(N)])
+    inner = (slice(1, -1), slice(1, -1))  # the axes end at +-pi, on the elbow and wrist sets
+    assert np.abs(closed[inner]).min() > 1e-9  # an even grid never samples q = 0 itself
+    closed = closed[inner]
+    data_cols, data_rows = _sign_changes(arrays["full.det"][inner])
+    form_cols, form_rows = _sign_changes(closed)
+    assert form_cols.any() and form_rows.any()
+    np.testing.assert_array_equal(data_cols, form_cols)
+    np.testing.assert_array_equal(data_rows, form_rows)
+    # each factor that changes sign inside the slice is a zero set the record names
+    factors = {k: np.array([[ur5_factors(q[i, j])[k] for j in range(N)] for i in range(N)])
+               for k in ("elbow", "wrist", "shoulder")}
+    named = {z.kind: z.drawn for z in record.zero_sets}
+    for kind, field in factors.items():
+        assert named[kind] == bool(field.min() < 0 < field.max()), kind
+    assert record.closed_form == "ur5-determinant"
+    assert (path.parent / "atlas.png").stat().st_size > 0 and record.artifacts == ["atlas.png"]
+
+
+def test_sigma_min_dips_exactly_at_the_closed_form_roots(atlas) -> None:
+    """Along a row (wrist held) and a column (elbow held), the deep local minima of the full
+    sigma_min sit on the grid cells that bracket a root of the closed-form factors."""
+    _, _, arrays = atlas
+    q = atlas_slice("ur5", JOINTS, N).postures()
+    sigma = arrays["full.sigma_min"].astype(np.float64)
+    factor = np.array([[ur5_det(q[i, j]) for j in range(N)] for i in range(N)])
+    for line, form in ((sigma[N // 4], factor[N // 4]), (sigma[:, N // 3], factor[:, N // 3])):
+        inner = np.arange(1, N - 1)
+        minima = {int(k) for k in inner  # <=: a grid symmetric about the root ties its brackets
+                  if line[k] <= line[k - 1] and line[k] <= line[k + 1]
+                  and line[k] < 0.7 * np.median(line)}
+        flips = np.flatnonzero(np.sign(form[1:-1][1:]) != np.sign(form[1:-1][:-1])) + 1
+        brackets = [{int(k), int(k) + 1} for k in flips]
+        assert brackets, "the slice crosses a singular set"
+        assert all(any(m in b for b in brackets) for m in minima), (minima, brackets)
+        assert all(b & minima for b in brackets), (minima, brackets)
+
+
+def test_atlas_values_are_the_monitors_metrics(atlas) -> None:
+    """Spot checks against the per-tick path: PyBullet's Jacobian, jacobian_metrics."""
+    _, _record, arrays = atlas
+    where = atlas_slice("ur5", JOINTS, N)
+    q = where.postures()
+    arm = KinematicArm(where.urdf_path, where.tool_link)
+    for i, j in ((3, 5), (20, 17), (39, 0)):
+        arm.set_q(q[i, j])
+        jac = arm.jacobian()
+        for kind, rows in (("full", slice(None)), ("position", slice(0, 3))):
+            m = jacobian_metrics(jac[rows], task_speed=0.1,
+                                 velocity_limits_rad_s=arm.limits.velocity_rad_s)
+            assert arrays[f"{kind}.sigma_min"][i, j] == pytest.approx(m.sigma_min, rel=1e-5,
+                                                                      abs=1e-12)
+            assert arrays[f"{kind}.w"][i, j] == pytest.approx(m.w, rel=1e-5, abs=1e-12)
+    arm.close()
+
+
+def test_an_edited_array_file_is_refused(atlas, tmp_path: Path) -> None:
+    path, _record, arrays = atlas
+    copy = tmp_path / path.parent.name
+    copy.mkdir()
+    (copy / "atlas.json").write_text(path.read_text())
+    np.savez(copy / "atlas.npz", **{**arrays, "full.w": arrays["full.w"] * 2})
+    with pytest.raises(OutputError, match="SHA-256"):
+        load_atlas(copy / "atlas.json")
+
+
+def test_bad_joint_exits_2(tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["atlas", "ur5", "--joints", "elbow_joint,wrist_9",
+                                      "--grid", "8", "--out", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "wrist_9" in result.output and "wrist_2_joint" in result.output
