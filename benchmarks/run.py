@@ -29,8 +29,9 @@ Sections
 * ``scaling``: ``run_lab("lab-ur5", out=None)`` in this process at 300, 3k and 30k ticks; the
   marginal per-tick cost between 3k and 30k against that between 300 and 3k; peak traced memory
   per tick at 30k (``tracemalloc``).
-* ``sweep``: ``jacolab.scale`` on a 40-run grid: 1 vs 2 local worker processes, and a Dask
-  ``LocalCluster`` of 2 worker processes against the 2-process pool.
+* ``sweep``: :func:`jacolab.scale.sweep.run_grid` on a 40-run lab-ur5 grid (elbow_to_deg 0..9
+  x seed 0..3): 1 vs 2 local worker processes, and a standing Dask ``LocalCluster`` of 2 worker
+  processes against the 2-process pool; two rounds, the second in reverse order.
 * ``atlas``: a 512 x 512 UR5 atlas (elbow x wrist 2), whole call, and per grid point.
 """
 
@@ -380,16 +381,67 @@ def section_scaling(args: argparse.Namespace) -> dict[str, Any]:
 # ---------------------------------------------------------------- sweeps and atlases
 
 
-def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
-    from jacolab.scale.bench import time_sweep_engines
+def _timed_sweep(grid: dict[str, list[Any]], out: Path, **engine: Any) -> tuple[float, int]:
+    from jacolab.scale.sweep import run_grid
 
-    return time_sweep_engines(tiny=args.tiny)
+    start = time.perf_counter()
+    summary, _ = run_grid("lab-ur5", grid, out=out, **engine)
+    return time.perf_counter() - start, summary.counts["ran"]
+
+
+def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
+    """1 vs 2 local worker processes, and Dask (a standing 2-process LocalCluster, its start-up
+    not counted; the local pool's start-up is) on the same grid, each into a fresh folder."""
+    if args.tiny:
+        grid: dict[str, list[Any]] = {"elbow_to_deg": [0.0, 5.0], "seed": [0, 1],
+                                      "duration_s": [0.05]}
+    else:
+        grid = {"elbow_to_deg": [float(x) for x in range(10)], "seed": [0, 1, 2, 3]}
+    runs = len(grid["elbow_to_deg"]) * len(grid["seed"])
+    engines: dict[str, dict[str, Any]] = {"local, 1 worker": {"workers": 1},
+                                          "local, 2 workers": {"workers": 2}}
+    cluster = client = None
+    if not args.tiny:
+        from distributed import Client, LocalCluster
+
+        cluster = LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
+                               dashboard_address=None)
+        client = Client(cluster)
+        engines["dask LocalCluster, 2 worker processes"] = {"scheduler": client}
+    times: dict[str, list[float]] = {k: [] for k in engines}
+    tmp = Path(tempfile.mkdtemp(prefix="jacolab-sweep-bench-"))
+    keys = list(engines)
+    try:
+        for r in range(1 if args.tiny else 2):
+            for key in keys if r % 2 == 0 else keys[::-1]:
+                wall, ran = _timed_sweep(grid, tmp / f"{r}-{keys.index(key)}", **engines[key])
+                assert ran == runs, f"{key}: {ran} of {runs} runs"
+                times[key].append(wall)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    med = {k: statistics.median(v) for k, v in times.items()}
+    out: dict[str, Any] = {
+        "grid": grid, "runs": runs,
+        "engines": {k: {"median_s": med[k], "s_per_run": med[k] / runs} for k in engines},
+    }
+    ratios = [("sweep speed-up: 2 local workers over 1 (1-worker time / 2-worker time)",
+               med["local, 1 worker"] / med["local, 2 workers"], 1.7, True)]
+    if "dask LocalCluster, 2 worker processes" in med:
+        ratios.append(("sweep: Dask LocalCluster / local pool, 2 workers each",
+                       med["dask LocalCluster, 2 worker processes"] / med["local, 2 workers"],
+                       1.2))
+    out["ratios"] = [_ratio(*r) for r in ratios]
+    return out
 
 
 def section_atlas(args: argparse.Namespace) -> dict[str, Any]:
     from jacolab.scale.atlas import compute_atlas
 
-    sizes = (16, 32) if args.tiny else (128, 512)
+    sizes = (16, 32) if args.tiny else (128, 512)  # the 512 x 512 target is under 5 s
     compute_atlas("ur5", ("elbow_joint", "wrist_2_joint"), 8)  # warm-up
     out: dict[str, Any] = {"grids": {}}
     for n in sizes:
@@ -412,9 +464,12 @@ def section_atlas(args: argparse.Namespace) -> dict[str, Any]:
 # ---------------------------------------------------------------- report
 
 
-def _ratio(name: str, value: float, target: float | None) -> dict[str, Any]:
+def _ratio(name: str, value: float, target: float | None,
+           higher: bool = False) -> dict[str, Any]:
+    """A ratio and its target: met when ``value <= target`` (``>=`` when ``higher``)."""
+    met = None if target is None else bool(value >= target if higher else value <= target)
     return {"name": name, "value": value, "target": target,
-            "met": None if target is None else bool(value <= target)}
+            "direction": ">=" if higher else "<=", "met": met}
 
 
 def _print_section(name: str, result: dict[str, Any]) -> None:
@@ -477,7 +532,7 @@ def main(argv: list[str] | None = None) -> int:
     results["ratios"] = ratios
     print("\n== ratios (measured in this run) ==")
     for r in ratios:
-        target = "" if r["target"] is None else f"  target <= {r['target']:g}: " + (
+        target = "" if r["target"] is None else f"  target {r['direction']} {r['target']:g}: " + (
             "met" if r["met"] else "NOT met")
         print(f"{r['value']:7.3f}  {r['name']}{target}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
