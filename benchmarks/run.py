@@ -524,10 +524,13 @@ def main(argv: list[str] | None = None) -> int:
         "tiny": args.tiny, "sections": {},
     }
     for name in only:
-        start = time.perf_counter()
+        start, load = time.perf_counter(), os.getloadavg()[0]
         results["sections"][name] = runners[name](args)
         results["sections"][name]["section_s"] = time.perf_counter() - start
+        # the machine is shared: its 1-minute load average says how many cores were free
+        results["sections"][name]["load_average_1min"] = [load, os.getloadavg()[0]]
         _print_section(name, results["sections"][name])
+        print(f"(load average {load:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     ratios = [r for s in results["sections"].values() for r in s.get("ratios", [])]
     results["ratios"] = ratios
     print("\n== ratios (measured in this run) ==")
