@@ -393,7 +393,7 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
     """1 vs 2 local worker processes, and Dask (a standing 2-process LocalCluster, its start-up
     not counted; the local pool's start-up is) on the same grid, each into a fresh folder."""
     if args.tiny:
-        grid: dict[str, list[Any]] = {"elbow_to_deg": [0.0, 5.0], "seed": [0, 1],
+        grid: dict[str, list[Any]] = {"elbow_to_deg": [0.0, 5.0], "seed": [0],
                                       "duration_s": [0.05]}
     else:
         grid = {"elbow_to_deg": [float(x) for x in range(10)], "seed": [0, 1, 2, 3]}

@@ -52,9 +52,16 @@ def _records(out: Path, summary_path: Path) -> dict[str, object]:
     return {run.config_sha256: load_record(out / str(run.record)) for run in summary.runs}
 
 
-def test_local_sweep_records_every_point_and_resumes(tmp_path: Path) -> None:
-    out = tmp_path / "records"
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory: pytest.TempPathFactory):
+    """The grid on 2 local worker processes, with its summary plot."""
+    out = tmp_path_factory.mktemp("local") / "records"
     summary, path = run_grid("lab-ur5", GRID, out=out, workers=2, write_plot=plot_sweep)
+    return out, summary, path
+
+
+def test_local_sweep_records_every_point_and_resumes(local_sweep) -> None:
+    out, summary, path = local_sweep
     assert load_summary(path) == summary
     assert [r.status for r in summary.runs] == ["ran"] * 4
     assert [r.params for r in summary.runs] == expand(GRID)
@@ -77,7 +84,7 @@ def test_local_sweep_records_every_point_and_resumes(tmp_path: Path) -> None:
     assert len(list(out.glob("lab-ur5/*/record.json"))) == 4
 
 
-def test_dask_local_cluster_gives_the_same_records(tmp_path: Path) -> None:
+def test_dask_local_cluster_gives_the_same_records(local_sweep, tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
                                   dashboard_address=None) as cluster, \
@@ -85,12 +92,12 @@ def test_dask_local_cluster_gives_the_same_records(tmp_path: Path) -> None:
         summary, path = run_grid("lab-ur5", GRID, out=tmp_path / "dask", scheduler=client)
     assert summary.engine.startswith("dask tcp://") and summary.workers == 2
     assert [r.status for r in summary.runs] == ["ran"] * 4
-    local, _ = run_grid("lab-ur5", GRID, out=tmp_path / "local", workers=1)
+    out, local, _ = local_sweep
     assert [r.config_sha256 for r in local.runs] == [r.config_sha256 for r in summary.runs]
     dask_records = _records(tmp_path / "dask", path)
     for run in local.runs:
         theirs = dask_records[run.config_sha256]
-        mine = load_record(tmp_path / "local" / str(run.record))
+        mine = load_record(out / str(run.record))
         for kind, trace in mine.traces.kinds.items():
             np.testing.assert_array_equal(theirs.traces.kinds[kind].sigma, trace.sigma)
 
