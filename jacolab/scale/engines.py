@@ -13,6 +13,7 @@ every file itself, so workers need no shared disk.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Sequence
@@ -23,6 +24,27 @@ from jacolab.errors import JacolabError, SpecError
 
 PRELOAD = ["jacolab.run.lab", "jacolab.robot.pinocchio_model"]
 """Modules the local forkserver imports once, before it forks workers."""
+
+ONE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                     "MKL_NUM_THREADS")}
+"""Environment of the local workers: one BLAS thread each, as Dask's nanny sets for its workers.
+Measured on 8 lab-ur5 runs on 2 cores: 2 workers took longer than 1 with OpenBLAS's default
+threads (each worker's BLAS threads compete for the same cores), and less with one thread."""
+
+
+@contextlib.contextmanager
+def _environment(values: dict[str, str]) -> Iterator[None]:
+    """Set environment variables for the processes started inside the block, then restore."""
+    saved = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def default_workers() -> int:
@@ -46,8 +68,9 @@ def _local(fn: Callable[[Any], Any], items: Sequence[Any],
     context.set_forkserver_preload(PRELOAD)
     with ProcessPoolExecutor(max_workers=min(workers, max(len(items), 1)),
                              mp_context=context) as pool:
-        pending: dict[Future[Any], int] = {pool.submit(fn, item): i for i, item in
-                                           enumerate(items)}
+        with _environment(ONE_THREAD):  # the forkserver and its workers start on first submit
+            pending: dict[Future[Any], int] = {pool.submit(fn, item): i for i, item in
+                                               enumerate(items)}
         try:
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
