@@ -26,7 +26,7 @@ from jacolab.record.sweep import (
     SweepSummary,
     save_summary,
 )
-from jacolab.scale.engines import engine_name, engine_workers, run_tasks
+from jacolab.scale.engines import dask_client, engine_name, engine_workers, run_tasks
 from jacolab.scale.grid import GridPoint, existing_records, grid_hash, resolve_grid
 from jacolab.spec.lab import LabSpec
 
@@ -90,9 +90,31 @@ def run_grid(
     point (skipped ones first). ``write_artifacts`` writes each record's plots (on the client);
     ``write_plot(summary, path)`` draws the summary plot.
     """
+    points = resolve_grid(lab, grid)  # bad input fails before any connection is made
+    if isinstance(scheduler, str):  # one client for the whole sweep, so the summary can count
+        client = dask_client(scheduler)  # the cluster's workers
+        try:
+            return _run_points(lab, grid, points, out, workers, client, progress,
+                               write_artifacts, write_plot)
+        finally:
+            client.close()
+    return _run_points(lab, grid, points, out, workers, scheduler, progress, write_artifacts,
+                       write_plot)
+
+
+def _run_points(
+    lab: str,
+    grid: Mapping[str, Sequence[GridValue]],
+    points: list[GridPoint],
+    out: Path,
+    workers: int | None,
+    scheduler: Any | None,
+    progress: Progress | None,
+    write_artifacts: ArtifactWriter | None,
+    write_plot: Callable[[SweepSummary, Path], Path] | None,
+) -> tuple[SweepSummary, Path]:
     started = time.perf_counter()
     created = datetime.now(UTC)
-    points = resolve_grid(lab, grid)
     out = Path(out)
     folder = summary_folder(out, lab, grid)
     path = folder / SWEEP_FILE
