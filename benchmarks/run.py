@@ -381,12 +381,26 @@ def section_scaling(args: argparse.Namespace) -> dict[str, Any]:
 # ---------------------------------------------------------------- sweeps and atlases
 
 
-def _timed_sweep(grid: dict[str, list[Any]], out: Path, **engine: Any) -> tuple[float, int]:
+def _cpu_s(who: int) -> float:
+    import resource
+
+    usage = resource.getrusage(who)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _timed_sweep(grid: dict[str, list[Any]], out: Path,
+                 **engine: Any) -> tuple[float, float, int]:
+    """Wall time, CPU time of this process plus its finished children (the local pool's
+    workers; a standing Dask cluster's workers are not counted), and runs done."""
+    import resource
+
     from jacolab.scale.sweep import run_grid
 
     start = time.perf_counter()
+    cpu = _cpu_s(resource.RUSAGE_SELF) + _cpu_s(resource.RUSAGE_CHILDREN)
     summary, _ = run_grid("lab-ur5", grid, out=out, **engine)
-    return time.perf_counter() - start, summary.counts["ran"]
+    cpu = _cpu_s(resource.RUSAGE_SELF) + _cpu_s(resource.RUSAGE_CHILDREN) - cpu
+    return time.perf_counter() - start, cpu, summary.counts["ran"]
 
 
 def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
@@ -409,14 +423,17 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
         client = Client(cluster)
         engines["dask LocalCluster, 2 worker processes"] = {"scheduler": client}
     times: dict[str, list[float]] = {k: [] for k in engines}
+    cpus: dict[str, list[float]] = {k: [] for k in engines}
     tmp = Path(tempfile.mkdtemp(prefix="jacolab-sweep-bench-"))
     keys = list(engines)
     try:
         for r in range(1 if args.tiny else 2):
             for key in keys if r % 2 == 0 else keys[::-1]:
-                wall, ran = _timed_sweep(grid, tmp / f"{r}-{keys.index(key)}", **engines[key])
+                wall, cpu, ran = _timed_sweep(grid, tmp / f"{r}-{keys.index(key)}",
+                                              **engines[key])
                 assert ran == runs, f"{key}: {ran} of {runs} runs"
                 times[key].append(wall)
+                cpus[key].append(cpu)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         if client is not None:
@@ -426,7 +443,8 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
     med = {k: statistics.median(v) for k, v in times.items()}
     out: dict[str, Any] = {
         "grid": grid, "runs": runs,
-        "engines": {k: {"median_s": med[k], "s_per_run": med[k] / runs} for k in engines},
+        "engines": {k: {"median_s": med[k], "s_per_run": med[k] / runs,
+                        "cpu_s_per_run": statistics.median(cpus[k]) / runs} for k in engines},
     }
     ratios = [("sweep speed-up: 2 local workers over 1 (1-worker time / 2-worker time)",
                med["local, 1 worker"] / med["local, 2 workers"], 1.7, True)]
