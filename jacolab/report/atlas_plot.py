@@ -52,10 +52,11 @@ def plot_atlas(record: AtlasRecord, arrays: Mapping[str, NDArray[np.float32]],
     extent = (float(np.degrees(a.start_rad)), float(np.degrees(a.stop_rad)),
               float(np.degrees(b.start_rad)), float(np.degrees(b.stop_rad)))
     xa, xb = np.degrees(a.values()), np.degrees(b.values())
-    fig = new_figure(11, 10, left_in=0.8, right_in=0.8, top_in=0.7, bottom_in=1.3,
-                     hspace=0.3, wspace=0.45)
-    axes = fig.subplots(2, 2, sharex=True, sharey=True)
     det = arrays.get("full.det")
+    legend = det is not None or any(z.drawn for z in record.zero_sets)
+    fig = new_figure(11, 10 if legend else 9.4, left_in=0.8, right_in=0.8, top_in=0.7,
+                     bottom_in=1.3 if legend else 0.7, hspace=0.3, wspace=0.45)
+    axes = fig.subplots(2, 2, sharex=True, sharey=True)
     for row, kind in enumerate(("full", "position")):
         for col, metric in enumerate(("sigma_min", "w")):
             ax = axes[row][col]

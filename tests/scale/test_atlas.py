@@ -16,7 +16,7 @@ from jacolab.kinematics.metrics import jacobian_metrics
 from jacolab.record.atlas import load_atlas
 from jacolab.report.atlas_plot import plot_atlas
 from jacolab.robot.kinematic import KinematicArm
-from jacolab.scale.atlas import atlas_slice, run_atlas
+from jacolab.scale.atlas import atlas_slice, compute_atlas, run_atlas
 
 JOINTS = ("elbow_joint", "wrist_2_joint")
 N = 40
@@ -109,3 +109,12 @@ def test_bad_joint_exits_2(tmp_path: Path) -> None:
                                       "--grid", "8", "--out", str(tmp_path)])
     assert result.exit_code == 2
     assert "wrist_9" in result.output and "wrist_2_joint" in result.output
+
+
+def test_chunks_on_worker_processes_give_the_same_arrays() -> None:
+    here = compute_atlas("ur5", JOINTS, 24, chunk_points=100)
+    pool = compute_atlas("ur5", JOINTS, 24, chunk_points=100, workers=2)
+    assert pool.engine == "local x2" and here.engine == "in-process"
+    assert set(pool.arrays) == set(here.arrays)
+    for name, values in here.arrays.items():
+        np.testing.assert_array_equal(pool.arrays[name], values)
