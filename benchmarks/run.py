@@ -390,16 +390,16 @@ def _cpu_s(who: int) -> float:
 
 def _timed_sweep(grid: dict[str, list[Any]], out: Path,
                  **engine: Any) -> tuple[float, float, int]:
-    """Wall time, CPU time of this process plus its finished children (the local pool's
-    workers; a standing Dask cluster's workers are not counted), and runs done."""
+    """Wall time, the client's CPU time (this process: resolving, receiving and writing the
+    records; the workers are the forkserver's or the cluster's children, not counted), runs."""
     import resource
 
     from jacolab.scale.sweep import run_grid
 
     start = time.perf_counter()
-    cpu = _cpu_s(resource.RUSAGE_SELF) + _cpu_s(resource.RUSAGE_CHILDREN)
+    cpu = _cpu_s(resource.RUSAGE_SELF)
     summary, _ = run_grid("lab-ur5", grid, out=out, **engine)
-    cpu = _cpu_s(resource.RUSAGE_SELF) + _cpu_s(resource.RUSAGE_CHILDREN) - cpu
+    cpu = _cpu_s(resource.RUSAGE_SELF) - cpu
     return time.perf_counter() - start, cpu, summary.counts["ran"]
 
 
@@ -444,7 +444,8 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
     out: dict[str, Any] = {
         "grid": grid, "runs": runs,
         "engines": {k: {"median_s": med[k], "s_per_run": med[k] / runs,
-                        "cpu_s_per_run": statistics.median(cpus[k]) / runs} for k in engines},
+                        "client_cpu_s_per_run": statistics.median(cpus[k]) / runs}
+                    for k in engines},
     }
     ratios = [("sweep speed-up: 2 local workers over 1 (1-worker time / 2-worker time)",
                med["local, 1 worker"] / med["local, 2 workers"], 1.7, True)]
