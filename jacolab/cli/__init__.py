@@ -15,6 +15,7 @@ from jacolab.cli import (  # noqa: F401  (registers the commands)
     lab_commands,
     monitor_commands,
     record_commands,
+    scale_commands,
 )
 from jacolab.cli.app import (
     OS_OUTPUT_ERRNOS,

@@ -14,7 +14,7 @@ import math
 from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -56,6 +56,10 @@ from jacolab.spec.lab import (
 )
 
 DEFAULT_OUT = Path("records")
+
+ENGINE_CALL = {"pybullet": "calculateJacobian",
+               "pinocchio": "Pinocchio computeFrameJacobian (--engine pinocchio)"}
+"""What the record's latency note says the tick's Jacobian call was, per engine."""
 
 
 def _ellipses(sweep: Measurements, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
@@ -112,6 +116,11 @@ def run_lab(
     """
     started = datetime.now(UTC)
     spec = _initial_spec(lab, overrides, max_ticks)
+    if spec.engine != "pybullet" and (spec.mode == "servo" or servo):
+        raise SpecError(
+            f"engine = {spec.engine!r} applies to sweep labs only; {spec.name} is closed-loop and "
+            "runs in PyBullet physics. Use engine = 'pybullet' (the default) for it."
+        )
     if spec.mode == "servo" or servo:
         from jacolab.run.servo_lab import (
             run_servo_lab,  # closed loop; ``servo``: ServoSpec overrides
@@ -127,7 +136,8 @@ def run_lab(
                                 arm.limits.upper_rad.tolist(), posture)
         check_rows_spec(resolved)
         t_s, q_rad = sweep_positions(resolved, arm.joint_names)
-        sweep = run_sweep(arm, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
+        monitored = arm if spec.engine == "pybullet" else _pinocchio_arm(arm, urdf_path)
+        sweep = run_sweep(monitored, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
                           rank_rtol=spec.rank_rtol, progress=progress,
                           characteristic_length_m=spec.characteristic_length_m)
         select_rows(sweep, resolved, arm)  # --rows: the selected rows' metrics
@@ -142,6 +152,24 @@ def run_lab(
     if out is not None:
         save_record(record, Path(out), write_artifacts)
     return record
+
+
+def _pinocchio_arm(arm: KinematicArm, urdf_path: Path) -> KinematicArm:
+    """The Pinocchio model of the arm PyBullet loaded, for ``engine = "pinocchio"``.
+
+    Typed as the arm it stands in for (same interface, see
+    :class:`jacolab.robot.pinocchio_model.PinocchioArm`); its joints must be PyBullet's.
+    """
+    from jacolab.errors import RobotModelError
+    from jacolab.robot.pinocchio_model import PinocchioArm
+
+    model = PinocchioArm(urdf_path, arm.tool_link)
+    if model.joint_names != arm.joint_names:
+        raise RobotModelError(
+            f"Pinocchio and PyBullet find different arm joints in {urdf_path}: "
+            f"{model.joint_names} vs {arm.joint_names}; use engine = 'pybullet'."
+        )
+    return cast(KinematicArm, model)
 
 
 def _initial_spec(
@@ -180,7 +208,8 @@ def _assemble(
                                   arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
     latency = latency_summary(
         sweep.latency_ns, spec.latency_budget_s,
-        f"set arm state + calculateJacobian + singular values of {' and '.join(spec.kinds)}; "
+        f"set arm state + {ENGINE_CALL[spec.engine]} + singular values of "
+        f"{' and '.join(spec.kinds)}; "
         f"{LOOP_NOTE}",
     )
     crossings = threshold_sections(spec, sweep.kinds, t_s, elbow_deg)

@@ -13,6 +13,7 @@ JacobianKind = Literal["full", "position", "both"]
 Profile = Literal["cosine", "linear", "ease-out"]
 LimitName = Literal["upper_limit", "lower_limit"]
 Mode = Literal["sweep", "servo"]
+EngineName = Literal["pybullet", "pinocchio"]
 RowName = Literal["vx", "vy", "vz", "wx", "wy", "wz"]
 ROW_KEYS: tuple[str, ...] = ("vx", "vy", "vz", "wx", "wy", "wz")
 """Task rows of ``[J_v; J_omega]`` by name (``--rows``), in row order."""

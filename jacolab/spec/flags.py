@@ -20,6 +20,7 @@ from jacolab.spec.choices import (
     MAX_RATE_HZ,
     MAX_TASK_SPEED_MPS,
     ControllerName,
+    EngineName,
     JacobianKind,
     Profile,
 )
@@ -125,6 +126,8 @@ OVERRIDES: tuple[Override, ...] = (
     Override("straight_elbow_deg", "--straight-elbow",
              "Elbow angle of full extension (deg), or auto (the default for --urdf: found on the "
              "model; presets keep theirs).", str, parse_straight_elbow),
+    Override("engine", "--engine", "Sweep labs: the kinematics library called every tick.",
+             EngineName),
     Override("rows", "--rows", "Task rows to monitor, a comma-separated subset of "
              "vx,vy,vz,wx,wy,wz (e.g. vx,vy,wz for a planar arm).", str, parse_rows),
     Override("servo.controller", "--controller", "Servo labs: the closed-loop controller.",

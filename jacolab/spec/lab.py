@@ -35,6 +35,7 @@ from jacolab.spec.choices import (
     MAX_RATE_HZ,
     MAX_TASK_SPEED_MPS,
     ROW_KEYS,
+    EngineName,
     JacobianKind,
     LimitName,
     Mode,
@@ -125,6 +126,10 @@ class SpecBase(FrozenModel):
         None, description="Task rows to monitor (any of vx vy vz wx wy wz, in that order), e.g. "
         "[vx, vy, wz] for a planar arm; the one monitored kind, 'full', then holds those rows "
         "only (m/s and rad/s per rad/s). None: the full 6 rows and/or the position 3 rows."
+    )
+    engine: EngineName = Field(
+        "pybullet", description="Kinematics library the monitor loop calls every tick: PyBullet "
+        "calculateJacobian or Pinocchio computeFrameJacobian (same point and axes). Sweep labs."
     )
     mode: Mode = Field(
         "sweep", description="sweep: scripted elbow replay; servo: closed-loop Cartesian "
