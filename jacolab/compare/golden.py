@@ -138,6 +138,9 @@ def per_tick_columns(record: EvidenceRecord) -> dict[str, list[Any]]:
     if record.servo is not None:
         cols |= {f"servo.trace.{k}": v
                  for k, v in record.servo.trace.model_dump(mode="json").items()}
+    if record.joint_limits is not None:
+        cols |= {"joint_limits.distance": record.joint_limits.distance,
+                 "joint_limits.joint": record.joint_limits.joint}
     return cols
 
 
@@ -198,6 +201,8 @@ def golden_data(
     samples: dict[str, Any] = {"traces": _per_tick(dump["traces"], at, n)}
     if record.servo is not None:
         samples["servo"] = _per_tick(dump["servo"]["trace"], at, n)
+    if record.joint_limits is not None:
+        samples["joint_limits"] = _per_tick(dump["joint_limits"], at, n)
     return {
         "format": GOLDEN_FORMAT,
         "format_version": GOLDEN_FORMAT_VERSION,

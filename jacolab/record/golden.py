@@ -38,6 +38,7 @@ from jacolab.record.io import load_json
 from jacolab.record.models import (
     CrossingEvent,
     FailureLabel,
+    JointLimitDistance,
     KindSummary,
     MetricsInfo,
     Provenance,
@@ -47,7 +48,7 @@ from jacolab.record.models import (
     VelocityEllipse,
 )
 from jacolab.record.servo import ControllerEvent, DualEllipse, ForceDual, ServoOutcome, ServoTrace
-from jacolab.spec.lab import LabSpec
+from jacolab.spec.lab import ResolvedSpec
 
 GOLDEN_FORMAT = "jacolab-golden-reference"
 GOLDEN_FORMAT_VERSION = 1
@@ -142,6 +143,9 @@ class GoldenSamples(StrictModel):
 
     traces: Traces
     servo: ServoTrace | None = None
+    joint_limits: JointLimitDistance | None = Field(
+        None, description="Distance to the joint limits at the stored ticks, and the closest "
+        "approach over the whole run.")
 
 
 class GoldenReference(StrictModel):
@@ -155,7 +159,8 @@ class GoldenReference(StrictModel):
     seed: int
     provenance: Provenance
     tolerance: GoldenTolerance
-    config: LabSpec = Field(description="The fully resolved lab spec; rerunning it reproduces.")
+    config: ResolvedSpec = Field(
+        description="The fully resolved lab spec; rerunning it reproduces.")
     robot: RobotInfo
     metrics: MetricsInfo
     summary: list[KindSummary]
@@ -209,6 +214,9 @@ def sample_lengths(samples: GoldenSamples) -> dict[str, int]:
     if samples.servo is not None:
         for name in ServoTrace.model_fields:
             out[f"servo.{name}"] = len(getattr(samples.servo, name))
+    if samples.joint_limits is not None:
+        out["joint_limits.distance"] = len(samples.joint_limits.distance)
+        out["joint_limits.joint"] = len(samples.joint_limits.joint)
     return out
 
 

@@ -144,10 +144,9 @@ def run_lab(
         ctx = RunContext(resolved, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
         record = _assemble(ctx, t_s, q_rad, sweep, straight)
-        if spec.robot is None or spec.rows:  # presets: as before, so goldens stay unchanged
-            apply_task_rows(record, sweep, resolved.rows)
-        if spec.robot is None:
-            add_limit_distance(record, q_rad, arm)
+        apply_task_rows(record, sweep, resolved.rows)
+        add_limit_distance(record, q_rad, arm)
+        if spec.robot is None:  # a custom URDF travels with its record
             write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
     if out is not None:
         save_record(record, Path(out), write_artifacts)

@@ -88,7 +88,9 @@ def apply_task_rows(
     for kind in record.traces.kinds:
         kind_rows = index if (kind == "full" and index is not None) else KIND_ROWS[kind]
         dead = [i for i in zero if i in kind_rows]
-        if not dead:
+        # zero rows force sigma_min = 0 only when the rows left cannot reach the full rank
+        # min(m, n): a 3 x 2 planar position Jacobian with v_z = 0 still has rank 2
+        if not dead or len(kind_rows) - len(dead) >= min(len(kind_rows), meas.jacobians.shape[2]):
             continue
         for o in record.outcomes:
             if o.kind == kind:

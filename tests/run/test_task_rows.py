@@ -1,6 +1,9 @@
-"""--rows and identically-zero task rows, on a planar two-link arm given as a URDF file (a
-custom arm): without --rows the zero rows are explained; with --rows vx,vy the monitored w is
-the planar closed form l1 l2 |sin q2|."""
+"""--rows and identically-zero task rows, on planar arms given as URDF files (custom arms).
+
+A three-link planar arm's 3 x 3 position Jacobian has a zero v_z row, so its sigma_min is 0 at
+every tick: that is explained, not reported as "below from start". A two-link arm's 3 x 2
+position Jacobian has the same zero row but still rank 2, so nothing is flagged there; with
+--rows vx,vy its monitored w is the planar closed form l1 l2 |sin q2|."""
 
 from __future__ import annotations
 
@@ -25,20 +28,60 @@ def planar(tmp_path: Path) -> Path:
     return path
 
 
+def _three_link_urdf(lengths: tuple[float, float, float]) -> str:
+    """A planar arm of three revolute z joints with links along x; tool at the last tip."""
+    links, joints, parent = ['<link name="base"/>'], [], "base"
+    inertial = ('<inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" '
+                'iyz="0" izz="0.01"/></inertial>')
+    offsets = (0.0, *lengths[:2])
+    for i, x in enumerate(offsets, start=1):
+        links.append(f'<link name="l{i}">{inertial}</link>')
+        joints.append(f'<joint name="q{i}" type="revolute"><parent link="{parent}"/><child '
+                      f'link="l{i}"/><origin xyz="{x} 0 0"/><axis xyz="0 0 1"/><limit '
+                      'lower="-3" upper="3" effort="10" velocity="2"/></joint>')
+        parent = f"l{i}"
+    links.append(f'<link name="tip">{inertial}</link>')
+    joints.append(f'<joint name="tip_fixed" type="fixed"><parent link="l3"/><child link="tip"/>'
+                  f'<origin xyz="{lengths[2]} 0 0"/></joint>')
+    return '<?xml version="1.0"?>\n<robot name="planar3">\n' + "\n".join(links + joints) + \
+        "\n</robot>\n"
+
+
+@pytest.fixture
+def planar3(tmp_path: Path) -> Path:
+    path = tmp_path / "my_planar3.urdf"
+    path.write_text(_three_link_urdf((0.4, 0.3, 0.2)))
+    return path
+
+
+def _run3(urdf: Path, **kw):
+    return run_lab(None, out=None, plots=False, urdf=str(urdf), tool_link="tip",
+                   elbow_joint="q2", posture=[0.6, 0.0, 0.3], duration_s=0.2, rate_hz=250, **kw)
+
+
 def _run(urdf: Path, **kw):
     return run_lab(None, out=None, plots=False, urdf=str(urdf), tool_link=PLANAR_TOOL_LINK,
                    elbow_joint=PLANAR_JOINTS[1], posture=[0.6, 0.0], duration_s=0.2,
                    rate_hz=250, **kw)
 
 
-def test_zero_rows_are_explained_not_below_from_start(planar: Path) -> None:
-    rec = _run(planar)
-    assert {o.outcome for o in rec.outcomes} == {"zero_rows"}
-    labels = [f for f in rec.failures if f.code == "zero_task_rows"]
-    assert {f.kind for f in labels} == {"full", "position"}
-    full = next(f for f in labels if f.kind == "full")
-    assert "v_z, omega_x, omega_y" in full.message and "--rows vx,vy,wz" in full.message
-    assert not [f for f in rec.failures if f.code in ("rank_deficient", "joint_speed_over_limit")]
+def test_zero_rows_are_explained_not_below_from_start(planar3: Path) -> None:
+    rec = _run3(planar3)
+    position = {o.outcome for o in rec.outcomes if o.kind == "position"}
+    assert position == {"zero_rows"}  # 3 x 3 with v_z = 0: rank at most 2 at every tick
+    assert {o.outcome for o in rec.outcomes if o.kind == "full"} <= {"crossed", "never_crossed"}
+    [label] = [f for f in rec.failures if f.code == "zero_task_rows"]
+    assert label.kind == "position"  # the 6 x 3 full Jacobian keeps v_x, v_y, omega_z: rank 3
+    assert "v_z" in label.message and "--rows vx,vy,wz" in label.message
+    assert not [f for f in rec.failures if f.kind == "position"
+                and f.code in ("rank_deficient", "joint_speed_over_limit")]
+
+
+def test_a_zero_row_that_leaves_full_rank_is_not_flagged(planar: Path) -> None:
+    rec = _run(planar)  # two links: the 3 x 2 position rows keep rank 2 despite v_z = 0
+    assert not [f for f in rec.failures if f.code == "zero_task_rows"]
+    assert "zero_rows" not in {o.outcome for o in rec.outcomes}
+    assert rec.traces.kinds["position"].sigma_min[0] > 1e-2  # healthy at the start
 
 
 def test_rows_vx_vy_give_the_planar_closed_form(planar: Path) -> None:
@@ -57,8 +100,8 @@ def test_rows_vx_vy_give_the_planar_closed_form(planar: Path) -> None:
     assert rec.straight_elbow is not None and abs(rec.straight_elbow.angle_deg) < 1e-3
 
 
-def test_rows_with_a_zero_row_chosen_are_explained_too(planar: Path) -> None:
-    rec = _run(planar, rows=["vx", "vy", "vz"])
+def test_rows_with_a_zero_row_chosen_are_explained_too(planar3: Path) -> None:
+    rec = _run3(planar3, rows=["vx", "vy", "vz"])
     [label] = [f for f in rec.failures if f.code == "zero_task_rows"]
     assert "v_z" in label.message and "--rows vx,vy,wz" in label.message
 
