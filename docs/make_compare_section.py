@@ -65,9 +65,9 @@ jacolab compare records/                       # every record below, side by sid
 jacolab compare records/lab-ur5/A/record.json records/lab-ur5/B/record.json   # verdict
 jacolab compare records/ --baseline <record_id> --rtol 1e-6 --atol 1e-9 --format markdown
 jacolab compare records/lab-ur5 --plot overlay.png --only-changed
-jacolab reproduce records/golden/lab-ur5.json  # rerun the stored config, compare, verdict
+jacolab reproduce records/lab-ur5/A            # rerun a record's stored config, compare, verdict
 jacolab validate records/                      # schema, consistency and plot hashes of every record
-jacolab golden                                 # the CI check: reproduce every golden record
+jacolab golden                                 # the CI check: rerun every golden reference
 jacolab golden --update                        # regenerate them (on purpose only; see below)
 ```
 
@@ -142,13 +142,13 @@ only there, loosen `--rtol` and say so.
 
 ## reproduce
 
-`jacolab reproduce RECORD` reruns the record's resolved `config` (a complete LabSpec: URDF, tool
-link, posture, elbow range, seed; no TOML needed) and compares the new record with the stored one
+`jacolab reproduce RECORD` reruns the record's resolved `config` (a complete ResolvedSpec: URDF,
+tool link, posture, elbow range, seed; no TOML needed) and compares the new record with the stored one
 as the reference, printing the verdict, the largest deviations and the per-tick error table; exit
 0 / 1 / 2. Before the verdict it says whether the environment differs (Python, numpy, pybullet,
 pydantic, jacolab, platform, URDF sha256). The new record is saved beside the old one (a
-`<root>/<lab>/<id>/record.json` reproduces into `<root>`, a golden `<root>/golden/<lab>.json`
-into `<root>`, `--out` overrides), never over it; `--no-save` skips saving.
+`<root>/<lab>/<id>/record.json` reproduces into `<root>`, `--out` overrides), never over it;
+`--no-save` skips saving. Given a golden reference, `reproduce` runs the golden check below.
 
 ## validate and schema evolution
 
@@ -168,16 +168,26 @@ older record exists yet: `tests/record/test_migrations.py` exercises the path wi
 record derived from a current one. When the schema changes, bump `SCHEMA_VERSION`, register the
 step, and commit one record of the old version as a test fixture.
 
-## Golden records and the CI check
+## Golden references and the CI check
 
-`records/golden/<lab>.json` holds one record per lab in `labs/`, written by `jacolab golden
---update` (the lab's TOML defaults, no plots; `provenance.command` says so), never edited by hand,
-and stored one JSON value per line, so the git diff of a refresh shows just the values that moved.
-`tests/compare/test_golden.py`, part of the normal suite and so of `.ci/run`, reproduces each of them and
-fails on a verdict of 1, naming the first differing column and tick; it also fails when a lab has
-no golden record, or a golden no longer validates (the schema changed), with the refresh command in
-the message. A test changes one sigma_min value (by 1e-6 relative) in a copy of the UR5 golden and
-checks that the reproduction names `traces.kinds.full.sigma_min` and the tick.
+`records/golden/<lab>.json` holds one **compact golden reference** per lab in `labs/` (all seven
+together about 0.7 MB), written by `jacolab golden --update` and never edited by hand. It is not
+a full record: it keeps the resolved config, provenance, robot, metric definitions, the whole-run
+summary, outcomes, events, ellipses, failure labels, the servo outcome and events, the
+cross-check verdicts, statistics of every per-tick column over all ticks (min, max, mean, null
+and true counts), and every per-tick column at a fixed set of ticks: 64 evenly spaced ones, every
+crossing and controller event with its neighbours, and the ticks of every extreme, label and
+ellipse (`tick_rule` in the file says so). The tolerance (rtol 1e-9, atol 1e-12) is stated in
+the file and compared exactly with the code's, so a file cannot loosen its own check.
+
+`jacolab golden` reruns each golden's config and compares the rerun at the stored ticks and on
+the whole-run sections with that tolerance; it names the first differing column and run tick,
+and says when the whole trace is bit-identical (a SHA-256 of the full trace is stored; it informs,
+never decides). `tests/compare/test_golden.py`, part of the normal suite and so of `.ci/run`,
+reproduces every golden, makes a one-value edit in every deciding column of each and checks the
+rerun reports it, and checks that every lab has a golden and all of them stay under 1 MB.
+`jacolab validate` checks a golden's own consistency (ticks increasing and inside the run,
+sample lengths); `jacolab compare` skips goldens with a note.
 
 Refresh only when a change is meant to alter records, then review and commit:
 

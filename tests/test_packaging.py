@@ -68,3 +68,18 @@ def test_the_wheel_lists_and_runs_its_labs_outside_the_checkout(
     module = subprocess.run([str(installed / "bin" / "python"), "-c", code], cwd=tmp_path,
                             capture_output=True, text=True, check=True).stdout.strip()
     assert ROOT not in Path(module).parents, "the run must use the installed wheel"
+
+
+def test_the_wheel_runs_every_shipped_lab_and_a_lab_file_by_path(
+    installed: Path, tmp_path: Path
+) -> None:
+    for lab in sorted(p.stem for p in (ROOT / "labs").glob("*.toml")):
+        done = _jacolab(installed, tmp_path, "run", lab, "--duration", "0.1", "--no-save")
+        assert done.returncode == 0, f"{lab}: {done.stderr}"
+    mine = tmp_path / "somewhere" / "my-lab.toml"
+    mine.parent.mkdir()
+    mine.write_text('robot = "planar"\njacobian = "position"\nduration_s = 0.2\n'
+                    'thresholds = [0.3]\n', encoding="utf-8")
+    done = _jacolab(installed, tmp_path, "run", "./somewhere/my-lab.toml", "--no-plots", "-q")
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / done.stdout.strip()).parent.parent.name == "my-lab"

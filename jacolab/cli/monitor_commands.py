@@ -10,6 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
+from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
 from jacolab.spec.flags import parse_rows, parse_straight_elbow
 
 
@@ -48,6 +49,10 @@ def monitor_command(
     max_gap_factor: Annotated[
         float, typer.Option(help="Label steps longer than this many median steps as gaps.")
     ] = 3.0,
+    max_ticks: Annotated[
+        int, typer.Option(help="Refuse a motion of more samples than this (about "
+                          f"{BYTES_PER_TICK['sweep'] // 1000} kB of memory each).")
+    ] = DEFAULT_MAX_TICKS,
     jacobian: Annotated[
         str | None, typer.Option(help="Jacobian kind to monitor: full, position or both.")
     ] = None,
@@ -111,7 +116,7 @@ def monitor_command(
         record = run_motion(
             motion, out=target, plots=plots, robot=robot, urdf=urdf, tool_link=tool_link,
             elbow_joint=elbow_joint, name=name, topic=topic, rate_hz=rate,
-            max_gap_factor=max_gap_factor, progress=progress,
+            max_gap_factor=max_gap_factor, max_ticks=max_ticks, progress=progress,
             command=shlex.join(["jacolab", *sys.argv[1:]]), **overrides)
     finally:
         bar.stop()

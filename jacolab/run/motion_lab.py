@@ -43,6 +43,7 @@ from jacolab.run.motion_files import (
 )
 from jacolab.run.portable import attach_urdf_copy
 from jacolab.run.task_rows import apply_task_rows, check_rows_spec, select_rows
+from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
 from jacolab.spec.lab import LabSpec, ResolvedSpec, build_spec, robot_source
 
 DEFAULT_OUT = Path("records")
@@ -104,6 +105,7 @@ def run_motion(
     rate_hz: float | None = None,
     max_gap_factor: float = DEFAULT_MAX_GAP_FACTOR,
     expect_sha256: str | None = None,
+    max_ticks: int = DEFAULT_MAX_TICKS,
     out: str | Path | None = DEFAULT_OUT,
     write_artifacts: ArtifactWriter | None = None,
     progress: Progress | None = None,
@@ -116,6 +118,8 @@ def run_motion(
     name is the file's stem unless ``name``. ``overrides`` are the LabSpec fields in
     :data:`MONITOR_FIELDS`. ``max_gap_factor``: a step longer than that x the median step is a
     ``sample_gap`` label. ``expect_sha256`` (reproduce): refuse a file whose hash differs.
+    ``max_ticks``: refuse a motion of more samples than that (each costs about
+    ``BYTES_PER_TICK["sweep"]`` of memory).
     """
     started = datetime.now(UTC)
     unknown = sorted(set(overrides) - set(MONITOR_FIELDS))
@@ -141,6 +145,14 @@ def run_motion(
     urdf_path = resolve_urdf(urdf_source)
     with KinematicArm(urdf_path, tool) as arm:
         recorded = read_motion(path, arm.joint_names, topic=topic, rate_hz=rate_hz)
+        n = int(recorded.q_rad.shape[0])
+        if n > max_ticks:
+            per = BYTES_PER_TICK["sweep"]
+            raise MotionError(
+                f"The motion {path} has {n:,} samples, above the cap of {max_ticks:,} ticks. At "
+                f"about {per // 1000} kB per tick it would need about {n * per / 1e9:.3g} GB. "
+                "Monitor a shorter stretch, or raise the cap with --max-ticks (max_ticks= in "
+                f"Python) to at least {n:,} if the machine has that memory.")
         source = recorded.source.model_copy(update={"max_gap_factor": max_gap_factor})
         spec, straight = straight_elbow_setup(spec, arm)
         resolved = _motion_spec(spec, arm, recorded)

@@ -296,3 +296,16 @@ def test_limit_distance_per_tick_matches_a_plain_loop(lab: EvidenceRecord, tmp_p
     a = rec.joint_limits.closest
     assert a.distance == min(dist) and a.tick == int(np.argmin(dist))
     assert a.t_s == rec.traces.t_s[a.tick] and a.joint == names[joint[a.tick]]
+
+
+def test_a_motion_above_the_tick_cap_is_refused_before_the_loop(tmp_path: Path) -> None:
+    names = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+             "wrist_2_joint", "wrist_3_joint"]
+    rows = "".join(f"{k * 0.001},0,-1,1.2,-1,1.5,0\n" for k in range(40))
+    path = _csv(tmp_path, "t," + ",".join(names) + "\n" + rows)
+    with pytest.raises(MotionError, match=r"40 samples, above the cap of 30 ticks.*--max-ticks"):
+        run_motion(path, robot="ur5", max_ticks=30, out=None)
+    result = CliRunner().invoke(app, ["monitor", str(path), "--robot", "ur5", "--max-ticks", "30",
+                                      "--no-save"])
+    assert result.exit_code == 2 and "--max-ticks" in result.output, result.output
+    assert run_motion(path, robot="ur5", max_ticks=40, out=None).traces.t_s[-1] == 0.039
