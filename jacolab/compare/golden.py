@@ -45,7 +45,7 @@ from jacolab.compare.pair import (
     compare_values,
     is_informational,
 )
-from jacolab.compare.reproduce import ENV_FIELDS
+from jacolab.compare.reproduce import environment_differences
 from jacolab.errors import JacolabError, SpecError
 from jacolab.files import atomic_write
 from jacolab.record.golden import (
@@ -387,19 +387,6 @@ def compare_golden(
         if tick is not None and c.differs:
             c.detail = f"at stored tick {tick} (row {c.index[0] if c.index else 0}): {c.detail}"
     return comparison
-
-
-def environment_differences(golden: GoldenReference, new: EvidenceRecord) -> list[str]:
-    """``name: stored -> now`` for each package version, platform or URDF file that changed."""
-    out = []
-    for name in ENV_FIELDS:
-        a, b = getattr(golden.provenance, name), getattr(new.provenance, name)
-        if a != b:
-            out.append(f"{name}: {a} -> {b}")
-    if golden.robot.urdf_sha256 != new.robot.urdf_sha256:
-        out.append(f"URDF sha256: {golden.robot.urdf_sha256[:12]} -> "
-                   f"{new.robot.urdf_sha256[:12]} ({new.robot.urdf_source})")
-    return out
 
 
 @dataclass

@@ -20,7 +20,7 @@ from pathlib import Path
 from jacolab.compare.pair import PairComparison, Tolerance, compare_pair
 from jacolab.errors import RecordError
 from jacolab.record.discover import GOLDEN_FOLDER
-from jacolab.record.golden import is_golden_reference
+from jacolab.record.golden import GoldenReference, is_golden_reference
 from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir, save_record
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
 
@@ -54,8 +54,11 @@ def default_out(path: Path, record: EvidenceRecord | None = None) -> Path:
     return path.parent
 
 
-def environment_differences(stored: EvidenceRecord, new: EvidenceRecord) -> list[str]:
-    """``name: stored -> now`` for each package version or platform that changed."""
+def environment_differences(
+    stored: EvidenceRecord | GoldenReference, new: EvidenceRecord
+) -> list[str]:
+    """``name: stored -> now`` for each package version, platform or URDF file that changed
+    (``stored``: a record or a golden reference)."""
     out = []
     for name in ENV_FIELDS:
         a, b = getattr(stored.provenance, name), getattr(new.provenance, name)

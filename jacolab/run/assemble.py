@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jacolab.files import file_sha256
-from jacolab.kinematics.metrics import MetricColumns
+from jacolab.kinematics.metrics import MetricColumns, velocity_ellipse_axes
 from jacolab.kinematics.rows import ROW_NAMES
 from jacolab.record.models import (
     CrossingEvent,
@@ -39,6 +39,7 @@ from jacolab.record.models import (
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.custom_arm import prismatic_note
 from jacolab.run.events import find_events, summarize
+from jacolab.run.monitor import Measurements
 from jacolab.run.provenance import collect_provenance
 from jacolab.spec.lab import ResolvedSpec
 
@@ -260,3 +261,21 @@ def assemble_record(
         crosscheck=crosscheck,
         **sections,
     )
+
+
+def velocity_ellipses(
+    measured: Measurements, elbow_deg: FloatArray, primary: str, start_label: str
+) -> list[VelocityEllipse]:
+    """The linear velocity ellipse at tick 0 and at the first minimum of ``primary``'s sigma_min.
+
+    Semi-axes (m/s per rad/s) and world-axis directions of the 3 x n linear block
+    (:func:`jacolab.kinematics.metrics.velocity_ellipse_axes`), from the stored Jacobians.
+    """
+    ticks = [(start_label, 0), (f"near-singular (min {primary} sigma_min)",
+                                int(measured.kinds[primary].sigma_min.argmin()))]
+    out = []
+    for label, k in ticks:
+        s, u = velocity_ellipse_axes(measured.jacobians[k, :3])
+        out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
+                                   semi_axes_mps=s.tolist(), directions=u.T.tolist()))
+    return out

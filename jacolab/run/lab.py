@@ -20,13 +20,11 @@ import numpy as np
 
 from jacolab.errors import SpecError
 from jacolab.files import SAFE_NAME_RULE, unsafe_name_reason
-from jacolab.kinematics.metrics import velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import (
     EvidenceRecord,
     FailureLabel,
     StraightElbowInfo,
-    VelocityEllipse,
 )
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import resolve_urdf
@@ -35,6 +33,7 @@ from jacolab.run.assemble import (
     assemble_record,
     latency_summary,
     threshold_sections,
+    velocity_ellipses,
 )
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
@@ -60,18 +59,6 @@ DEFAULT_OUT = Path("records")
 ENGINE_CALL = {"pybullet": "calculateJacobian",
                "pinocchio": "Pinocchio computeFrameJacobian (--engine pinocchio)"}
 """What the record's latency note says the tick's Jacobian call was, per engine."""
-
-
-def _ellipses(sweep: Measurements, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
-    ticks = [("healthy (start of sweep)", 0),
-             (f"near-singular (min {primary} sigma_min)",
-              int(sweep.kinds[primary].sigma_min.argmin()))]
-    out = []
-    for label, k in ticks:
-        s, u = velocity_ellipse_axes(sweep.jacobians[k, :3])
-        out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
-                                   semi_axes_mps=s.tolist(), directions=u.T.tolist()))
-    return out
 
 
 def _limit_failure(spec: ResolvedSpec, arm: KinematicArm) -> list[FailureLabel]:
@@ -218,6 +205,7 @@ def _assemble(
         (math.degrees(arm.limits.lower_rad[e]), math.degrees(arm.limits.upper_rad[e])))
     return assemble_record(
         ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds, crossings=crossings, latency=latency,
-        ellipses=_ellipses(sweep, elbow_deg, spec.kinds[0]), failures=failures,
+        ellipses=velocity_ellipses(sweep, elbow_deg, spec.kinds[0], "healthy (start of sweep)"),
+        failures=failures,
         straight_elbow=straight,
     )

@@ -18,20 +18,23 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from jacolab.errors import MotionError
-from jacolab.kinematics.metrics import velocity_ellipse_axes
 from jacolab.record.io import ArtifactWriter, save_record
-from jacolab.record.models import EvidenceRecord, VelocityEllipse
+from jacolab.record.models import EvidenceRecord
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import get_preset, resolve_urdf
 from jacolab.robot.straight_elbow import check_elbow_joint
-from jacolab.run.assemble import RunContext, assemble_record, latency_summary, threshold_sections
+from jacolab.run.assemble import (
+    RunContext,
+    assemble_record,
+    latency_summary,
+    threshold_sections,
+    velocity_ellipses,
+)
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
 from jacolab.run.limits import add_limit_distance
-from jacolab.run.monitor import LOOP_NOTE, Measurements, Progress, run_sweep
+from jacolab.run.monitor import LOOP_NOTE, Progress, run_sweep
 from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
     DEFAULT_TOPIC,
@@ -80,17 +83,6 @@ def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> Re
         latency_budget_s=spec.latency_budget_s or src.median_step_s,
     )
     return ResolvedSpec.model_validate(data)
-
-
-def _ellipses(meas: Measurements, elbow_deg: np.ndarray, primary: str) -> list[VelocityEllipse]:
-    ticks = [("start of motion", 0), (f"near-singular (min {primary} sigma_min)",
-                                      int(meas.kinds[primary].sigma_min.argmin()))]
-    out = []
-    for label, k in ticks:
-        s, u = velocity_ellipse_axes(meas.jacobians[k, :3])
-        out.append(VelocityEllipse(label=label, tick=k, elbow_deg=float(elbow_deg[k]),
-                                   semi_axes_mps=s.tolist(), directions=u.T.tolist()))
-    return out
 
 
 def run_motion(
@@ -181,7 +173,8 @@ def run_motion(
         failures += straight_elbow_findings(straight, resolved, crossings[0], None)
         record = assemble_record(
             ctx, t_s=t_s, q_rad=q_rad, metrics=meas.kinds, crossings=crossings, latency=latency,
-            ellipses=_ellipses(meas, elbow_deg, primary), failures=failures, motion=source,
+            ellipses=velocity_ellipses(meas, elbow_deg, primary, "start of motion"),
+            failures=failures, motion=source,
             straight_elbow=straight,
         )
         apply_task_rows(record, meas, resolved.rows)
