@@ -85,7 +85,8 @@ def test_local_sweep_records_every_point_and_resumes(local_sweep) -> None:
 
 
 def test_dask_local_cluster_gives_the_same_records(local_sweep, tmp_path: Path) -> None:
-    distributed = pytest.importorskip("distributed")
+    import distributed  # in the dev extra: the test must run, not skip
+
     with distributed.LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
