@@ -9,10 +9,11 @@ already been saved. Never a traceback.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import functools
 import signal
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 import typer
@@ -134,3 +135,29 @@ def user_errors(func: F) -> F:
             raise
 
     return wrapper  # type: ignore[return-value]
+
+
+@contextlib.contextmanager
+def tick_progress(label: str, *, quiet: bool) -> Iterator[Callable[[int, int], None]]:
+    """A ``label: ticking`` progress bar on stderr; yields the ``progress(done, total)`` callback.
+
+    The bar appears at the first tick, so an input error found before the loop prints on a clean
+    line; it is removed when the block ends, however it ends. ``quiet`` hides it.
+    """
+    from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
+
+    bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                   TextColumn("{task.completed}/{task.total} ticks"), TimeElapsedColumn(),
+                   console=stderr_console(), transient=True, disable=quiet)
+    tasks: list[TaskID] = []
+
+    def progress(done: int, total: int) -> None:
+        if not tasks:
+            bar.start()
+            tasks.append(bar.add_task(f"{label}: ticking", total=total))
+        bar.update(tasks[0], completed=done, total=total)
+
+    try:
+        yield progress
+    finally:
+        bar.stop()

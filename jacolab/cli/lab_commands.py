@@ -11,7 +11,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
-from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
+from jacolab.cli.app import app, stderr_console, stdout_console, tick_progress, user_errors
 from jacolab.errors import JacolabError
 from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
 from jacolab.spec.flags import OVERRIDES
@@ -133,31 +133,16 @@ def _run_with_progress(
     quiet: bool,
     max_ticks: int,
 ) -> None:
-    from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
-
     from jacolab.api import run_lab
     from jacolab.record.io import record_dir
     from jacolab.record.models import RECORD_FILE
     from jacolab.report.run_summary import print_run_summary
 
     command = shlex.join(["jacolab", *sys.argv[1:]])
-    bar = Progress(TextColumn("{task.description}"), BarColumn(),
-                   TextColumn("{task.completed}/{task.total} ticks"), TimeElapsedColumn(),
-                   console=stderr_console(), transient=True, disable=quiet)
-    tasks: list[TaskID] = []
-
-    def progress(done: int, total: int) -> None:
-        if not tasks:  # shown from the first tick on, so input errors print on a clean line
-            bar.start()
-            tasks.append(bar.add_task(f"{Path(lab).stem if lab else 'custom arm'}: ticking",
-                                      total=total))
-        bar.update(tasks[0], completed=done, total=total)
-
-    try:
+    label = Path(lab).stem if lab else "custom arm"
+    with tick_progress(label, quiet=quiet) as progress:
         record = run_lab(lab, out=out, plots=plots, progress=progress, command=command,
                          max_ticks=max_ticks, **overrides)
-    finally:
-        bar.stop()
     saved = None if out is None else record_dir(out, record) / RECORD_FILE
     if out is not None:
         from jacolab.record.io import stale_partials

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
+from jacolab.cli.app import app, stdout_console, tick_progress, user_errors
 from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
 from jacolab.spec.flags import parse_rows, parse_straight_elbow
 
@@ -78,7 +78,6 @@ def monitor_command(
     Joints are matched to the arm by name (extra joints such as a gripper are ignored); the
     record is the one `jacolab run` writes, with a motion section naming the file and its sha256.
     """
-    from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 
     from jacolab.api import run_motion
     from jacolab.errors import OutputError, SpecError
@@ -101,25 +100,12 @@ def monitor_command(
                           }.items() if v is not None
     }
     target = out if save else None
-    bar = Progress(TextColumn("{task.description}"), BarColumn(),
-                   TextColumn("{task.completed}/{task.total} ticks"), TimeElapsedColumn(),
-                   console=stderr_console(), transient=True, disable=quiet)
-    tasks: list[TaskID] = []
-
-    def progress(done: int, total: int) -> None:
-        if not tasks:
-            bar.start()
-            tasks.append(bar.add_task(f"{motion.name}: ticking", total=total))
-        bar.update(tasks[0], completed=done, total=total)
-
-    try:
+    with tick_progress(motion.name, quiet=quiet) as progress:
         record = run_motion(
             motion, out=target, plots=plots, robot=robot, urdf=urdf, tool_link=tool_link,
             elbow_joint=elbow_joint, name=name, topic=topic, rate_hz=rate,
             max_gap_factor=max_gap_factor, max_ticks=max_ticks, progress=progress,
             command=shlex.join(["jacolab", *sys.argv[1:]]), **overrides)
-    finally:
-        bar.stop()
     saved = None if target is None else record_dir(target, record) / RECORD_FILE
     if quiet:
         if saved is not None:
