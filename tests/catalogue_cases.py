@@ -589,8 +589,8 @@ CASES: list[Case] = [
     Case(ROBOT, "unknown-elbow-joint", "--elbow-joint that is not on the arm chain", 2,
          "Valid joint names: j1, j2, j3", urdf_case(chain_urdf(), elbow="nope")),
     Case(ROBOT, "missing-mesh", "URDF whose visual mesh file is missing (kinematics need no "
-         "mesh: loaded without its geometry, runs)", 0,
-         "Record not saved", urdf_case(chain_urdf().replace(
+         "mesh: loaded without its geometry, runs, and says so)", 0,
+         "loaded without its visual and collision geometry", urdf_case(chain_urdf().replace(
              '<link name="l1">', '<link name="l1"><visual><geometry><mesh '
              'filename="missing.stl"/></geometry></visual>'))),
     Case(ROBOT, "good-urdf-runs", "a valid 3-joint chain (control row: it runs)", 0,

@@ -65,6 +65,9 @@ class RobotInfo(StrictModel):
         None, description="Custom URDF files under 1 MB: a gzip copy, relative to the record's "
         "folder (written when the record is saved), which reproduce uses when the source path is "
         "missing; null for presets, package sources and larger files.")
+    geometry_note: str | None = Field(
+        None, description="Set when the URDF's mesh files were not found and it was loaded "
+        "without its visual and collision geometry (kinematics and Jacobians unchanged).")
     tool_link: str
     elbow_joint: str
     joint_names: list[str]

@@ -102,6 +102,8 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
         console.print(f"Closest approach to a joint position limit: {near.distance:.4g} {unit} "
                       f"from the {near.side} limit of {near.joint} at t = {near.t_s:.4g} s "
                       f"(tick {near.tick}).", highlight=False)
+    if record.robot.geometry_note is not None:
+        console.print(f"Note: {record.robot.geometry_note}.", highlight=False, markup=False)
     lat = record.latency
     console.print(
         f"Per-tick latency ({lat.measured}): p50 {lat.p50_s * 1e6:.1f} us, p95 "

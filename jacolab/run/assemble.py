@@ -178,6 +178,7 @@ def robot_info(ctx: RunContext) -> RobotInfo:
         velocity_limit_rad_s=[v if math.isfinite(v) else None
                               for v in arm.limits.velocity_rad_s.tolist()],
         effort_limit_nm=arm.limits.effort_nm.tolist(),
+        geometry_note=arm.geometry_note,
     )
 
 
