@@ -119,7 +119,7 @@ def plot_kappa(record: EvidenceRecord, folder: Path) -> Artifact:
     ax.set_ylabel("kappa = sigma_max / sigma_min")
     ax.set_title(f"{_title(record)}: condition number")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    ax.legend(loc="upper left", fontsize=8)  # a fixed place: "best" scans every point
     return _save(fig, folder, "kappa.png", "condition number against time, log scale")
 
 
