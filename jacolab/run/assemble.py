@@ -38,9 +38,11 @@ from jacolab.record.models import (
 )
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.custom_arm import prismatic_note
-from jacolab.run.events import find_events, summarize
+from jacolab.run.events import failures_note, find_events, summarize
+from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import Measurements
 from jacolab.run.provenance import collect_provenance
+from jacolab.run.task_rows import apply_task_rows
 from jacolab.spec.lab import ResolvedSpec
 
 FloatArray = NDArray[np.float64]
@@ -198,13 +200,6 @@ def threshold_sections(
     return events, outcomes, summary
 
 
-def failures_note(failures: Sequence[FailureLabel]) -> str:
-    """The sentence that says how many labels there are, or that the run is clean."""
-    if failures:
-        return f"{len(failures)} failure label(s), each raised by a measurement."
-    return "Clean run: no failure label was raised."
-
-
 def assemble_record(
     ctx: RunContext,
     *,
@@ -216,6 +211,8 @@ def assemble_record(
     ellipses: list[VelocityEllipse],
     failures: list[FailureLabel],
     definitions: Sequence[MetricDefinition] = (),
+    jacobians: FloatArray | None = None,
+    rows: Sequence[str] | None = None,
     **sections: Any,
 ) -> EvidenceRecord:
     """Build the record of one run from its measurements.
@@ -225,6 +222,11 @@ def assemble_record(
     definitions; ``sections`` are extra record fields (such as ``servo=...``). The cross-check
     runs on ``ctx.arm`` (which it re-poses), over a panel built from the seed, ``q_rad`` and the
     crossing ticks, and names each event's singularity kind where a closed form exists.
+
+    With the monitored ``jacobians`` (ticks x 6 x n) the record states the task ``rows``
+    (``--rows``) and explains rows that are zero at every tick
+    (:func:`jacolab.run.task_rows.apply_task_rows`); every record gets the per-tick distance to
+    the joint limits (:func:`jacolab.run.limits.add_limit_distance`).
     """
     from jacolab.crosscheck.cross_check import crosscheck_for_lab
 
@@ -239,7 +241,7 @@ def assemble_record(
     info = metrics_info(spec, ctx.arm.joint_names)
     info.units_note += prismatic_note(ctx.arm.joint_names, ctx.arm.joint_types)
     info.definitions += list(definitions)
-    return EvidenceRecord(
+    record = EvidenceRecord(
         record_id=new_record_id(ctx.started),
         lab=spec.name,
         created_at=ctx.started,
@@ -262,6 +264,10 @@ def assemble_record(
         crosscheck=crosscheck,
         **sections,
     )
+    if jacobians is not None:
+        apply_task_rows(record, jacobians, rows)
+    add_limit_distance(record, q_rad, ctx.arm)
+    return record
 
 
 def velocity_ellipses(

@@ -127,3 +127,10 @@ def kind_failures(
             f"task-unit/s command along the {label} u_min needs {detail}.",
         ))
     return labels
+
+
+def failures_note(failures: Sequence[FailureLabel]) -> str:
+    """The sentence that says how many labels there are, or that the run is clean."""
+    if failures:
+        return f"{len(failures)} failure label(s), each raised by a measurement."
+    return "Clean run: no failure label was raised."

@@ -37,11 +37,10 @@ from jacolab.run.assemble import (
 )
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
-from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import LOOP_NOTE, Measurements, Progress, run_sweep
 from jacolab.run.portable import attach_urdf_copy
 from jacolab.run.sweep import sweep_positions
-from jacolab.run.task_rows import apply_task_rows, check_rows_spec, select_rows
+from jacolab.run.task_rows import check_rows_spec, select_rows
 from jacolab.spec.lab import (
     DEFAULT_MAX_TICKS,
     LabSpec,
@@ -131,8 +130,6 @@ def run_lab(
         ctx = RunContext(resolved, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides))
         record = _assemble(ctx, t_s, q_rad, sweep, straight)
-        apply_task_rows(record, sweep, resolved.rows)
-        add_limit_distance(record, q_rad, arm)
         if spec.robot is None:  # a custom URDF travels with its record
             write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
     if out is not None:
@@ -206,6 +203,6 @@ def _assemble(
     return assemble_record(
         ctx, t_s=t_s, q_rad=q_rad, metrics=sweep.kinds, crossings=crossings, latency=latency,
         ellipses=velocity_ellipses(sweep, elbow_deg, spec.kinds[0], "healthy (start of sweep)"),
-        failures=failures,
+        failures=failures, jacobians=sweep.jacobians, rows=spec.rows,
         straight_elbow=straight,
     )

@@ -33,7 +33,6 @@ from jacolab.run.assemble import (
 )
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
-from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import LOOP_NOTE, Progress, run_sweep
 from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
@@ -45,7 +44,7 @@ from jacolab.run.motion_files import (
     read_motion,
 )
 from jacolab.run.portable import attach_urdf_copy
-from jacolab.run.task_rows import apply_task_rows, check_rows_spec, select_rows
+from jacolab.run.task_rows import check_rows_spec, select_rows
 from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
 from jacolab.spec.lab import LabSpec, ResolvedSpec, build_spec, robot_source
 
@@ -174,11 +173,9 @@ def run_motion(
         record = assemble_record(
             ctx, t_s=t_s, q_rad=q_rad, metrics=meas.kinds, crossings=crossings, latency=latency,
             ellipses=velocity_ellipses(meas, elbow_deg, primary, "start of motion"),
-            failures=failures, motion=source,
+            failures=failures, jacobians=meas.jacobians, rows=resolved.rows, motion=source,
             straight_elbow=straight,
         )
-        apply_task_rows(record, meas, resolved.rows)
-        add_limit_distance(record, q_rad, arm)
         write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
     if out is not None:
         save_record(record, Path(out), write_artifacts)

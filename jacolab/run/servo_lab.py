@@ -36,7 +36,6 @@ from jacolab.run.assemble import (
     latency_summary,
     threshold_sections,
 )
-from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import LOOP_NOTE, Progress, monitor
 from jacolab.servo.analysis import (
     controller_events,
@@ -146,7 +145,6 @@ def run_servo_lab(
         run = loop.result(measured.jacobians, measured.kinds, measured.latency_ns)
         ctx = RunContext(resolved, model, urdf_source, urdf_path, started, command)
         record = _assemble(ctx, servo, cfg, run)
-        add_limit_distance(record, run.q_rad, model)
     if out is not None:
         save_record(record, Path(out), write_artifacts)
     return record

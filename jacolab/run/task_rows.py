@@ -25,7 +25,7 @@ from jacolab.kinematics.metrics import stacked_metrics
 from jacolab.kinematics.rows import ROW_NAMES
 from jacolab.record.models import EvidenceRecord, FailureLabel
 from jacolab.robot.kinematic import KinematicArm
-from jacolab.run.assemble import failures_note
+from jacolab.run.events import failures_note
 from jacolab.run.monitor import Measurements
 from jacolab.spec.choices import ROW_KEYS
 from jacolab.spec.lab import SpecBase
@@ -68,7 +68,7 @@ def check_rows_spec(spec: SpecBase) -> None:
 
 
 def apply_task_rows(
-    record: EvidenceRecord, meas: Measurements, rows: Sequence[str] | None
+    record: EvidenceRecord, jacobians: FloatArray, rows: Sequence[str] | None
 ) -> None:
     """State the monitored rows in ``record`` and explain identically-zero rows (in place)."""
     index = None if rows is None else row_index(rows)
@@ -80,7 +80,7 @@ def apply_task_rows(
             f" Monitored task rows (--rows): {', '.join(names)} only; the kind 'full' holds "
             "this sub-Jacobian, its rows in m/s (v) and rad/s (omega) per rad/s; its metrics come "
             "from the stored Jacobians after the loop (the per-tick timing is of the 6-row SVD).")
-    row_max = np.abs(meas.jacobians).max(axis=(0, 2))
+    row_max = np.abs(jacobians).max(axis=(0, 2))
     zero = [i for i in range(6) if row_max[i] <= ZERO_ROW_ATOL]
     if not zero:
         return
@@ -90,7 +90,7 @@ def apply_task_rows(
         dead = [i for i in zero if i in kind_rows]
         # zero rows force sigma_min = 0 only when the rows left cannot reach the full rank
         # min(m, n): a 3 x 2 planar position Jacobian with v_z = 0 still has rank 2
-        if not dead or len(kind_rows) - len(dead) >= min(len(kind_rows), meas.jacobians.shape[2]):
+        if not dead or len(kind_rows) - len(dead) >= min(len(kind_rows), jacobians.shape[2]):
             continue
         for o in record.outcomes:
             if o.kind == kind:
