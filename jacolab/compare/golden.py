@@ -42,6 +42,7 @@ from jacolab.compare.pair import (
     TIMING_FAILURE_CODES,
     ColumnResult,
     Tolerance,
+    Verdict,
     compare_values,
     is_informational,
 )
@@ -298,28 +299,13 @@ def update_goldens(labs: Sequence[str] | None = None, folder: Path | None = None
 # ---- checking ------------------------------------------------------------------------------
 
 @dataclass
-class GoldenComparison:
+class GoldenComparison(Verdict):
     """Every column of a rerun's golden view against the stored golden reference."""
 
     golden: GoldenReference
     new: EvidenceRecord
     tol: Tolerance
     columns: list[ColumnResult]
-
-    @property
-    def equivalent(self) -> bool:
-        """True when no deciding column differs beyond tolerance."""
-        return not any(c.decides for c in self.columns)
-
-    @property
-    def differing(self) -> list[ColumnResult]:
-        """Deciding columns that differ, in file order (config before samples)."""
-        return [c for c in self.columns if c.decides]
-
-    @property
-    def first_difference(self) -> ColumnResult | None:
-        """The first deciding column that differs."""
-        return next(iter(self.differing), None)
 
     def tick_of(self, column: ColumnResult) -> int | None:
         """The run tick of a sample column's first difference (row ``i`` is ``ticks[i]``)."""

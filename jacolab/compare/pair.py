@@ -305,16 +305,10 @@ def incomparable_columns(
     return reasons
 
 
-@dataclass
-class PairComparison:
-    """Every column of ``other`` against ``reference``, with comparability and the verdict."""
+class Verdict:
+    """The verdict over a list of compared ``columns``: shared by record pairs and goldens."""
 
-    reference: LoadedRecord
-    other: LoadedRecord
-    tol: Tolerance
     columns: list[ColumnResult]
-    not_comparable: dict[str, str]
-    n_ticks: int
 
     @property
     def equivalent(self) -> bool:
@@ -330,6 +324,18 @@ class PairComparison:
     def first_difference(self) -> ColumnResult | None:
         """The first deciding column that differs, in document order."""
         return next(iter(self.differing), None)
+
+
+@dataclass
+class PairComparison(Verdict):
+    """Every column of ``other`` against ``reference``, with comparability and the verdict."""
+
+    reference: LoadedRecord
+    other: LoadedRecord
+    tol: Tolerance
+    columns: list[ColumnResult]
+    not_comparable: dict[str, str]
+    n_ticks: int
 
     @property
     def first_tick_difference(self) -> ColumnResult | None:
