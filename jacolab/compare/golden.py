@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from jacolab._data import golden_dir
+from jacolab.compare.classes import context_from_flat, ill_conditioned_tick
 from jacolab.compare.flatten import flatten
 from jacolab.compare.pair import (
     ABSENT,
@@ -45,10 +46,19 @@ from jacolab.compare.pair import (
     Verdict,
     compare_values,
     is_informational,
+    judge_column,
 )
 from jacolab.compare.reproduce import environment_differences
 from jacolab.errors import JacolabError, SpecError
 from jacolab.files import atomic_write
+from jacolab.record.columns import (
+    CLOSED_LOOP_RTOL,
+    FLOAT32_EPS,
+    KAPPA_ILL_CONDITIONED,
+    NOISE_FLOOR_REL,
+    class_table,
+    first_ill_conditioned_tick,
+)
 from jacolab.record.golden import (
     GOLDEN_FORMAT,
     GOLDEN_FORMAT_VERSION,
@@ -68,24 +78,32 @@ N_EVEN = 64
 """Evenly spaced ticks stored per golden, on top of the crossing and extreme ticks."""
 
 GOLDEN_TOLERANCE = GoldenTolerance(
-    rtol=1e-9, atol=1e-12, rule="|x - ref| <= atol + rtol*|ref| element-wise for numbers; "
-    "integers, strings, booleans, nulls and list lengths must be equal",
-    note="A rerun of the stored spec on the machine that wrote the goldens is bit-exact (max "
-    "abs and rel error 0 over every column, kinematic and closed-loop labs alike), so the "
-    "tolerance only leaves room for BLAS and platform rounding: rtol 1e-9 is ~1e7 ulp, far "
-    "above SVD rounding (~1e-15 relative) and far below any change in what is measured; atol "
-    "1e-12 covers values that are zero up to rounding (a sigma_min or det at an exact "
-    "singularity, ~1e-17). Wall-clock fields (provenance, created_at, latency) never decide.")
+    rtol=1e-9, atol=1e-12, rule="each column by its tolerance class (classes): well-conditioned "
+    "numbers |x - ref| <= atol + rtol*|ref| (normwise for vectors), other classes widen that by "
+    "what their conditioning justifies; integers, strings, booleans, nulls and list lengths "
+    "must be equal; formatted text never decides",
+    note="A rerun on the machine that wrote a golden is bit-exact; on another CPU or BLAS "
+    "kernel, well-separated singular values agree to ~1e-15 relative, so rtol 1e-9 (~1e7 ulp) "
+    "leaves room for rounding and none for a change in what is measured (a 1% change is 1e7 "
+    "times outside). Values whose rounding is not relative (a singular value at a rank loss, a "
+    "flat minimum's location, a closed loop past its singularity) are judged by their class. "
+    "Wall-clock fields (provenance, created_at, latency) never decide.",
+    classes=class_table(),
+    constants={"noise_floor_rel": NOISE_FLOOR_REL, "closed_loop_rtol": CLOSED_LOOP_RTOL,
+               "kappa_ill_conditioned": KAPPA_ILL_CONDITIONED, "float32_eps": FLOAT32_EPS})
 
 EXACT = Tolerance(rtol=0.0, atol=0.0)
 
-GOLDEN_INFORMATIONAL = frozenset({"full_trace_sha256"})
-"""Shown, never deciding: the digest says whether the rerun was bit-exact; tolerance decides."""
+GOLDEN_INFORMATIONAL = frozenset({"full_trace_sha256", "closed_loop_ill_tick"})
+"""Shown, never deciding: the digest says whether the rerun was bit-exact (tolerance decides);
+the first ill-conditioned tick of the two runs, whichever comes first, ends the closed-loop
+comparison."""
 
 TICK_RULE = (f"{N_EVEN} evenly spaced ticks round(i*(n-1)/{N_EVEN - 1}), i = 0..{N_EVEN - 1} "
              "(every tick when n <= that); every sigma_min crossing tick and every controller "
              "event tick, each with its neighbours tick-1 and tick+1; the tick of every summary "
-             "extreme, closed-loop outcome tick (fault, halt, fallback, stop, min sigma_min), "
+             "extreme and the two ticks around each refined minimum, closed-loop outcome tick "
+             "(fault, halt, fallback, stop, min sigma_min), "
              "force dual, ellipse, measured failure label and cross-check trajectory or crossing "
              "posture; clipped to [0, n-1], increasing")
 
@@ -102,6 +120,8 @@ def select_ticks(record: EvidenceRecord, n_even: int = N_EVEN) -> list[int]:
     for s in record.summary:
         at += [s.min_sigma_min_tick, s.min_w_tick, s.max_kappa_tick, s.min_rank_tick,
                s.first_saturated_tick]
+        if s.refined is not None:  # the curvature at the minimum sets its location's tolerance
+            at += [s.refined.from_tick, s.refined.to_tick]
     at += [e.tick for e in record.ellipses]
     at += [f.tick for f in record.failures if f.code not in TIMING_FAILURE_CODES]
     if record.servo is not None:
@@ -224,6 +244,8 @@ def golden_data(
         "failures_note": record.failures_note,
         "servo": servo,
         "crosscheck": cross,
+        "closed_loop_ill_tick": (None if record.servo is None else
+                                 first_ill_conditioned_tick(record.servo.trace.control_kappa)),
         "n_ticks": n,
         "tick_rule": TICK_RULE,
         "ticks": ticks,
@@ -325,6 +347,11 @@ class GoldenComparison(Verdict):
         """True when the rerun's whole per-tick trace hashes as the stored digest."""
         return trace_digest(self.new) == self.golden.full_trace_sha256
 
+    def closest_call(self) -> ColumnResult | None:
+        """The deciding numeric column nearest to its allowance (largest error / allowance)."""
+        numeric = [c for c in self.columns if not c.informational and c.max_abs]
+        return max(numeric, key=lambda c: c.excess, default=None)
+
     def max_errors(self) -> tuple[float, float]:
         """Max abs and max rel error over every deciding numeric column."""
         numeric = [c for c in self.columns if not c.informational and c.max_abs is not None]
@@ -356,14 +383,19 @@ def compare_golden(
     n_new = len(new.traces.t_s)
     ref = flatten(golden.model_dump(mode="json"))
     other = flatten(_rerun_view(new, [t for t in golden.ticks if t < n_new]))
+    ctx = context_from_flat(ref, golden=True,
+                            other_ill_tick=ill_conditioned_tick(other, golden=True))
     n_stored = len(golden.ticks)
     columns = []
     for path in dict.fromkeys([*ref, *other]):
         x, y = ref.get(path, ABSENT), other.get(path, ABSENT)
         # The stated tolerance is compared exactly with the code's: a file cannot loosen itself.
-        exact = path.startswith("tolerance.")
-        result = compare_values(x, y, EXACT if exact else tol, path)
-        result.informational = is_informational(path) or path in GOLDEN_INFORMATIONAL
+        if path.startswith("tolerance."):
+            result = compare_values(x, y, EXACT, path)
+        else:
+            result = judge_column(x, y, tol, path, ctx)
+        result.informational = (result.informational or is_informational(path)
+                                or path in GOLDEN_INFORMATIONAL)
         result.per_tick = (path.startswith("samples.") and isinstance(x, list)
                            and len(x) == n_stored)
         columns.append(result)
@@ -402,20 +434,25 @@ class GoldenCheck:
         pair = self.comparison
         g = pair.golden
         if pair.equivalent:
-            max_abs, max_rel = pair.max_errors()
+            max_abs, _ = pair.max_errors()
             exact = ("whole trace bit-identical" if pair.bit_exact else
                      "whole trace not bit-identical, within tolerance where stored")
-            return (f"{self.path}: reproduced, equivalent within {pair.tol} at {len(g.ticks)} "
-                    f"of {g.n_ticks} ticks and on the whole-run summary, events and outcomes "
-                    f"(max abs {max_abs:.3g}, max rel {max_rel:.3g}; {exact}).")
+            close = pair.closest_call()
+            nearest = ("" if close is None else
+                       f"; largest difference {close.excess:.2g} of its allowance, in "
+                       f"{close.path} ({close.tclass or 'uniform'})")
+            return (f"{self.path}: reproduced, equivalent by tolerance class (tight {pair.tol}) "
+                    f"at {len(g.ticks)} of {g.n_ticks} ticks and on the whole-run summary, "
+                    f"events and outcomes (max abs {max_abs:.3g}{nearest}; {exact}).")
         first = pair.first_difference
         assert first is not None
         tick = pair.first_tick_difference
         where = "" if tick is None else f"; first differing tick {tick[1]} in {tick[0].path}"
         env = ("; environment differs: " + ", ".join(self.environment)
                if self.environment else "")
+        klass = f" [{first.tclass}]" if first.tclass else ""
         return (f"{self.path}: DIFFERENT from its reproduction ({len(pair.differing)} columns): "
-                f"first differing column {first.path}: {first.detail}{where}{env}.{hint}")
+                f"first differing column {first.path}{klass}: {first.detail}{where}{env}.{hint}")
 
 
 def check_golden(

@@ -40,8 +40,11 @@ from jacolab.compare.align import (
     sampled_reason,
     trace_alignment,
 )
+from jacolab.compare.classes import NOT_COMPARED, ClassContext, allowance, context_from_flat
+from jacolab.compare.classes import ill_conditioned_tick as _ill_tick
 from jacolab.compare.flatten import flatten, leaf_key, section, split_path
 from jacolab.errors import RecordError
+from jacolab.record.columns import rule_for
 from jacolab.record.discover import InvalidRecord
 from jacolab.record.io import LoadedRecord
 
@@ -115,6 +118,9 @@ class ColumnResult:
     sampled: str = ""
     """Records aligned on the elbow angle: why this value depends on the ticks the rate chose
     (shown, never deciding); empty otherwise."""
+    tclass: str = ""
+    """The tolerance class that judged the column (:mod:`jacolab.record.columns`); empty when
+    the uniform tolerance did (records aligned on the elbow angle or on time)."""
 
     @property
     def differs(self) -> bool:
@@ -179,21 +185,27 @@ def _rel(err: float, ref: float) -> float:
     return err / abs(ref) if ref != 0 else math.inf
 
 
-def compare_values(ref: Any, other: Any, tol: Tolerance, path: str = "") -> ColumnResult:
-    """Compare one column's values (scalar or list) of the other record against the reference."""
+def compare_values(
+    ref: Any, other: Any, tol: Tolerance, path: str = "", allow: Any = None
+) -> ColumnResult:
+    """Compare one column's values (scalar or list) of the other record against the reference.
+
+    ``allow``: the largest difference each entry may show (an array shaped like ``ref``, from
+    :func:`jacolab.compare.classes.allowance`); None: ``tol.atol + tol.rtol |ref|`` elementwise.
+    """
     if ref is ABSENT or other is ABSENT:
         where = "reference" if ref is ABSENT else "other"
         shown = other if ref is ABSENT else ref
         return ColumnResult(path, "missing", detail=f"absent in the {where} record "
                             f"(the other has {_short(shown)})")
     if isinstance(ref, list) and isinstance(other, list):
-        return _compare_lists(ref, other, tol, path)
+        return _compare_lists(ref, other, tol, path, allow)
     if isinstance(ref, list) or isinstance(other, list):
         return ColumnResult(path, "different", detail=f"{_short(ref)} vs {_short(other)}")
     if _is_number(ref) and _is_number(other):
         err = abs(float(other) - float(ref))
         rel = _rel(err, float(ref))
-        limit = tol.atol + tol.rtol * abs(ref)
+        limit = tol.atol + tol.rtol * abs(ref) if allow is None else float(np.max(allow))
         status: Status = "same" if err == 0 else "close" if err <= limit else "different"
         return ColumnResult(path, status, max_abs=err, max_rel=rel,
                             detail="" if status == "same" else f"{_short(ref)} vs {_short(other)}",
@@ -203,6 +215,38 @@ def compare_values(ref: Any, other: Any, tol: Tolerance, path: str = "") -> Colu
         return ColumnResult(path, "different", detail=_string_diff(ref, other))
     return ColumnResult(path, "same" if same else "different",
                         detail="" if same else f"{_short(ref)} vs {_short(other)}")
+
+
+def judge_column(
+    ref: Any, other: Any, tol: Tolerance, path: str, ctx: ClassContext | None
+) -> ColumnResult:
+    """Compare one column by its tolerance class (:mod:`jacolab.record.columns`).
+
+    ``ctx`` is the reference's :class:`~jacolab.compare.classes.ClassContext`; None compares
+    with the uniform ``tol`` (records aligned on the elbow angle or on time). A column its class
+    does not compare (formatted text, closed-loop statistics of a run that became
+    ill-conditioned) is shown, never deciding.
+    """
+    if ctx is None or ref is ABSENT or other is ABSENT:
+        return compare_values(ref, other, tol, path)
+    rule = rule_for(path)
+    # floats and numeric lists by their class; an integer (a tick, a count) is exact
+    numeric = (isinstance(ref, float) or (isinstance(ref, list) and _numeric(ref))) and \
+        (_is_number(other) or (isinstance(other, list) and _numeric(other)))
+    allow = None
+    not_compared = rule.how == "text"
+    if numeric and not not_compared:
+        try:
+            allow = allowance(path, ref, ctx, tol.rtol, tol.atol, rule)
+        except ValueError:  # ragged lists: compared element by element, uniformly
+            allow = None
+        else:
+            not_compared = allow is NOT_COMPARED
+    result = compare_values(ref, other, tol, path, None if not_compared else allow)
+    result.tclass = rule.tclass.value
+    if not_compared:
+        result.informational = True
+    return result
 
 
 def _string_diff(a: str, b: str) -> str:
@@ -218,7 +262,9 @@ def _string_diff(a: str, b: str) -> str:
     return f"first at char {i}: {window(a)!r} vs {window(b)!r}"
 
 
-def _compare_lists(ref: list[Any], other: list[Any], tol: Tolerance, path: str) -> ColumnResult:
+def _compare_lists(
+    ref: list[Any], other: list[Any], tol: Tolerance, path: str, allow: Any = None
+) -> ColumnResult:
     if _numeric(ref) and _numeric(other):
         try:
             a = np.array(ref, dtype=np.float64)
@@ -226,7 +272,7 @@ def _compare_lists(ref: list[Any], other: list[Any], tol: Tolerance, path: str) 
         except ValueError:  # ragged: compared element by element below
             pass
         else:
-            return _compare_arrays(a, b, tol, path)
+            return _compare_arrays(a, b, tol, path, allow)
     if ref == other and _types_match(ref, other):
         return ColumnResult(path, "same")
     if len(ref) != len(other):
@@ -244,7 +290,9 @@ def _types_match(x: Any, y: Any) -> bool:
     return type(x) is type(y) or (_is_number(x) and _is_number(y))
 
 
-def _compare_arrays(a: np.ndarray, b: np.ndarray, tol: Tolerance, path: str) -> ColumnResult:
+def _compare_arrays(
+    a: np.ndarray, b: np.ndarray, tol: Tolerance, path: str, allow: Any = None
+) -> ColumnResult:
     if a.shape != b.shape:
         shown = (f"{_short(a.tolist())} vs {_short(b.tolist())}" if max(a.size, b.size) <= 8
                  else f"shape {a.shape} vs {b.shape}")
@@ -257,13 +305,17 @@ def _compare_arrays(a: np.ndarray, b: np.ndarray, tol: Tolerance, path: str) -> 
     mag = np.abs(np.where(both, a, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
         rel = np.where(err == 0, 0.0, np.where(mag > 0, err / np.where(mag > 0, mag, 1.0), np.inf))
-    limit = tol.atol + tol.rtol * mag
-    bad = (null_a != null_b) | (err > limit)
-    max_abs, max_rel = float(err.max()), float(rel.max())
+    limit = (tol.atol + tol.rtol * mag if allow is None
+             else np.broadcast_to(np.asarray(allow, dtype=np.float64), a.shape))
+    skipped = np.isinf(limit)  # entries the tolerance class does not compare
+    bad = ((null_a != null_b) & ~skipped) | (err > limit)
+    max_abs = float(np.where(skipped, 0.0, err).max())
+    max_rel = float(np.where(skipped, 0.0, rel).max())
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(err == 0, 0.0, np.where(limit > 0, err / np.where(limit > 0, limit, 1.0),
                                                  np.inf))
-    excess = math.inf if (null_a != null_b).any() else float(ratio.max())
+    ratio = np.where(skipped, 0.0, ratio)
+    excess = math.inf if ((null_a != null_b) & ~skipped).any() else float(ratio.max())
     if not bad.any():
         status: Status = "same" if max_abs == 0 else "close"
         return ColumnResult(path, status, max_abs=max_abs, max_rel=max_rel, excess=excess)
@@ -432,11 +484,12 @@ def compare_pair(ref: LoadedRecord, other: LoadedRecord, tol: Tolerance) -> Pair
     alignment = trace_alignment(ref.record, other.record)
     aligned = set(align_columns(a, b, alignment)) if alignment is not None else set()
     target_flat = b if alignment is not None and alignment.target == "other" else a
+    ctx = None if alignment is not None else context_from_flat(a, other_ill_tick=_ill_tick(b))
     columns = []
     for path in dict.fromkeys([*a, *b]):
         x, y = a.get(path, ABSENT), b.get(path, ABSENT)
-        result = compare_values(x, y, tol, path)
-        result.informational = is_informational(path)
+        result = judge_column(x, y, tol, path, ctx)
+        result.informational = result.informational or is_informational(path)
         result.per_tick = (path in aligned if alignment is not None else
                            isinstance(x, list) and len(x) == n_ticks and n_ticks > 1)
         if alignment is not None and not result.informational:

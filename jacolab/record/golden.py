@@ -51,7 +51,9 @@ from jacolab.record.servo import ControllerEvent, DualEllipse, ForceDual, ServoO
 from jacolab.spec.lab import ResolvedSpec
 
 GOLDEN_FORMAT = "jacolab-golden-reference"
-GOLDEN_FORMAT_VERSION = 1
+GOLDEN_FORMAT_VERSION = 2
+"""2: tolerance classes (the ``tolerance`` section states them; ``closed_loop_ill_tick``), the
+ticks around each refined minimum stored. Version 1 files are refused with a refresh hint."""
 MAX_GOLDEN_BYTES = 8 * 1024 * 1024
 """A golden reference larger than this is refused before it is read (today's are ~0.1 MB)."""
 SNIFF_BYTES = 512
@@ -61,12 +63,19 @@ _MARKER = re.compile(rb'^\s*\{\s*"format"\s*:\s*"' + GOLDEN_FORMAT.encode() + rb
 
 
 class GoldenTolerance(StrictModel):
-    """The closeness rule of a check: numbers are close when ``|x - ref| <= atol + rtol |ref|``."""
+    """The closeness rule of a check: the tight tolerance ``|x - ref| <= atol + rtol |ref|`` of
+    well-conditioned values, and the tolerance classes that widen it where the conditioning of a
+    value justifies (:mod:`jacolab.record.columns`)."""
 
     rtol: Finite = Field(ge=0)
     atol: Finite = Field(ge=0)
     rule: str
     note: str = Field(description="Why these tolerances.")
+    classes: dict[str, str] = Field(
+        description="Every tolerance class and why it compares as it does.")
+    constants: dict[str, Finite] = Field(
+        description="The constants the classes use (noise floor, closed-loop tolerance, "
+        "the condition number from which a closed loop is not compared tick by tick).")
 
 
 class ColumnStats(StrictModel):
@@ -152,7 +161,7 @@ class GoldenReference(StrictModel):
     """The compact reference of one lab; see the module docstring for what each part holds."""
 
     format: Literal["jacolab-golden-reference"]
-    format_version: Literal[1]
+    format_version: Literal[2]
     lab: str
     record_schema_version: int = Field(description="Schema of the record it was written from.")
     created_at: datetime = Field(description="UTC start of the run it was written from.")
@@ -171,6 +180,11 @@ class GoldenReference(StrictModel):
     failures_note: str
     servo: GoldenServo | None = None
     crosscheck: GoldenCrossCheck | None = None
+    closed_loop_ill_tick: int | None = Field(
+        None, description="Servo runs: the first tick whose control condition number exceeds "
+        "tolerance.constants.kappa_ill_conditioned (or is unbounded); closed-loop samples from "
+        "it on, and closed-loop whole-run statistics, are not compared (the outcome is). Null: "
+        "well conditioned throughout, or not a closed loop.")
     n_ticks: int = Field(ge=1, description="Ticks in the whole run.")
     tick_rule: str = Field(description="How the stored ticks were chosen.")
     ticks: list[int] = Field(description="Stored ticks, increasing.")
@@ -263,6 +277,11 @@ def parse_golden(text: str, source: str) -> GoldenReference:
     if data.get("format") != GOLDEN_FORMAT:
         raise RecordError(f"{source} is not a golden reference: its 'format' is "
                           f"{data.get('format')!r}, expected {GOLDEN_FORMAT!r}.")
+    version = data.get("format_version")
+    if version != GOLDEN_FORMAT_VERSION:
+        raise RecordError(f"{source} is a golden reference of format_version {version!r}; this "
+                          f"jacolab reads format_version {GOLDEN_FORMAT_VERSION} (tolerance "
+                          f"classes). Rewrite it with `jacolab golden --update`.")
     try:
         return GoldenReference.model_validate(data)
     except ValidationError as exc:

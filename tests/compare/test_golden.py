@@ -2,26 +2,30 @@
 
 Each ``records/golden/<lab>.json`` is a compact GoldenReference: the rerun of its stored spec is
 compared at the stored ticks and on the whole-run results with the tolerance the file states
-(rtol 1e-9, atol 1e-12; a rerun on this machine is bit-exact). ``test_every_golden_reproduces``
-is the only test that reruns every lab (one lab per parametrized case, nothing shared); the
-tamper tests edit a copy of the planar golden and compare it with ONE planar run (module
-fixture), so the edits cost a comparison each, not a rerun.
+(each column by its tolerance class, :mod:`jacolab.record.columns`; a rerun on the machine
+that wrote the goldens is bit-exact, on another CPU or BLAS kernel equivalent).
+``test_every_golden_reproduces`` is the only test that reruns every lab (one lab per
+parametrized case, nothing shared); the tamper tests edit a copy of the planar golden and
+compare it with ONE planar run (module fixture), so the edits cost a comparison each, not a rerun.
 """
 
 from __future__ import annotations
 
 import copy
 import json
+import math
 import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from jacolab.cli.app import app
+from jacolab.compare.classes import allowance, context_from_flat, ill_conditioned_tick
 from jacolab.compare.flatten import flatten
 from jacolab.compare.golden import (
     GOLDEN_TOLERANCE,
@@ -33,7 +37,7 @@ from jacolab.compare.golden import (
     golden_path,
     select_ticks,
 )
-from jacolab.compare.pair import Tolerance, compare_values, is_informational
+from jacolab.compare.pair import Tolerance, judge_column
 from jacolab.errors import RecordError
 from jacolab.record.golden import load_golden
 from jacolab.record.models import EvidenceRecord
@@ -75,30 +79,79 @@ def _tampered(value: Any) -> Any:
     raise AssertionError(value)
 
 
+def _last_finite(value: Any, allow: np.ndarray) -> tuple[tuple[int, ...], float] | None:
+    """The index of the last float entry whose allowance is finite and positive, and that
+    allowance; None when there is none (no float, or every entry not compared)."""
+    arr = np.array(value, dtype=object)
+    for index in reversed(list(np.ndindex(arr.shape))):
+        entry, limit = arr[index], float(allow[index])
+        if isinstance(entry, float) and math.isfinite(limit) and limit > 0:
+            return index, limit
+    return None
+
+
+def _moved(value: Any, allow: np.ndarray, factor: float) -> Any | None:
+    """``value`` with its last comparable float moved by ``factor`` x its allowance (None when
+    it has none)."""
+    hit = _last_finite(value, allow)
+    if hit is None:
+        return None
+    index, limit = hit
+    if not index:
+        return float(value) + factor * limit
+    out = copy.deepcopy(value)
+    inner = out
+    for i in index[:-1]:
+        inner = inner[i]
+    inner[index[-1]] = inner[index[-1]] + factor * limit
+    return out
+
+
 @pytest.mark.parametrize("lab", LABS)
 def test_every_golden_reproduces_and_every_stored_column_catches_an_edit(lab: str) -> None:
     """Rerun the lab, check its golden; then edit each deciding column and see it differ.
 
-    The edit of one value per column (the last entry of a sample column, a summary extreme,
-    an event's elbow angle, a servo outcome, a cross-check error, the tick list ...) is
-    compared with the same rerun, so every column of every golden is tried without rerunning.
+    Each deciding column is judged by its tolerance class: a float moved by 10x the class's
+    allowance there differs, moved by 0.1x it does not (so a last-bits change of a tolerant
+    class passes and a change beyond it fails); an integer, string, boolean or null changed at
+    all differs. The edits are compared with the same rerun, so nothing reruns per edit.
+    The rerun need not be bit-exact (another CPU or BLAS kernel): only equivalent.
     """
     path = golden_path(lab)
     check = check_golden(path)
     assert check.exit_code == 0, check.message()
     comparison = check.comparison
-    assert comparison is not None and comparison.bit_exact
+    assert comparison is not None
     assert comparison.golden.ticks == select_ticks(comparison.new)
     stored = flatten(comparison.golden.model_dump(mode="json"))
     rerun = flatten(_rerun_view(comparison.new, comparison.golden.ticks))
+    ctx = context_from_flat(stored, golden=True,
+                            other_ill_tick=ill_conditioned_tick(rerun, golden=True))
     tol = Tolerance(GOLDEN_TOLERANCE.rtol, GOLDEN_TOLERANCE.atol)
-    deciding = [p for p in stored if not is_informational(p) and p != "full_trace_sha256"]
+    deciding = [c.path for c in comparison.columns if not c.informational]
     assert any(p.startswith("samples.") for p in deciding) and "ticks" in deciding
     if comparison.golden.servo is not None:
         assert "servo.outcome.peak_joint_speed_ratio" in deciding
-    missed = [p for p in deciding
-              if not compare_values(_tampered(stored[p]), rerun[p], tol, p).differs]
+    missed, too_tight = [], []
+    for p in deciding:
+        allow = None
+        if isinstance(stored[p], float | list) and stored[p] != []:
+            try:
+                allow = allowance(p, stored[p], ctx, tol.rtol, tol.atol)
+            except ValueError:  # ragged or not numeric: tampered as a whole below
+                allow = None
+        far = _moved(stored[p], allow, 10.0) if allow is not None else None
+        if far is None:
+            far = _tampered(stored[p])
+        else:
+            near = _moved(stored[p], allow, 0.1)
+            if judge_column(near, rerun[p], tol, p, ctx).differs and \
+                    not judge_column(stored[p], rerun[p], tol, p, ctx).differs:
+                too_tight.append(p)
+        if not judge_column(far, rerun[p], tol, p, ctx).differs:
+            missed.append(p)
     assert not missed, missed
+    assert not too_tight, too_tight
 
 
 def test_every_lab_has_a_golden_written_by_the_code_and_no_golden_lacks_a_lab() -> None:
