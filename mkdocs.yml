@@ -37,6 +37,7 @@ nav:
   - The EvidenceRecord: record.md
   - Cross-checks: crosscheck.md
   - Compare, reproduce, validate, golden: compare.md
+  - Reproducibility across machines: reproducibility.md
   - Servo labs: servo.md
   - Recorded motions and custom arms: monitor.md
   - Failure catalogue: failure-catalogue.md
