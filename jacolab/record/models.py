@@ -54,6 +54,25 @@ class Provenance(StrictModel):
     git_commit: str | None = Field(None, description="HEAD of the checkout jacolab ran from.")
     git_dirty: bool | None = Field(None, description="Uncommitted changes in that checkout.")
     command: str = Field(description="The command line, or the Python call, that made the run.")
+    pinocchio: str | None = Field(
+        None, description="Version of Pinocchio (the `pin` distribution) beside PyBullet's; "
+        "null in records migrated from schema v2.")
+    cpu_model: str | None = Field(
+        None, description="The CPU the run was computed on: /proc/cpuinfo 'model name' "
+        "(platform.processor() where there is none); null when unknown or migrated.")
+    cpu_features: list[str] | None = Field(
+        None, description="The CPU's vector extensions as numpy detected them at load time "
+        "(the true entries of numpy's __cpu_features__, e.g. SSE42, AVX2, AVX512F; what "
+        "numpy.show_runtime() lists); null when unknown or migrated.")
+    blas: str | None = Field(
+        None, description="The BLAS/LAPACK library numpy calls (threadpoolctl's internal_api, "
+        "e.g. openblas, or numpy's build config); null when unknown or migrated.")
+    blas_version: str | None = Field(
+        None, description="That library's version, e.g. 0.3.31.188.0; null when unknown.")
+    blas_kernel: str | None = Field(
+        None, description="The kernel OpenBLAS selected for this CPU when numpy loaded "
+        "(threadpoolctl's architecture, e.g. Haswell, SkylakeX; OPENBLAS_CORETYPE forces one): "
+        "SVDs differ in their last bits between kernels. Null for other libraries or unknown.")
 
 
 class RobotInfo(StrictModel):

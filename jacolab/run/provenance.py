@@ -1,12 +1,22 @@
-"""Provenance of a run: package versions, platform, and the git state of the checkout."""
+"""Provenance of a run: package versions, platform, the machine and BLAS kernel, and git state.
+
+The machine part (CPU model and vector extensions, numpy's BLAS library, version and the kernel
+OpenBLAS picked) is what decides the last bits of every SVD (see the reproducibility notes in
+``docs/compare.md``); it is collected once per process (:func:`machine_provenance`), since it
+cannot change while numpy is loaded. numpy and threadpoolctl are imported only inside it, so
+``jacolab --help`` stays light.
+"""
 
 from __future__ import annotations
 
+import functools
+import importlib
 import importlib.metadata
 import platform
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 from jacolab.record.models import Provenance
 
@@ -31,8 +41,73 @@ def _git(*args: str) -> str | None:
     return done.stdout.strip() if done.returncode == 0 else None
 
 
+def _cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str | None:
+    """The first 'model name' of ``cpuinfo``, else ``platform.processor()``, else None."""
+    try:
+        for line in cpuinfo.read_text(encoding="utf-8", errors="replace").splitlines():
+            key, sep, value = line.partition(":")
+            if sep and key.strip() == "model name" and value.strip():
+                return value.strip()
+    except OSError:
+        pass
+    return platform.processor().strip() or None
+
+
+def _cpu_features() -> list[str] | None:
+    """The vector extensions numpy detected and uses (its ``__cpu_features__`` that are true)."""
+    try:
+        umath = importlib.import_module("numpy._core._multiarray_umath")
+    except ImportError:
+        return None
+    features: dict[str, bool] = getattr(umath, "__cpu_features__", {})
+    return [name for name, on in features.items() if on] or None
+
+
+def _blas() -> tuple[str | None, str | None, str | None]:
+    """(library, version, kernel) of the BLAS numpy calls.
+
+    threadpoolctl reads them from the loaded library (OpenBLAS: its selected ``architecture``);
+    without it, numpy's build configuration gives the library and version, no kernel.
+    """
+    import numpy  # loads numpy's BLAS, so threadpoolctl finds it
+
+    try:
+        from threadpoolctl import threadpool_info
+
+        pools: list[dict[str, Any]] = [p for p in threadpool_info() if p.get("user_api") == "blas"]
+    except Exception:  # a broken threadpoolctl must not stop a run
+        pools = []
+    for pool in pools:
+        if pool.get("internal_api") == "openblas":
+            return "openblas", pool.get("version"), pool.get("architecture")
+    if pools:
+        pool = pools[0]
+        return pool.get("internal_api"), pool.get("version"), pool.get("architecture")
+    try:
+        config: Any = numpy.show_config(mode="dicts")
+        blas = config["Build Dependencies"]["blas"]
+        return blas.get("name"), blas.get("version"), None
+    except Exception:
+        return None, None, None
+
+
+@functools.cache
+def machine_provenance() -> dict[str, Any]:
+    """The machine fields of :class:`Provenance`, collected once per process."""
+    blas, blas_version, kernel = _blas()
+    return {
+        "pinocchio": _version("pin"),
+        "cpu_model": _cpu_model(),
+        "cpu_features": _cpu_features(),
+        "blas": blas,
+        "blas_version": blas_version,
+        "blas_kernel": kernel,
+    }
+
+
 def collect_provenance(command: str) -> Provenance:
-    """Versions of jacolab, Python, numpy, pybullet, pydantic; platform; git commit and dirty."""
+    """Versions of jacolab, Python, numpy, pybullet, Pinocchio, pydantic; platform; the CPU and
+    its vector extensions; numpy's BLAS and its kernel; git commit and dirty."""
     commit = _git("rev-parse", "HEAD") if (_CHECKOUT / ".git").exists() else None
     dirty = None
     if commit is not None:
@@ -48,4 +123,5 @@ def collect_provenance(command: str) -> Provenance:
         git_commit=commit,
         git_dirty=dirty,
         command=command,
+        **machine_provenance(),
     )
