@@ -67,7 +67,7 @@ from jacolab.record.crosscheck import (
     PairCheck,
     PanelPosture,
 )
-from jacolab.record.models import CrossingEvent, FailureLabel
+from jacolab.record.models import CrossingEvent, FailureLabel, finite_or_none
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.pinocchio_model import PinocchioJacobian, Reference
 from jacolab.robot.planar import (
@@ -415,6 +415,20 @@ def _worst(p: PairCheck) -> str:
     return f"lin {number(p.max_abs_linear)} / ang {number(p.max_abs_angular)}"
 
 
+def _worst_value(p: PairCheck) -> tuple[float | None, str | None]:
+    """``value`` and ``quantity`` of a disagreement label: the error furthest over its tolerance
+    (``max_abs_det``, ``max_abs_linear`` or ``max_abs_angular``, in the pair's units)."""
+    candidates = [("max_abs_det", p.max_abs_det, p.tolerance_det),
+                  ("max_abs_linear", p.max_abs_linear, p.tolerance_linear),
+                  ("max_abs_angular", p.max_abs_angular, p.tolerance_angular)]
+    scored = [(err / tol if tol else err, name, err) for name, err, tol in candidates
+              if err is not None]
+    if not scored:
+        return None, None
+    _, name, err = max(scored)
+    return finite_or_none(err), name
+
+
 def _methods(
     closed_form: ClosedForm | None, reference: str, point: Point, h: float
 ) -> list[CheckMethod]:
@@ -445,6 +459,7 @@ def crosscheck_failures(section: CrossCheckSection) -> list[FailureLabel]:
             category="evaluation", code="crosscheck_disagreement",
             message=f"Cross-check {p.pair} disagrees ({_worst(p)} over {section.panel_size} "
             f"postures, worst at panel posture {p.worst_posture}): {p.diagnosis or ''}".rstrip(),
+            value=_worst_value(p)[0], quantity=_worst_value(p)[1],
         )
         for p in section.pairs if not p.agree
     ]

@@ -7,6 +7,7 @@ definitions say why) and round-trips ``load -> validate -> equal``; writing and 
 
 from __future__ import annotations
 
+import math
 import secrets
 from collections.abc import Iterator
 from datetime import UTC, datetime
@@ -32,6 +33,14 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 MotionFormat = Literal["csv", "npz", "npy", "rosbag2-sqlite3", "rosbag2-mcap"]
 
 
+def finite_or_none(x: float | None) -> float | None:
+    """``float(x)`` when finite, else None: a label's ``value`` stays strict JSON."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
 class FailureLabel(StrictModel):
     """A structured failure case raised by a measurement, never by construction."""
 
@@ -40,6 +49,15 @@ class FailureLabel(StrictModel):
     message: str = Field(description="One sentence with the measured figures.")
     tick: int | None = Field(None, description="First tick where it was measured, if any.")
     kind: Kind | None = Field(None, description="Jacobian kind it concerns, if any.")
+    value: Finite | None = Field(
+        None, description="The measured figure the label is about, the number its message "
+        "prints (in the unit of `quantity`); compare checks it by that quantity's tolerance, "
+        "never the message text. Null when the figure is not finite (an unbounded demand) or "
+        "in records migrated from schema v2.")
+    quantity: str | None = Field(
+        None, description="What `value` is: a metric name of metrics.definitions where one "
+        "exists (sigma_min, demand_rad_s, latency_s, joint_speed_ratio, ...), with its unit "
+        "there; null when the label states no figure, or in records migrated from schema v2.")
 
 
 class Provenance(StrictModel):

@@ -34,6 +34,7 @@ from jacolab.record.models import (
     ThresholdOutcome,
     Traces,
     VelocityEllipse,
+    finite_or_none,
     new_record_id,
 )
 from jacolab.robot.kinematic import KinematicArm
@@ -185,6 +186,7 @@ def latency_failures(latency: Latency) -> list[FailureLabel]:
         category="control", code="latency_over_budget",
         message=f"The p95 latency {latency.p95_s * 1e3:.3g} ms of the per-tick work "
         f"({latency.measured}) exceeds the {latency.budget_s * 1e3:.3g} ms budget.",
+        value=finite_or_none(latency.p95_s), quantity="latency_s",
     )]
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from jacolab.record.models import CrossingEvent, FailureLabel, StraightElbowInfo
+from jacolab.record.models import CrossingEvent, FailureLabel, StraightElbowInfo, finite_or_none
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.straight_elbow import check_elbow_joint, find_straight_elbow
 from jacolab.spec.lab import LabSpec, SpecBase
@@ -104,4 +104,5 @@ def straight_elbow_findings(
         message=f"The sweep of {spec.elbow_joint} ends at {end:.4g} deg, {gap:.3g} deg short of "
         f"its straight angle {info.angle_deg:.4g} deg ({info.source}): the elbow singularity is "
         "not reached, so sigma_min at the end is not its minimum.",
+        value=finite_or_none(gap), quantity="elbow_gap_deg",
     )]

@@ -19,7 +19,13 @@ from numpy.typing import NDArray
 
 from jacolab.kinematics.metrics import MetricColumns
 from jacolab.kinematics.refine import crossing_fraction
-from jacolab.record.models import CrossingEvent, FailureLabel, KindSummary, ThresholdOutcome
+from jacolab.record.models import (
+    CrossingEvent,
+    FailureLabel,
+    KindSummary,
+    ThresholdOutcome,
+    finite_or_none,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -122,21 +128,25 @@ def kind_failures(
             message=f"The {label} Jacobian drops to rank {m.rank} of {m.sigma.shape[0]} at tick "
             f"{k_rank} (elbow {elbow_deg[k_rank]:.4g} deg, sigma_min {m.sigma_min:.3g}): one task "
             "direction cannot be commanded at any joint speed.",
+            value=finite_or_none(m.sigma_min), quantity="sigma_min",
         ))
     k_sat = _first(metrics.saturated)
     if k_sat is not None:
         m = metrics.at(k_sat)
+        speed: float | None = None
         if m.joint_speed_rad_s is None:
             detail = "an unbounded joint speed (rank loss)"
         else:
             ratio = np.abs(m.joint_speed_rad_s) / velocity_limits
             j = int(np.argmax(ratio))
-            detail = (f"{abs(m.joint_speed_rad_s[j]):.4g} rad/s at {joint_names[j]} "
+            speed = abs(float(m.joint_speed_rad_s[j]))
+            detail = (f"{speed:.4g} rad/s at {joint_names[j]} "
                       f"(limit {velocity_limits[j]:.4g} rad/s)")
         labels.append(FailureLabel(
             category="control", code="joint_speed_over_limit", tick=k_sat, kind=kind,
             message=f"From tick {k_sat} (elbow {elbow_deg[k_sat]:.4g} deg) a {task_speed:g} "
             f"task-unit/s command along the {label} u_min needs {detail}.",
+            value=finite_or_none(speed), quantity="joint_speed_rad_s",
         ))
     return labels
 

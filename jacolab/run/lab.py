@@ -25,6 +25,7 @@ from jacolab.record.models import (
     EvidenceRecord,
     FailureLabel,
     StraightElbowInfo,
+    finite_or_none,
 )
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import resolve_urdf
@@ -75,6 +76,7 @@ def _limit_failure(spec: ResolvedSpec, arm: KinematicArm) -> list[FailureLabel]:
             f"straight elbow ({straight:g} deg): the sweep ends at {end:.4g} deg, "
             f"{abs(straight - end):.3g} deg short of it. Where the arm actually loses rank "
             "along the way is in the sigma_min trace and events, not at the straight angle.",
+            value=finite_or_none(abs(straight - end)), quantity="elbow_gap_deg",
         )]
     return []
 

@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jacolab.errors import MotionError
-from jacolab.record.models import FailureLabel, MotionFormat, MotionSource
+from jacolab.record.models import FailureLabel, MotionFormat, MotionSource, finite_or_none
 
 FloatArray = NDArray[np.float64]
 
@@ -398,6 +398,7 @@ def limit_labels(
             message=f"{joint_names[j]} is {value:.6g} at tick {k} (t = {t_s[k]:.6g} s), {side} "
             f"its URDF limit {limit:.6g} (range [{lower[j]:.6g}, {upper[j]:.6g}]); {ticks.size} "
             f"tick(s) outside. The motion cannot be executed as recorded.{hint}",
+            value=finite_or_none(value), quantity="q_rad",
         ))
     return labels
 
@@ -417,4 +418,5 @@ def gap_labels(t_s: FloatArray, max_gap_factor: float) -> list[FailureLabel]:
         f"{median:.4g} s; the first ends at tick {k} (t = {t_s[k]:.6g} s, {steps[k - 1]:.4g} s), "
         f"the longest at tick {worst} ({steps[worst - 1]:.4g} s). Nothing is measured inside a "
         "gap: a singularity passed there would be missed.",
+        value=finite_or_none(float(steps[k - 1])), quantity="sample_step_s",
     )]

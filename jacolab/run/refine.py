@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from jacolab.kinematics.metrics import MetricColumns
 from jacolab.kinematics.refine import numerical_rank, refine_along_path
 from jacolab.kinematics.rows import ROWS
-from jacolab.record.models import FailureLabel, KindSummary, RefinedMinimum
+from jacolab.record.models import FailureLabel, KindSummary, RefinedMinimum, finite_or_none
 from jacolab.run.monitor import KinematicModel
 from jacolab.spec.choices import ROW_KEYS
 from jacolab.spec.lab import ResolvedSpec
@@ -114,5 +114,6 @@ def between_ticks_failures(summary: Sequence[KindSummary]) -> list[FailureLabel]
             f"{r.to_tick} finds rank {r.rank} (sigma_min {r.sigma_min:.3g}) at elbow "
             f"{r.elbow_deg:.4f} deg: the arm passes through a singular posture between two "
             "ticks.",
+            value=finite_or_none(r.sigma_min), quantity="sigma_min",
         ))
     return labels

@@ -25,7 +25,13 @@ import numpy as np
 
 from jacolab.errors import SpecError
 from jacolab.record.io import ArtifactWriter, save_record
-from jacolab.record.models import EvidenceRecord, FailureLabel, MetricDefinition, VelocityEllipse
+from jacolab.record.models import (
+    EvidenceRecord,
+    FailureLabel,
+    MetricDefinition,
+    VelocityEllipse,
+    finite_or_none,
+)
 from jacolab.record.servo import ServoSection
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.physics import PhysicsArm
@@ -199,15 +205,19 @@ def _failures(run: ServoRun, cfg: LoopConfig, names: Sequence[str], elbow_deg: n
             f"asks {abs(run.qd_cmd[k, j]):.3g} rad/s of {names[j]} (limit "
             f"{cfg.velocity_limits[j]:.3g} rad/s); the drive clamps it ({sat.size} saturated "
             "ticks in all).",
+            value=finite_or_none(abs(float(run.qd_cmd[k, j]))), quantity="qd_cmd_rad_s",
         ))
     if run.fault_tick is not None:
         k = run.fault_tick
+        ratio = float(np.max(np.abs(run.qd_cmd[k]) / cfg.velocity_limits))
         labels.append(FailureLabel(
             category="control", code="safety_stop", tick=k, kind=cfg.control_kind,
             message=f"The safety monitor halted the arm at tick {k} (t = {run.t_s[k]:.3f} s, elbow "
             f"{elbow_deg[k]:.4g} deg): a commanded joint speed stayed above its limit for more "
-            f"than {servo.safety_window_s * 1e3:g} ms ({cfg.window_ticks} ticks); {servo.stop} "
+            f"than {servo.safety_window_s * 1e3:g} ms ({cfg.window_ticks} ticks; {ratio:.3g} x "
+            f"its limit at the halt); {servo.stop} "
             "stop (servo.outcome.safety_stop: deviation at the stop and at rest).",
+            value=finite_or_none(ratio), quantity="joint_speed_ratio",
         ))
     return labels
 

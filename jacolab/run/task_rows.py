@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from jacolab.errors import SpecError
 from jacolab.kinematics.metrics import stacked_metrics
 from jacolab.kinematics.rows import ROW_NAMES
-from jacolab.record.models import EvidenceRecord, FailureLabel
+from jacolab.record.models import EvidenceRecord, FailureLabel, finite_or_none
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.events import failures_note
 from jacolab.run.monitor import Measurements
@@ -100,15 +100,17 @@ def apply_task_rows(
                 s.refined = None  # sigma_min is 0 at every tick: nothing to refine
         record.failures = [f for f in record.failures
                            if not (f.kind == kind and f.code in CONTROL_CODES)]
+        dead_max = float(max(row_max[i] for i in dead))
         shown = "the selected" if kind == "full" and index is not None else (
             "the full 6xN" if kind == "full" else "the position-only 3xN")
         record.failures.append(FailureLabel(
             category="evaluation", code="zero_task_rows", tick=None, kind=kind,
             message=f"Row(s) {', '.join(FULL_NAMES[i] for i in dead)} of {shown} Jacobian are "
-            f"zero at every tick (max |J| <= {ZERO_ROW_ATOL:g}): the arm cannot move the tool in "
-            "those directions at all, so this kind's sigma_min is 0 from the start and its "
-            "threshold outcomes say nothing about a singularity (shown as zero_rows, rank and "
-            "joint-speed labels dropped). Monitor the rows it moves in: "
+            f"zero at every tick (max |J| {dead_max:.3g} <= {ZERO_ROW_ATOL:g}): the arm cannot "
+            "move the tool in those directions at all, so this kind's sigma_min is 0 from the "
+            "start and its threshold outcomes say nothing about a singularity (shown as "
+            "zero_rows, rank and joint-speed labels dropped). Monitor the rows it moves in: "
             f"--rows {','.join(moving)}.",
+            value=finite_or_none(dead_max), quantity="max_abs_jacobian_row",
         ))
     record.failures_note = failures_note(record.failures)
