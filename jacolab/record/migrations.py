@@ -167,3 +167,30 @@ def _v1_to_v2(data: dict[str, Any]) -> dict[str, Any]:
     if isinstance(servo, dict):
         servo.setdefault("stop", "per-joint")
     return data
+
+
+@register(
+    from_version=2,
+    summary="schema v3 added where a record was computed (CPU model and vector extensions, "
+    "numpy's BLAS library, version and OpenBLAS kernel, Pinocchio's version) and the measured "
+    "value and quantity of each failure label; a v2 record holds none of them",
+    changed=(
+        "provenance.pinocchio",
+        "provenance.cpu_model",
+        "provenance.cpu_features",
+        "provenance.blas",
+        "provenance.blas_version",
+        "provenance.blas_kernel",
+        "failures[*].value",
+        "failures[*].quantity",
+    ),
+)
+def _v2_to_v3(data: dict[str, Any]) -> dict[str, Any]:
+    """v2 -> v3: nothing to rewrite.
+
+    Every field v3 added is optional and stays null (absent) in a migrated record: a v2 run
+    never recorded its machine, and its labels' figures are only in their message text (never
+    parsed back). :mod:`jacolab.compare.pair` marks those columns *not comparable* between a
+    v2 and a v3 record rather than different.
+    """
+    return data

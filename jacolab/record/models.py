@@ -24,7 +24,7 @@ from jacolab.spec.lab import ResolvedSpec
 if TYPE_CHECKING:
     import pandas as pd
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 RECORD_FILE = "record.json"
 
 FailureCategory = Literal["perception", "state", "planning", "control", "evaluation"]

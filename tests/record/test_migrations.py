@@ -2,11 +2,14 @@
 
 The real path is tested with a **real** schema-v1 record, ``data/v1/lab-planar/<id>/record.json``
 (44 KB): ``jacolab run lab-planar --rate 20 --no-plots`` written by jacolab at commit 1957def,
-the last v1 release. The registry mechanics (chains, failing steps) use small synthetic steps.
+the last v1 release; and a **real** schema-v2 record, ``data/v2/lab-planar/<id>/record.json``
+(46 KB), the same command written by jacolab at commit f7ec317, the last v2 commit. The
+registry mechanics (chains, failing steps) use small synthetic steps.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -98,14 +101,46 @@ V1_RECORD = (Path(__file__).parent / "data" / "v1" / "lab-planar" / "20261213T17
              / "record.json")
 
 
-def test_a_real_v1_record_loads_through_the_v1_to_v2_step() -> None:
+def test_a_real_v1_record_loads_through_the_v1_to_v2_and_v2_to_v3_steps() -> None:
     loaded = load_one(V1_RECORD)
-    assert loaded.source_version == 1 and [m.from_version for m in loaded.migrations] == [1]
-    assert loaded.record.schema_version == SCHEMA_VERSION == 2
+    assert loaded.source_version == 1 and [m.from_version for m in loaded.migrations] == [1, 2]
+    assert loaded.record.schema_version == SCHEMA_VERSION == 3
     # the fields v2 added were never measured by v1: they stay null, not invented
     assert all(e.elbow_deg_interpolated is None for e in loaded.record.events)
     assert all(s.refined is None for s in loaded.record.summary)
     assert loaded.record.robot.velocity_limit_source == "urdf"
+    assert loaded.record.provenance.blas_kernel is None
+    assert all(f.value is None and f.quantity is None for f in loaded.record.failures)
+
+
+V2_RECORD = (Path(__file__).parent / "data" / "v2" / "lab-planar" / "20261222T064606Z-9d01b2"
+             / "record.json")
+V3_FIELDS = ("pinocchio", "cpu_model", "cpu_features", "blas", "blas_version", "blas_kernel")
+
+
+def test_a_real_v2_record_loads_through_the_v2_to_v3_step_with_the_new_fields_null() -> None:
+    raw = json.loads(V2_RECORD.read_text())
+    assert raw["schema_version"] == 2 and raw["failures"]  # a real v2 file, with labels
+    loaded = load_one(V2_RECORD)
+    assert loaded.source_version == 2 and [m.from_version for m in loaded.migrations] == [2]
+    record = loaded.record
+    assert record.schema_version == SCHEMA_VERSION == 3
+    # never measured by v2: left null, not invented (nor parsed back from the message)
+    assert all(getattr(record.provenance, name) is None for name in V3_FIELDS)
+    assert [f.code for f in record.failures] == [f["code"] for f in raw["failures"]]
+    assert all(f.value is None and f.quantity is None for f in record.failures)
+    assert record.provenance.numpy == raw["provenance"]["numpy"]  # the rest is kept as is
+
+
+def test_reproducing_a_real_v2_record_marks_the_v3_fields_not_comparable() -> None:
+    from jacolab.compare.reproduce import reproduce
+
+    pair = reproduce(V2_RECORD, save=False).comparison
+    assert pair.equivalent, [c.path for c in pair.differing]
+    values = [p for p in pair.not_comparable if p.startswith("failures[")
+              and p.endswith((".value", ".quantity"))]
+    assert values and all("schema v2 vs v3" in pair.not_comparable[p] for p in values)
+    assert "schema v2 vs v3" in pair.not_comparable["provenance.blas_kernel"]
 
 
 def test_reproducing_a_real_v1_record_is_equivalent_with_the_v2_fields_not_comparable(
@@ -118,7 +153,7 @@ def test_reproducing_a_real_v1_record_is_equivalent_with_the_v2_fields_not_compa
     assert pair.equivalent, [c.path for c in pair.differing]
     assert pair.max_errors() == (0.0, 0.0)
     new_fields = [p for p in pair.not_comparable if p.endswith("elbow_deg_interpolated")]
-    assert new_fields and all("schema v1 vs v2" in pair.not_comparable[p] for p in new_fields)
+    assert new_fields and all("schema v1 vs v3" in pair.not_comparable[p] for p in new_fields)
     assert any(p.startswith("summary[position].refined") for p in pair.not_comparable)
     # the traces v1 measured are compared, and agree bit for bit
     traces = [c for c in pair.columns if c.path.startswith("traces.")]
@@ -129,6 +164,7 @@ def test_a_v1_servo_config_reruns_the_per_joint_stop_it_ran() -> None:
     data = {"schema_version": 1, "config": {"mode": "servo", "servo": {"controller": "pinv"}}}
     out, steps = migrate(data, "old.json", 2)
     assert out["config"]["servo"]["stop"] == "per-joint" and [s.from_version for s in steps] == [1]
+    assert migrate(data, "old.json", 3)[0]["config"]["servo"]["stop"] == "per-joint"
     assert "stop" not in data["config"]["servo"]  # the input is not modified
     sweep = {"schema_version": 1, "config": {"mode": "sweep", "servo": None}}
     assert migrate(sweep, "old.json", 2)[0]["config"]["servo"] is None
@@ -136,7 +172,7 @@ def test_a_v1_servo_config_reruns_the_per_joint_stop_it_ran() -> None:
 
 def test_a_v2_servo_record_keeps_its_stop_mode() -> None:
     data = {"schema_version": 2, "config": {"servo": {"stop": "coordinated"}}}
-    assert migrate(data, "new.json", 2)[0]["config"]["servo"]["stop"] == "coordinated"
+    assert migrate(data, "new.json", 3)[0]["config"]["servo"]["stop"] == "coordinated"
 
 
 def test_compare_marks_columns_a_migration_rewrote_not_comparable(
@@ -147,7 +183,7 @@ def test_compare_marks_columns_a_migration_rewrote_not_comparable(
     step = Migration(1, "synthetic: elbow trace rebuilt", ("traces.elbow_deg",), _v0_to_v1)
     old.migrations = [step]
     pair = compare_pair(old, new, Tolerance())
-    assert "schema v1 vs v2" in pair.not_comparable["traces.elbow_deg"]
+    assert "schema v1 vs v3" in pair.not_comparable["traces.elbow_deg"]
     column = next(c for c in pair.columns if c.path == "traces.elbow_deg")
     assert column.status == "not_comparable"
     assert "traces.q_rad" not in pair.not_comparable
