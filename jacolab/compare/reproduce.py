@@ -22,9 +22,11 @@ from jacolab.errors import RecordError
 from jacolab.record.discover import GOLDEN_FOLDER
 from jacolab.record.golden import GoldenReference, is_golden_reference
 from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir, save_record
-from jacolab.record.models import RECORD_FILE, EvidenceRecord
+from jacolab.record.models import RECORD_FILE, EvidenceRecord, Provenance
 
-ENV_FIELDS = ("python", "numpy", "pybullet", "pydantic", "jacolab", "platform")
+ENV_FIELDS = ("python", "numpy", "pybullet", "pinocchio", "pydantic", "jacolab", "platform",
+              "cpu_model", "cpu_features", "blas", "blas_version", "blas_kernel")
+"""The provenance fields that say where a run was computed: compared, shown, never deciding."""
 
 
 @dataclass
@@ -54,16 +56,40 @@ def default_out(path: Path, record: EvidenceRecord | None = None) -> Path:
     return path.parent
 
 
+def _shown(value: object) -> str:
+    if value is None:
+        return "(not recorded)"
+    if isinstance(value, list):
+        return " ".join(map(str, value)) or "(none)"
+    return str(value)
+
+
+def provenance_differences(a: Provenance, b: Provenance) -> list[str]:
+    """``name: a -> b`` for each :data:`ENV_FIELDS` entry that differs between two provenances.
+
+    Vector extensions recorded on both sides are shown as what ``b`` adds (``+AVX512F``) and
+    lacks (``-AVX2``); a field one side never recorded (a migrated record) shows
+    ``(not recorded)``. Information only: where a run was computed never decides a verdict.
+    """
+    out = []
+    for name in ENV_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        if x == y:
+            continue
+        if isinstance(x, list) and isinstance(y, list):
+            change = [f"+{f}" for f in y if f not in x] + [f"-{f}" for f in x if f not in y]
+            out.append(f"{name}: {' '.join(change) or 'same set, other order'}")
+        else:
+            out.append(f"{name}: {_shown(x)} -> {_shown(y)}")
+    return out
+
+
 def environment_differences(
     stored: EvidenceRecord | GoldenReference, new: EvidenceRecord
 ) -> list[str]:
-    """``name: stored -> now`` for each package version, platform or URDF file that changed
-    (``stored``: a record or a golden reference)."""
-    out = []
-    for name in ENV_FIELDS:
-        a, b = getattr(stored.provenance, name), getattr(new.provenance, name)
-        if a != b:
-            out.append(f"{name}: {a} -> {b}")
+    """``name: stored -> now`` for each package version, platform, CPU, BLAS kernel or URDF file
+    that changed (``stored``: a record or a golden reference)."""
+    out = provenance_differences(stored.provenance, new.provenance)
     if stored.robot.urdf_sha256 != new.robot.urdf_sha256:
         out.append(f"URDF sha256: {stored.robot.urdf_sha256[:12]} -> "
                    f"{new.robot.urdf_sha256[:12]} ({new.robot.urdf_source})")

@@ -132,6 +132,15 @@ def _provenance(r: LoadedRecord, name: str) -> Any:
     return getattr(r.record.provenance, name)
 
 
+def _blas(r: LoadedRecord) -> str | None:
+    """Library, version and selected kernel, e.g. ``openblas 0.3.31.188.0 (Haswell)``."""
+    p = r.record.provenance
+    if p.blas is None:
+        return None
+    return " ".join(x for x in (p.blas, p.blas_version) if x) + (
+        f" ({p.blas_kernel})" if p.blas_kernel else "")
+
+
 def _failures(r: LoadedRecord, timing: bool) -> list[str]:
     return sorted(f"{f.code}" + (f" ({f.kind})" if f.kind else "") for f in r.record.failures
                   if (f.code in TIMING) == timing)
@@ -183,7 +192,9 @@ def _setup_rows(records: list[LoadedRecord]) -> list[Row]:
         _row("task speed [m/s]", records, lambda r: r.record.config.task_speed_mps,
              columns=("config.task_speed_mps",)),
         *[_row(f"version: {name}", records, partial(_provenance, name=name), info=True)
-          for name in ("jacolab", "python", "numpy", "pybullet", "platform")],
+          for name in ("jacolab", "python", "numpy", "pybullet", "pinocchio", "platform")],
+        _row("computed on: CPU", records, partial(_provenance, name="cpu_model"), info=True),
+        _row("computed on: BLAS", records, _blas, info=True),
         _row("git commit", records, lambda r: (r.record.provenance.git_commit or "-")[:10]
              + (" (dirty)" if r.record.provenance.git_dirty else ""), info=True),
     ]

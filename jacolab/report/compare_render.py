@@ -22,6 +22,7 @@ from rich.text import Text
 from jacolab.compare.align import is_crossing_angle
 from jacolab.compare.flatten import parent
 from jacolab.compare.pair import ColumnResult, CompareReport, PairComparison
+from jacolab.compare.reproduce import provenance_differences
 from jacolab.compare.table import Row, Table
 from jacolab.formatting import markdown_table, number
 from jacolab.record.io import LoadedRecord
@@ -101,6 +102,19 @@ def _points(axis: str) -> str:
     return "elbow angles" if axis == "elbow_deg" else "times"
 
 
+def computed_on_line(pair: PairComparison) -> str:
+    """Where the two runs were computed: the provenance differences (CPU, its vector
+    extensions, BLAS kernel, package versions), information that never changes the verdict."""
+    differences = provenance_differences(pair.reference.record.provenance,
+                                         pair.other.record.provenance)
+    if differences:
+        return ("Computed on (information, never deciding): " + "; ".join(differences) + ".")
+    p = pair.reference.record.provenance
+    where = ", ".join(x for x in (p.cpu_model, p.blas, p.blas_version, p.blas_kernel) if x)
+    return "Computed on: the same CPU, BLAS kernel and package versions" + (
+        f" ({where})." if where else ".")
+
+
 def verdict_lines(pair: PairComparison) -> list[str]:
     """The verdict of one pair as plain sentences (no per-tick table)."""
     ref, other = pair.reference.record_id, pair.other.record_id
@@ -142,6 +156,7 @@ def verdict_lines(pair: PairComparison) -> list[str]:
     if pair.urdf_differs:
         lines.append(f"URDF sha256 differs: {pair.reference.record.robot.urdf_sha256[:12]} vs "
                      f"{pair.other.record.robot.urdf_sha256[:12]} (the robot model file changed).")
+    lines.append(computed_on_line(pair))
     info = [c.path for c in pair.columns if c.informational and c.differs]
     if info:
         shown = ", ".join(info[:8]) + (f" and {len(info) - 8} more" if len(info) > 8 else "")
@@ -416,6 +431,8 @@ def report_json(report: CompareReport, table: Table) -> dict[str, Any]:
             "differing": [_column_json(c) for c in p.differing],
             "not_comparable": p.not_comparable,
             "urdf_differs": p.urdf_differs,
+            "environment": provenance_differences(p.reference.record.provenance,
+                                                  p.other.record.provenance),
             "max_abs": p.max_errors()[0], "max_rel": _finite(p.max_errors()[1]),
             "per_tick_errors": [_column_json(c) for c in p.per_tick_errors()],
             "lines": verdict_lines(p),
