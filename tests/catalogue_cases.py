@@ -165,6 +165,38 @@ def unchanged(name: str) -> Callable[[Path], None]:
     return after
 
 
+SHIPPED_SHA = ".shipped-lab-planar.sha256"
+
+
+def _shipped_planar() -> Path:
+    from jacolab._data import golden_dir
+
+    return golden_dir() / "lab-planar.json"
+
+
+def golden_update_case(clone: bool) -> Callable[[Path], list[str]]:
+    """``golden --update lab-planar`` with no --dir, run in ``tmp`` (the test's cwd): a plain
+    folder, or a second clone (a jacolab pyproject.toml beside records/golden/). Notes the
+    digest of the installed package's golden first, so ``after`` can see it is untouched."""
+    def setup(tmp: Path) -> list[str]:
+        digest = hashlib.sha256(_shipped_planar().read_bytes()).hexdigest()
+        (tmp / SHIPPED_SHA).write_text(digest)
+        if clone:
+            (tmp / "pyproject.toml").write_text('[project]\nname = "jacolab"\nversion = "0"\n')
+            (tmp / "records" / "golden").mkdir(parents=True)
+        return ["golden", "--update", "lab-planar"]
+    return setup
+
+
+def shipped_golden_untouched(wrote_clone: bool) -> Callable[[Path], None]:
+    def after(tmp: Path) -> None:
+        digest = hashlib.sha256(_shipped_planar().read_bytes()).hexdigest()
+        assert digest == (tmp / SHIPPED_SHA).read_text(), "the installed golden was rewritten"
+        written = (tmp / "records" / "golden" / "lab-planar.json").is_file()
+        assert written == wrote_clone, f"records/golden/lab-planar.json written: {written}"
+    return after
+
+
 def edited(edit: Callable[[dict[str, Any]], None]) -> Callable[[Path], list[str]]:
     """validate a copy of the base record whose JSON was edited by ``edit``."""
     def setup(tmp: Path) -> list[str]:
@@ -764,6 +796,15 @@ CASES: list[Case] = [
          lambda tmp: ["reproduce", str(copied_record(tmp)), "--atol", "inf", "--no-save"]),
     Case(COMPARE, "golden-rtol-nan", "golden --rtol nan", 2, "--rtol nan is not allowed",
          lambda tmp: ["golden", "lab-planar", "--rtol", "nan"]),
+    Case(COMPARE, "golden-update-outside-checkout",
+         "golden --update lab-planar, no --dir, in a folder that is not a jacolab checkout", 2,
+         "Not writing golden references", golden_update_case(clone=False),
+         after=shipped_golden_untouched(wrote_clone=False)),
+    Case(COMPARE, "golden-update-second-clone",
+         "golden --update lab-planar, no --dir, from a second clone (not the checkout jacolab "
+         "is installed from): writes that clone's records/golden, installed goldens untouched",
+         0, "Writing golden references to", golden_update_case(clone=True),
+         after=shipped_golden_untouched(wrote_clone=True)),
     Case(COMPARE, "plot-read-only", "compare --plot /sys/x.png (unwritable)", 2,
          "Cannot write the plot /sys/x.png",
          lambda tmp: ["compare", str(copied_record(tmp)), "--plot", "/sys/x.png"]),

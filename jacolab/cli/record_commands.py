@@ -297,20 +297,27 @@ def golden_command(
         bool, typer.Option("--update", help="Rewrite the golden references instead of checking.")
     ] = False,
     folder: Annotated[
-        Path | None, typer.Option("--dir", help="Golden folder (default: records/golden).")
+        Path | None, typer.Option(
+            "--dir", help="Golden folder. Checking default: the goldens shipped with jacolab. "
+            "--update default: records/golden of the jacolab checkout in the current directory "
+            "(refused anywhere else: never the installed package's).")
     ] = None,
     rtol: Annotated[float | None, typer.Option(help=RTOL_HELP)] = None,
     atol: Annotated[float | None, typer.Option(help=ATOL_HELP)] = None,
 ) -> None:
     """Check every golden reference against a rerun (the CI check), or rewrite them with --update.
 
-    The check uses the tolerance each golden states unless --rtol or --atol is given.
+    The check uses the tolerance each golden states unless --rtol or --atol is given. --update
+    writes only to --dir, or to records/golden/ of the jacolab checkout in the current directory.
     """
     from jacolab.compare.golden import check_goldens, update_goldens
+    from jacolab.compare.golden_target import update_command, update_folder
 
     console = _console()
     if update:
-        for path in update_goldens(labs, folder):
+        target = update_folder(folder)
+        console.print(f"Writing golden references to {target}", soft_wrap=True, markup=False)
+        for path in update_goldens(labs, target):
             console.print(f"Wrote {path} ({path.stat().st_size} bytes)", soft_wrap=True,
                           markup=False)
         return
@@ -320,4 +327,7 @@ def golden_command(
         style = {0: "green", 1: "red", 2: "red"}[check.exit_code]
         console.print(check.message(), style=style, soft_wrap=True, markup=False)
     codes = {c.exit_code for c in checks}
+    if codes - {0}:
+        console.print("If the change is intended, update these golden references with: "
+                      + update_command(labs, folder), soft_wrap=True, markup=False)
     raise typer.Exit(2 if 2 in codes else (1 if 1 in codes else 0))

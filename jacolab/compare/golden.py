@@ -37,6 +37,7 @@ import numpy as np
 
 from jacolab._data import golden_dir
 from jacolab.compare.flatten import flatten
+from jacolab.compare.golden_target import update_command, update_folder
 from jacolab.compare.pair import (
     ABSENT,
     TIMING_FAILURE_CODES,
@@ -62,7 +63,8 @@ from jacolab.record.golden import (
 from jacolab.record.io import ArtifactWriter, record_dir
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
 
-REFRESH_COMMAND = ".venv/bin/jacolab golden --update"
+REFRESH_COMMAND = "jacolab golden --update"
+"""The start of every update command a check prints (:func:`update_command` gives the rest)."""
 UPDATE_PROVENANCE = "jacolab golden --update"
 N_EVEN = 64
 """Evenly spaced ticks stored per golden, on top of the crossing and extreme ticks."""
@@ -282,11 +284,16 @@ def write_golden(golden: GoldenReference, path: Path) -> Path:
 
 
 def update_goldens(labs: Sequence[str] | None = None, folder: Path | None = None) -> list[Path]:
-    """Run each lab (default: every lab in ``labs/``) and write its golden reference atomically."""
+    """Run each lab (default: every lab in ``labs/``) and write its golden reference atomically.
+
+    ``folder`` default: the ``records/golden`` of the jacolab checkout in the current directory;
+    never the goldens of the installed package (:func:`~jacolab.compare.golden_target.
+    update_folder` raises an OutputError, exit 2, naming the folder it would have written).
+    """
     from jacolab.run.lab import run_lab
     from jacolab.spec.catalog import lab_names
 
-    folder = folder or golden_dir()
+    folder = update_folder(folder)
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for lab in labs or lab_names():
@@ -384,6 +391,8 @@ class GoldenCheck:
     error: str | None = None
     environment: tuple[str, ...] = ()
     saved: Path | None = None
+    update_command: str = REFRESH_COMMAND
+    """The exact command that rewrites this golden (set by :func:`check_goldens`)."""
 
     @property
     def exit_code(self) -> int:
@@ -395,7 +404,7 @@ class GoldenCheck:
     def message(self) -> str:
         """One paragraph: what happened, and how to refresh when it is stale."""
         hint = (f" If the change is intended, refresh the golden references with "
-                f"`{REFRESH_COMMAND}` and commit them.")
+                f"`{self.update_command}` and commit them.")
         if self.comparison is None:
             error = str(self.error).rstrip(".")
             return f"{self.path}: {error}.{hint}"
@@ -467,7 +476,10 @@ def check_goldens(
         if lab not in known and not golden_path(lab, folder).exists():
             raise SpecError(f"Unknown lab {lab!r}: golden references are kept for the shipped "
                             f"labs ({', '.join(known)}).")
-    return [check_golden(golden_path(lab, folder), tol) for lab in labs or known]
+    checks = [check_golden(golden_path(lab, folder), tol) for lab in labs or known]
+    for check in checks:
+        check.update_command = update_command([check.path.stem], folder)
+    return checks
 
 
 __all__ = ["GOLDEN_TOLERANCE", "GoldenCheck", "GoldenComparison",
