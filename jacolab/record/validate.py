@@ -7,7 +7,9 @@ plot edited or deleted after the run is reported by name, and an artifact path l
 the record folder (``../../secret.txt``, ``/etc/passwd``) is refused without reading it. A compact
 golden reference (:mod:`jacolab.record.golden`) is validated as a
 :class:`~jacolab.record.golden.GoldenReference` (strict JSON, schema, ticks and sample lengths
-consistent); whether it still reproduces is ``jacolab golden``'s job. An atlas record
+consistent) and by :mod:`jacolab.record.golden_consistency` (its summary, events and outcomes
+repeat its stored samples and whole-run statistics exactly); whether it still reproduces is
+``jacolab golden``'s job. An atlas record
 (``atlas.json``, :mod:`jacolab.record.atlas`) is valid when it passes its schema and its arrays
 file hashes as stated, with the names, shapes and dtypes it lists, and every figure it lists is
 beside it; a sweep summary (``sweep.json``, :mod:`jacolab.record.sweep`) when it passes its
@@ -25,6 +27,7 @@ from jacolab.files import file_sha256, is_inside
 from jacolab.record.atlas import ATLAS_FILE, AtlasRecord, load_atlas
 from jacolab.record.discover import find_record_files
 from jacolab.record.golden import GoldenReference, is_golden_reference, load_golden
+from jacolab.record.golden_consistency import golden_consistency_problems
 from jacolab.record.io import LoadedRecord, load_one, stale_partials
 from jacolab.record.models import RECORD_FILE
 from jacolab.record.sweep import SWEEP_FILE, SweepSummary, load_summary
@@ -127,6 +130,12 @@ def validate_file(path: Path) -> ValidationResult:
             result.golden = load_golden(path)
         except RecordError as exc:
             result.problems.append(str(exc))
+            return result
+        problems = golden_consistency_problems(result.golden)
+        if problems:
+            result.problems.append(
+                f"{path} is inconsistent (hand-edited?): " + "; ".join(problems[:6])
+                + (f"; and {len(problems) - 6} more" if len(problems) > 6 else "") + ".")
         return result
     try:
         result.loaded = load_one(path)

@@ -78,6 +78,7 @@ def test_update_from_a_second_clone_writes_that_clone_only(
     assert prose(f"Writing golden references to {target}") in prose(result.output)
     assert json.loads((target / "lab-planar.json").read_text())["lab"] == "lab-planar"
     assert _shipped_digest() == before  # the installed package's goldens are untouched
+    assert runner.invoke(app, ["validate", str(target)]).exit_code == 0  # and consistent
     # a subfolder of the clone is not its root: refused
     (clone / "docs").mkdir()
     monkeypatch.chdir(clone / "docs")
