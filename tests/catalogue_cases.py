@@ -847,9 +847,12 @@ CASES: list[Case] = [
          edited(lambda d: d.update(surprise=1))),
     Case(RECORD, "wrong-type", '`seed = "zero"`', 2, "seed must be a whole number",
          edited(lambda d: d.update(seed="zero"))),
-    Case(RECORD, "edited-summary", "summary min_sigma_min edited by hand", 2, "inconsistent",
+    # + 0.01, not x 10: at the planar arm's rank loss min_sigma_min is exactly 0 on some BLAS
+    # kernels (1e-17 on others), and 10 x 0 is no edit
+    Case(RECORD, "edited-summary", "summary min_sigma_min edited by hand (+ 0.01)", 2,
+         "inconsistent",
          edited(lambda d: d["summary"][0].update(min_sigma_min=d["summary"][0]
-                                                  ["min_sigma_min"] * 10))),
+                                                  ["min_sigma_min"] + 0.01))),
     Case(RECORD, "tampered-plot", "a plot edited after the run", 2, "was modified after the run",
          lambda tmp: (lambda f: ((f / json.loads((f / "record.json").read_text())["artifacts"][0]
                                   ["path"]).write_bytes(b"edited"), ["validate", str(f)])[1])(
