@@ -131,9 +131,19 @@ the first differing tick of any per-tick column, with the reference's time and e
 The max abs and rel error of every per-tick column are printed either way.
 
 Never deciding, always shown: `record_id`, `created_at`, `provenance` (versions, platform, git
-commit, command), `latency` and anything named `latency` or `wall_*` (e.g.
-`crosscheck.wall_time_s`), the `latency_over_budget` failure label and the budget it depends on,
-`failures_note`, `config.description`, and `artifacts` (plot hashes).
+commit, command, and where the run was computed), `latency` and anything named `latency` or
+`wall_*` (e.g. `crosscheck.wall_time_s`), the `latency_over_budget` failure label and the budget
+it depends on, `failures_note`, `config.description`, and `artifacts` (plot hashes).
+
+**Where each record was computed.** Since schema v3 a record's provenance names the CPU
+(`cpu_model`), the vector extensions numpy detected (`cpu_features`, e.g. AVX2, AVX512F), numpy's
+BLAS library and version and the kernel OpenBLAS selected for that CPU (`blas`, `blas_version`,
+`blas_kernel`, e.g. Haswell or SkylakeX) and Pinocchio's version beside PyBullet's: the last bits
+of every SVD depend on the kernel. `compare` prints, after each verdict, a line `Computed on
+(information, never deciding): blas_kernel: Haswell -> SkylakeX; cpu_features: +AVX512F ...`
+(or `Computed on: the same CPU, BLAS kernel and package versions (...)`), two table rows
+(`computed on: CPU`, `computed on: BLAS`), and in `--format json` an `environment` list per
+verdict. None of it changes the verdict or the exit code.
 
 **Comparability is checked, not assumed.** Where both records define a metric differently (its
 unit or definition text in `metrics.definitions`; the definition of `rank` includes `rank_rtol`),
@@ -215,7 +225,8 @@ only there, loosen `--rtol` and say so.
 tool link, posture, elbow range, seed; no TOML needed) and compares the new record with the stored one
 as the reference, printing the verdict, the largest deviations and the per-tick error table; exit
 0 / 1 / 2. Before the verdict it says whether the environment differs (Python, numpy, pybullet,
-pydantic, jacolab, platform, URDF sha256). The new record is saved beside the old one (a
+Pinocchio, pydantic, jacolab, platform, CPU model and vector extensions, BLAS library, version
+and kernel, URDF sha256). The new record is saved beside the old one (a
 `<root>/<lab>/<id>/record.json` reproduces into `<root>`, `--out` overrides), never over it;
 `--no-save` skips saving. Given a golden reference, `reproduce` runs the golden check below.
 
@@ -235,10 +246,13 @@ and a sweep summary (`sweep.json`: its schema, and the record file of every run 
 `schema_version` is checked on every load. A record newer than this jacolab fails ("newer than
 this jacolab reads; upgrade"); an older one is migrated by the registered steps in
 `jacolab/record/migrations.py` (one function per version step, each stating which fields it rewrote), or
-fails naming both versions when no step exists. The current version is 1, the first, so no real
-older record exists yet: `tests/record/test_migrations.py` exercises the path with a synthetic version-0
-record derived from a current one. When the schema changes, bump `SCHEMA_VERSION`, register the
-step, and commit one record of the old version as a test fixture.
+fails naming both versions when no step exists. The current version is 3 (v2 added sub-tick
+crossings, the refined minimum and the servo stop mode; v3 the machine fields of `provenance` and
+each failure label's measured `value` and `quantity`, left null in migrated records and marked
+not comparable against newer ones). `tests/record/test_migrations.py` loads a real v1 and a real
+v2 record through the steps and reproduces them; the registry mechanics use a synthetic
+version-0 step. When the schema changes, bump `SCHEMA_VERSION`, register the step, and commit
+one record of the old version as a test fixture.
 
 ## Golden references and the CI check
 
@@ -259,11 +273,23 @@ never decides). `tests/compare/test_golden.py`, part of the normal suite and so 
 reproduces every golden, makes a one-value edit in every deciding column of each and checks the
 rerun reports it, and checks that every lab has a golden and all of them stay under 1 MB.
 `jacolab validate` checks a golden's own consistency (ticks increasing and inside the run,
-sample lengths); `jacolab compare` skips goldens with a note.
+sample lengths) and recomputes its summary from what it stores: each `summary[K]` extreme
+(`min_sigma_min`, `min_w`, `max_kappa`, `min_rank`, `max_demand_rad_s`) must equal the sample
+at its tick (always stored) and the whole-run min or max in `whole_run`, and events and outcomes
+must repeat the samples at their ticks where those are stored, exactly; a contradiction is exit 2
+with the field named. `jacolab compare` skips goldens with a note.
 
-Refresh only when a change is meant to alter records, then review and commit:
+Refresh only when a change is meant to alter records, then review and commit. `--update`
+writes only to `--dir PATH`, or to the `records/golden/` of the jacolab checkout in the current
+directory (a `pyproject.toml` with `[project] name = "jacolab"` beside `records/golden/`), and
+prints the folder it writes; anywhere else it refuses (exit 2) and names the folder it would
+have written: it never writes into an installed package, nor into the checkout an editable
+install points at when run from a second clone. Checking without `--dir` reads the goldens
+shipped with the installed jacolab. A failing check ends with the exact command that updates the
+goldens it read (`--dir` and lab names as given).
 
 ```bash
+cd path/to/your/jacolab/checkout
 .venv/bin/jacolab golden --update            # every lab; or: jacolab golden --update lab-ur5
 .venv/bin/jacolab golden                     # check: exit 0
 git diff --stat records/golden/
