@@ -7,6 +7,7 @@ definitions say why) and round-trips ``load -> validate -> equal``; writing and 
 
 from __future__ import annotations
 
+import math
 import secrets
 from collections.abc import Iterator
 from datetime import UTC, datetime
@@ -23,13 +24,21 @@ from jacolab.spec.lab import ResolvedSpec
 if TYPE_CHECKING:
     import pandas as pd
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 RECORD_FILE = "record.json"
 
 FailureCategory = Literal["perception", "state", "planning", "control", "evaluation"]
 Kind = Literal["full", "position"]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 MotionFormat = Literal["csv", "npz", "npy", "rosbag2-sqlite3", "rosbag2-mcap"]
+
+
+def finite_or_none(x: float | None) -> float | None:
+    """``float(x)`` when finite, else None: a label's ``value`` stays strict JSON."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 class FailureLabel(StrictModel):
@@ -40,6 +49,15 @@ class FailureLabel(StrictModel):
     message: str = Field(description="One sentence with the measured figures.")
     tick: int | None = Field(None, description="First tick where it was measured, if any.")
     kind: Kind | None = Field(None, description="Jacobian kind it concerns, if any.")
+    value: Finite | None = Field(
+        None, description="The measured figure the label is about, the number its message "
+        "prints (in the unit of `quantity`); compare checks it by that quantity's tolerance, "
+        "never the message text. Null when the figure is not finite (an unbounded demand) or "
+        "in records migrated from schema v2.")
+    quantity: str | None = Field(
+        None, description="What `value` is: a metric name of metrics.definitions where one "
+        "exists (sigma_min, demand_rad_s, latency_s, joint_speed_ratio, ...), with its unit "
+        "there; null when the label states no figure, or in records migrated from schema v2.")
 
 
 class Provenance(StrictModel):
@@ -54,6 +72,25 @@ class Provenance(StrictModel):
     git_commit: str | None = Field(None, description="HEAD of the checkout jacolab ran from.")
     git_dirty: bool | None = Field(None, description="Uncommitted changes in that checkout.")
     command: str = Field(description="The command line, or the Python call, that made the run.")
+    pinocchio: str | None = Field(
+        None, description="Version of Pinocchio (the `pin` distribution) beside PyBullet's; "
+        "null in records migrated from schema v2.")
+    cpu_model: str | None = Field(
+        None, description="The CPU the run was computed on: /proc/cpuinfo 'model name' "
+        "(platform.processor() where there is none); null when unknown or migrated.")
+    cpu_features: list[str] | None = Field(
+        None, description="The CPU's vector extensions as numpy detected them at load time "
+        "(the true entries of numpy's __cpu_features__, e.g. SSE42, AVX2, AVX512F; what "
+        "numpy.show_runtime() lists); null when unknown or migrated.")
+    blas: str | None = Field(
+        None, description="The BLAS/LAPACK library numpy calls (threadpoolctl's internal_api, "
+        "e.g. openblas, or numpy's build config); null when unknown or migrated.")
+    blas_version: str | None = Field(
+        None, description="That library's version, e.g. 0.3.31.188.0; null when unknown.")
+    blas_kernel: str | None = Field(
+        None, description="The kernel OpenBLAS selected for this CPU when numpy loaded "
+        "(threadpoolctl's architecture, e.g. Haswell, SkylakeX; OPENBLAS_CORETYPE forces one): "
+        "SVDs differ in their last bits between kernels. Null for other libraries or unknown.")
 
 
 class RobotInfo(StrictModel):
