@@ -97,7 +97,8 @@ def test_update_command_names_dir_and_labs(tmp_path: Path, monkeypatch: pytest.M
     folder = tmp_path / "my goldens"
     cmd = update_command(["lab-ur5"], folder)
     assert shlex.split(cmd) == ["jacolab", "golden", "--update", "lab-ur5", "--dir", str(folder)]
-    assert update_command(None, folder) == f"jacolab golden --update --dir {shlex.quote(str(folder))}"
+    quoted = shlex.quote(str(folder))
+    assert update_command(None, folder) == f"jacolab golden --update --dir {quoted}"
     # the shipped goldens, from the checkout that holds them: no --dir needed
     monkeypatch.setattr(golden_target, "golden_dir", lambda: tmp_path / "records" / "golden")
     _clone(tmp_path)
