@@ -59,7 +59,9 @@ def default_out(path: Path, record: EvidenceRecord | None = None) -> Path:
 def _shown(value: object) -> str:
     if value is None:
         return "(not recorded)"
-    if isinstance(value, list):
+    if isinstance(value, list):  # a long list of vector extensions: first..last (count)
+        if len(value) > 6:
+            return f"{value[0]}..{value[-1]} ({len(value)})"
         return " ".join(map(str, value)) or "(none)"
     return str(value)
 
