@@ -122,8 +122,11 @@ its first index is the tick) and lists of objects named by identity, not positio
 (`outcomes[full,0.05].first_down_elbow_deg`, `events[position,0.05,down].tick`). Sections added
 later (`crosscheck`, `servo`) are compared the same way without compare knowing their shape. Each
 column of a record is compared with the same column of the reference (the `--baseline`, or the
-first of two records): numbers element-wise with `|x - ref| <= atol + rtol*|ref|`, null (an
-unbounded kappa or demand) equal only to null, strings, booleans and shapes exactly; a column
+first of two records): numbers by their **tolerance class** ([reproducibility](reproducibility.md)):
+well-conditioned values with `|x - ref| <= atol + rtol*|ref|` (normwise for vectors), singular
+values and what is built on them down to a noise floor, a refined minimum's location within
+what its curvature allows, closed-loop traces up to their first ill-conditioned tick, failure
+messages never (their fields decide); null (an unbounded kappa or demand) equal only to null, strings, booleans and shapes exactly; a column
 present in one record only differs. Verdict: **equivalent** when no deciding column differs;
 otherwise **different**, naming the first differing column in document order (config comes
 before traces, so a changed threshold, elbow range, Jacobian kind or robot is named as such) and
@@ -213,11 +216,10 @@ pybullet 3.2.7): two runs of the same lab and seed are **bit-identical**: max ab
 0 over every column of every lab (lab-ur5, lab-kuka, lab-panda, lab-planar, and the closed-loop
 lab-ur5-servo and lab-panda-servo), per-tick traces included; only the informational columns
 differ. Kinematic replay has no randomness and no time dependence, so anything above rounding is a
-real change. The tolerance leaves room for BLAS/CPU rounding on another machine: `atol` absorbs
-the ~1e-16 noise of singular values that are zero at the straight elbow (sigma_min ~5e-17 there),
-`rtol` last-digit differences of the rest. Not measured: reproduction across platforms. The most
-sensitive columns there are kappa and u_min just before a rank loss; if another machine differs
-only there, loosen `--rtol` and say so.
+real change. On another CPU or BLAS kernel the last bits move, and the tolerance classes decide
+what rounding can explain: measured across the Haswell, Nehalem and Sandybridge kernels and
+against goldens written on an AVX-512 machine, every lab is equivalent and a 1% change of a
+well-conditioned value is still different ([reproducibility](reproducibility.md)).
 
 ## reproduce
 
@@ -263,15 +265,17 @@ summary, outcomes, events, ellipses, failure labels, the servo outcome and event
 cross-check verdicts, statistics of every per-tick column over all ticks (min, max, mean, null
 and true counts), and every per-tick column at a fixed set of ticks: 64 evenly spaced ones, every
 crossing and controller event with its neighbours, and the ticks of every extreme, label and
-ellipse (`tick_rule` in the file says so). The tolerance (rtol 1e-9, atol 1e-12) is stated in
-the file and compared exactly with the code's, so a file cannot loosen its own check.
+ellipse, and the two ticks around each refined minimum (`tick_rule` in the file says so). The
+tolerance (rtol 1e-9, atol 1e-12, and every tolerance class with its reason and constants) is
+stated in the file and compared exactly with the code's, so a file cannot loosen its own check.
 
 `jacolab golden` reruns each golden's config and compares the rerun at the stored ticks and on
-the whole-run sections with that tolerance; it names the first differing column and run tick,
+the whole-run sections by the tolerance classes; it names the first differing column, its class
+and run tick,
 and says when the whole trace is bit-identical (a SHA-256 of the full trace is stored; it informs,
 never decides). `tests/compare/test_golden.py`, part of the normal suite and so of `.ci/run`,
-reproduces every golden, makes a one-value edit in every deciding column of each and checks the
-rerun reports it, and checks that every lab has a golden and all of them stay under 1 MB.
+reproduces every golden, moves one value of every deciding column of each by 10x its class's
+allowance (reported) and by 0.1x (not reported), and checks that every lab has a golden and all of them stay under 1 MB.
 `jacolab validate` checks a golden's own consistency (ticks increasing and inside the run,
 sample lengths) and recomputes its summary from what it stores: each `summary[K]` extreme
 (`min_sigma_min`, `min_w`, `max_kappa`, `min_rank`, `max_demand_rad_s`) must equal the sample

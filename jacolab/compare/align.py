@@ -336,6 +336,8 @@ def sampled_reason(path: str, axis: Axis = "elbow_deg") -> str | None:
         return "the cross-check panel includes postures taken at ticks of the trajectory"
     if top == "failures" and key == "message":
         return "a sentence quoting figures measured at ticks"
+    if top == "failures" and key == "value":
+        return "a figure measured at the tick the label names"
     return None
 
 

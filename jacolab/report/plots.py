@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 
 from jacolab.files import file_sha256
 from jacolab.formatting import number
+from jacolab.record.columns import NOISE_FLOOR_REL
 from jacolab.record.models import Artifact, CrossingEvent, EvidenceRecord, Kind, KindTrace
 from jacolab.record.units import row_is_linear, sigma_unit, w_unit
 
@@ -592,10 +593,24 @@ def _axis_arrow(ax: Axes, length: float, reach: float, *, vertical: bool, color:
                                              "shrinkA": 0, "shrinkB": 0})
 
 
+def inverse_semi_axis(sigma: float, sigma_max: float) -> float:
+    """``1 / sigma`` for the force ellipse, with ``sigma`` raised to the rounding floor
+    ``NOISE_FLOOR_REL x sigma_max`` (:mod:`jacolab.record.columns`): below it a singular value is
+    rounding (exactly 0 under one BLAS kernel, 1e-17 under another), so 1/sigma is unbounded and
+    drawn as ``1 / (NOISE_FLOOR_REL sigma_max)``, off scale, the same on every machine."""
+    return 1.0 / max(sigma, NOISE_FLOOR_REL * sigma_max)
+
+
+def at_noise_floor(sigma: float, sigma_max: float) -> bool:
+    """True when ``sigma`` is rounding: at most ``NOISE_FLOOR_REL x sigma_max``."""
+    return sigma <= NOISE_FLOOR_REL * sigma_max
+
+
 def _ellipse_panel(ax: Axes, a: float, b: float, reach: float, *, gid: str, color: str,
-                   names: tuple[str, str]) -> None:
+                   names: tuple[str, str], b_unbounded: bool = False) -> None:
     """The ellipse with semi-axes ``a`` (x, along u_1) and ``b`` (y, along u_min) on +-reach;
-    a semi-axis beyond ``reach`` is drawn to the edge and written "off scale"."""
+    a semi-axis beyond ``reach`` is drawn to the edge and written "off scale" (``b_unbounded``:
+    written "unbounded", its singular value being rounding)."""
     big = reach * 40
     patch = Ellipse((0, 0), 2 * min(a, big), 2 * min(b, big), facecolor=to_rgba(color, 0.3),
                     edgecolor=color, lw=1.6)
@@ -606,7 +621,8 @@ def _ellipse_panel(ax: Axes, a: float, b: float, reach: float, *, gid: str, colo
     box = {"boxstyle": "round,pad=0.2", "fc": "w", "ec": "none", "alpha": 0.85}
     ax.text(0.97, 0.03, f"{names[0]} = {a:.3g}" + (" (off scale)" if a > reach else ""),
             transform=ax.transAxes, ha="right", va="bottom", fontsize=9, bbox=box)
-    ax.text(0.03, 0.97, f"{names[1]} = {b:.3g}" + ("\n(off scale)" if b > reach else ""),
+    shown = "unbounded" if b_unbounded else f"{b:.3g}"
+    ax.text(0.03, 0.97, f"{names[1]} = {shown}" + ("\n(off scale)" if b > reach else ""),
             transform=ax.transAxes, ha="left", va="top", fontsize=9, color="tab:red", bbox=box)
     ax.set_xlim(-reach, reach)
     ax.set_ylim(-reach, reach)
@@ -633,14 +649,15 @@ def draw_ellipses(record: EvidenceRecord) -> Figure:
     mixed = not all(row_is_linear(r) for r in views[0].rows)
     v_reach = 1.15 * max(v.sigma[0] for v in views)
     f_reach = 1.2 * max(max(1 / v.sigma[0] for v in views),
-                        min(1 / max(v.sigma[-1], 1e-300) for v in views))
+                        min(inverse_semi_axis(v.sigma[-1], v.sigma[0]) for v in views))
     for row, v in zip(axes, views, strict=True):
         s1, smin = v.sigma[0], v.sigma[-1]
         ax_v, ax_f, ax_u = row
         _ellipse_panel(ax_v, s1, smin, v_reach, gid="velocity-ellipse", color="tab:blue",
                        names=("sigma_1", "sigma_min"))
-        _ellipse_panel(ax_f, 1 / s1, 1 / max(smin, 1e-300), f_reach, gid="force-ellipse",
-                       color="tab:orange", names=("1/sigma_1", "1/sigma_min"))
+        _ellipse_panel(ax_f, 1 / s1, inverse_semi_axis(smin, s1), f_reach, gid="force-ellipse",
+                       color="tab:orange", names=("1/sigma_1", "1/sigma_min"),
+                       b_unbounded=at_noise_floor(smin, s1))
         _u_min_panel(ax_u, record, v)
         ax_v.set_title("velocity ellipse, |q_dot| <= 1 rad/s", fontsize=9.5, y=1.0, pad=5)
         ax_f.set_title("force ellipse, |tau| <= 1 N m", fontsize=9.5, y=1.0, pad=5)

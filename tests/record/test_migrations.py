@@ -151,13 +151,13 @@ def test_reproducing_a_real_v1_record_is_equivalent_with_the_v2_fields_not_compa
     result = reproduce(V1_RECORD, save=False)
     pair = result.comparison
     assert pair.equivalent, [c.path for c in pair.differing]
-    assert pair.max_errors() == (0.0, 0.0)
     new_fields = [p for p in pair.not_comparable if p.endswith("elbow_deg_interpolated")]
     assert new_fields and all("schema v1 vs v3" in pair.not_comparable[p] for p in new_fields)
     assert any(p.startswith("summary[position].refined") for p in pair.not_comparable)
-    # the traces v1 measured are compared, and agree bit for bit
+    # the traces v1 measured are compared, each by its tolerance class: bit for bit on the
+    # machine that wrote the record, within rounding on another CPU or BLAS kernel
     traces = [c for c in pair.columns if c.path.startswith("traces.")]
-    assert traces and all(c.status == "same" for c in traces)
+    assert traces and all(c.status in ("same", "close") and c.tclass for c in traces)
 
 
 def test_a_v1_servo_config_reruns_the_per_joint_stop_it_ran() -> None:

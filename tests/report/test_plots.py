@@ -21,6 +21,7 @@ from jacolab.report.plots import (
     draw_kappa,
     draw_kinds_overlay,
     draw_sigma_w,
+    inverse_semi_axis,
     rank_loss_runs,
     sweep_axis,
 )
@@ -151,7 +152,9 @@ def test_ellipses_are_the_monitored_jacobians_at_the_ellipse_ticks_on_one_scale(
             assert v.height / 2 == pytest.approx(sigma[-1])
             assert f.width / 2 == pytest.approx(1 / sigma[0])
             reach = f.axes.get_ylim()[1]
-            assert f.height / 2 == pytest.approx(min(1 / sigma[-1], 40 * reach))
+            # 1/sigma_min of a rounding-level sigma_min (0 on one kernel, 1e-17 on another)
+            assert f.height / 2 == pytest.approx(min(inverse_semi_axis(sigma[-1], sigma[0]),
+                                                     40 * reach))
         for group in (velocity, force):  # healthy and near-singular on one scale
             assert len({(p.axes.get_xlim(), p.axes.get_ylim()) for p in group}) == 1
         bars = _by_gid(fig, "u-min")
@@ -228,3 +231,10 @@ def test_compare_overlay_takes_its_direction_from_a_one_way_elbow_and_keeps_labe
     box = label.get_window_extent()
     frame = ax.get_window_extent()
     assert frame.x0 <= box.x0 and box.x1 <= frame.x1
+
+
+def test_a_rounding_level_sigma_min_draws_the_same_force_ellipse_on_every_kernel() -> None:
+    """sigma_min at an exact rank loss is 0 under one BLAS kernel and 1e-17 under another:
+    both are below the rounding floor and give one semi-axis (no division by zero)."""
+    assert inverse_semi_axis(0.0, 2.0) == inverse_semi_axis(1e-17, 2.0) == 1 / (1e-12 * 2.0)
+    assert inverse_semi_axis(0.5, 2.0) == 2.0
