@@ -49,6 +49,37 @@ def modules(module: str) -> list[str]:
     return sorted(p.stem for p in source.parent.glob("*.py") if p.stem != "__init__")
 
 
+SEAMS = (
+    ("kinematic engine", "jacolab.robot.engines", "ENGINES"),
+)
+"""Where a new kind of lab plugs in: ``(seam, module, its registry table or None)``."""
+
+
+def registry_names(module: str, table: str) -> list[str]:
+    """The string keys of the dict literal assigned to ``table`` in ``module`` (read with ast)."""
+    tree = ast.parse(_source(module).read_text(encoding="utf-8"))
+    for node in tree.body:
+        target = node.target if isinstance(node, ast.AnnAssign) else (
+            node.targets[0] if isinstance(node, ast.Assign) else None)
+        if isinstance(target, ast.Name) and target.id == table:
+            value = node.value
+            if isinstance(value, ast.Dict):
+                return [k.value for k in value.keys if isinstance(k, ast.Constant)]
+    raise SystemExit(f"{module} has no dict literal {table}")
+
+
+def seam_lines() -> list[str]:
+    """One bullet per seam: its module, what the module docstring says, its registered names."""
+    lines = []
+    for seam, module, table in SEAMS:
+        entries = ""
+        if table is not None:
+            names = ", ".join(f"`{n}`" for n in registry_names(module, table))
+            entries = f" Registered in `{table}`: {names}."
+        lines.append(f"- **{seam}** (`{module}`): {_cell(owns(module))}{entries}")
+    return lines
+
+
 def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
@@ -105,6 +136,13 @@ def render() -> str:
         "## Forbidden imports",
         "",
         *forbidden,
+        "",
+        "## Seams",
+        "",
+        "Where the next kind of lab plugs in: a new engine or plant is one new module plus, for "
+        "a registry, one table entry.",
+        "",
+        *seam_lines(),
         "",
     ]
     return "\n".join(lines)

@@ -68,6 +68,7 @@ from jacolab.record.crosscheck import (
     PanelPosture,
 )
 from jacolab.record.models import CrossingEvent, FailureLabel
+from jacolab.robot.engines import open_frame_jacobian
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.pinocchio_model import PinocchioJacobian, Reference
 from jacolab.robot.planar import (
@@ -372,8 +373,8 @@ def cross_check(
     """
     started = time.perf_counter()
     closed_form = closed_form_for(arm.urdf_path, arm.tool_link, arm.joint_names)
-    pin_jac = PinocchioJacobian(arm.urdf_path, arm.tool_link, arm.joint_names,
-                                pinocchio_reference)
+    pin_jac = open_frame_jacobian(arm.urdf_path, arm.tool_link, arm.joint_names,
+                                  pinocchio_reference)
     q_panel = np.array([p.q_rad for p in panel], dtype=np.float64).reshape(len(panel), arm.dof)
     values = evaluate_panel(arm, pin_jac, q_panel, closed_form, h, pybullet_point)
     pairs = compare_methods(values, closed_form, h)

@@ -71,7 +71,7 @@ def shoulder_wrist_distance(
 
     Frame positions come from Pinocchio's forward kinematics of the same URDF file (double
     precision; PyBullet's link positions are single precision)."""
-    from jacolab.robot.pinocchio_model import PinocchioJacobian
+    from jacolab.robot.engines import open_frame_jacobian
 
     e = arm.joint_index(elbow)
     if e == 0:
@@ -79,7 +79,7 @@ def shoulder_wrist_distance(
             f"The elbow {elbow!r} is the first joint of the chain; a straight elbow needs a joint "
             "before it (the shoulder). Give --straight-elbow DEG."
         )
-    model = PinocchioJacobian(arm.urdf_path, arm.tool_link, arm.joint_names)
+    model = open_frame_jacobian(arm.urdf_path, arm.tool_link, arm.joint_names)
     frames = [arm.joint_names[e - 1],
               arm.joint_names[e + 1] if e + 1 < arm.dof else arm.tool_link]
     q = np.zeros(arm.dof) if posture_rad is None else np.array(posture_rad, dtype=np.float64)

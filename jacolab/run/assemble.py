@@ -36,12 +36,13 @@ from jacolab.record.models import (
     VelocityEllipse,
     new_record_id,
 )
+from jacolab.robot.engines import KinematicModel
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import get_preset
 from jacolab.run.custom_arm import prismatic_note
 from jacolab.run.events import failures_note, find_events, summarize
 from jacolab.run.limits import add_limit_distance
-from jacolab.run.monitor import KinematicModel, Measurements
+from jacolab.run.monitor import Measurements
 from jacolab.run.provenance import collect_provenance
 from jacolab.run.refine import between_ticks_failures, refine_summaries
 from jacolab.run.task_rows import apply_task_rows

@@ -21,6 +21,7 @@ import numpy as np
 
 from jacolab.errors import JacolabError, SpecError
 from jacolab.record.crosscheck import CrossCheckSection
+from jacolab.robot.engines import open_model
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import get_preset, resolve_urdf
 
@@ -101,7 +102,7 @@ def _random_only(urdf_source: str, tool_link: str, seed: int, subject: str,
                  options: dict[str, Any]) -> CheckResult:
     from jacolab.crosscheck.cross_check import build_panel, cross_check
 
-    with KinematicArm(resolve_urdf(urdf_source), tool_link) as arm:
+    with open_model("pybullet", resolve_urdf(urdf_source), tool_link) as arm:
         section = cross_check(arm, build_panel(arm, seed), seed=seed, **options)
         note = _mistake_note(arm, tool_link, options)
     return CheckResult(section, subject, note)
@@ -115,7 +116,8 @@ def _recheck(record: Any, subject: str, options: dict[str, Any]) -> CheckResult:
         return CheckResult(section, subject)
     from jacolab.crosscheck.cross_check import cross_check
 
-    with KinematicArm(resolve_urdf(record.robot.urdf_source), record.robot.tool_link) as arm:
+    with open_model("pybullet", resolve_urdf(record.robot.urdf_source),
+                    record.robot.tool_link) as arm:
         redone = cross_check(arm, section.panel, seed=section.seed, **options)
         note = _mistake_note(arm, record.robot.tool_link, options)
     return CheckResult(redone, subject + " (with a deliberate mistake)", note)

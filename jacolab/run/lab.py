@@ -14,7 +14,7 @@ import math
 from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from jacolab.record.models import (
     FailureLabel,
     StraightElbowInfo,
 )
+from jacolab.robot.engines import KinematicModel, engine, open_model
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import resolve_urdf
 from jacolab.run.assemble import (
@@ -55,10 +56,6 @@ from jacolab.spec.lab import (
 )
 
 DEFAULT_OUT = Path("records")
-
-ENGINE_CALL = {"pybullet": "calculateJacobian",
-               "pinocchio": "Pinocchio computeFrameJacobian (--engine pinocchio)"}
-"""What the record's latency note says the tick's Jacobian call was, per engine."""
 
 
 def _limit_failure(spec: ResolvedSpec, arm: KinematicArm) -> list[FailureLabel]:
@@ -117,14 +114,14 @@ def run_lab(
                              progress=progress, command=command or _api_command(lab, overrides))
     urdf_source, tool_link = robot_source(spec)
     urdf_path = resolve_urdf(urdf_source)
-    with KinematicArm(urdf_path, tool_link) as arm:
+    with open_model("pybullet", urdf_path, tool_link) as arm:
         spec, straight = straight_elbow_setup(spec, arm)  # custom arms: found on the model
         resolved = resolve_spec(spec, arm.joint_names, arm.limits.lower_rad.tolist(),
                                 arm.limits.upper_rad.tolist(), posture)
         check_rows_spec(resolved)
         use_lab_velocity_limits(resolved, arm)
         t_s, q_rad = sweep_positions(resolved, arm.joint_names)
-        monitored = arm if spec.engine == "pybullet" else _pinocchio_arm(arm, urdf_path)
+        monitored = arm if spec.engine == "pybullet" else _engine_model(spec.engine, arm)
         monitored.limits = arm.limits  # the lab's cited velocity limits, if any, on either engine
         sweep = run_sweep(monitored, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
                           rank_rtol=spec.rank_rtol, progress=progress,
@@ -133,7 +130,7 @@ def run_lab(
         ctx = RunContext(resolved, arm, urdf_source, urdf_path, started,
                          command or _api_command(lab, overrides),
                          model=None if monitored is arm else monitored,
-                         model_name=ENGINE_CALL[spec.engine])
+                         model_name=engine(spec.engine).jacobian_call)
         record = _assemble(ctx, t_s, q_rad, sweep, straight)
         if spec.robot is None:  # a custom URDF travels with its record
             write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
@@ -142,22 +139,19 @@ def run_lab(
     return record
 
 
-def _pinocchio_arm(arm: KinematicArm, urdf_path: Path) -> KinematicArm:
-    """The Pinocchio model of the arm PyBullet loaded, for ``engine = "pinocchio"``.
-
-    Typed as the arm it stands in for (same interface, see
-    :class:`jacolab.robot.pinocchio_model.PinocchioArm`); its joints must be PyBullet's.
-    """
+def _engine_model(engine_name: str, arm: KinematicArm) -> KinematicModel:
+    """The ``engine_name`` model of the arm PyBullet loaded (``engine = "pinocchio"``), which
+    the monitor loop evaluates; its joints must be PyBullet's."""
     from jacolab.errors import RobotModelError
-    from jacolab.robot.pinocchio_model import PinocchioArm
 
-    model = PinocchioArm(urdf_path, arm.tool_link)
+    model = open_model(engine_name, arm.urdf_path, arm.tool_link)
     if model.joint_names != arm.joint_names:
         raise RobotModelError(
-            f"Pinocchio and PyBullet find different arm joints in {urdf_path}: "
+            f"{engine_name.capitalize()} and PyBullet find different arm joints in "
+            f"{arm.urdf_path}: "
             f"{model.joint_names} vs {arm.joint_names}; use engine = 'pybullet'."
         )
-    return cast(KinematicArm, model)
+    return model
 
 
 def _initial_spec(
@@ -196,7 +190,7 @@ def _assemble(
                                   arm.limits.velocity_rad_s, spec.task_speed_mps, elbow_deg)
     latency = latency_summary(
         sweep.latency_ns, spec.latency_budget_s,
-        f"set arm state + {ENGINE_CALL[spec.engine]} + singular values of "
+        f"set arm state + {engine(spec.engine).jacobian_call} + singular values of "
         f"{' and '.join(spec.kinds)}; "
         f"{LOOP_NOTE}",
     )

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from jacolab.kinematics.metrics import MetricColumns, stacked_metrics
 from jacolab.kinematics.rows import ROWS
-from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.engines import KinematicModel
 
 FloatArray = NDArray[np.float64]
 
@@ -49,17 +49,6 @@ LOOP_NOTE = (
     "Jacobians (one stacked SVD per kind, values identical to the per-tick SVD); Python's cyclic "
     "garbage collector is paused during the loop, as in a real-time loop"
 )
-
-
-class KinematicModel(Protocol):
-    """What the monitor needs of an arm model: set a state, take its Jacobian."""
-
-    def set_q(self, q_rad: FloatArray) -> None:
-        """Set the arm joints to ``q_rad`` (rad, arm joint order)."""
-
-    def jacobian(self) -> FloatArray:
-        """The 6 x n Jacobian at the state last set (rows [v; omega], world axes)."""
-        ...
 
 
 class MotionSource(Protocol):
@@ -190,7 +179,7 @@ def monitor(
 
 
 def run_sweep(
-    arm: KinematicArm,
+    arm: KinematicModel,
     q_rad: FloatArray,
     kinds: Sequence[str],
     *,

@@ -21,6 +21,7 @@ from typing import Any
 from jacolab.errors import MotionError
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import EvidenceRecord
+from jacolab.robot.engines import open_model
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import get_preset, resolve_urdf
 from jacolab.robot.straight_elbow import check_elbow_joint
@@ -134,7 +135,7 @@ def run_motion(
                       overrides, "the command line")
     urdf_source, tool = robot_source(spec)
     urdf_path = resolve_urdf(urdf_source)
-    with KinematicArm(urdf_path, tool) as arm:
+    with open_model("pybullet", urdf_path, tool) as arm:
         recorded = read_motion(path, arm.joint_names, topic=topic, rate_hz=rate_hz)
         n = int(recorded.q_rad.shape[0])
         if n > max_ticks:

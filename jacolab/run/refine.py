@@ -27,7 +27,7 @@ from jacolab.kinematics.metrics import MetricColumns
 from jacolab.kinematics.refine import numerical_rank, refine_along_path
 from jacolab.kinematics.rows import ROWS
 from jacolab.record.models import FailureLabel, KindSummary, RefinedMinimum
-from jacolab.run.monitor import KinematicModel
+from jacolab.robot.engines import KinematicModel
 from jacolab.spec.choices import ROW_KEYS
 from jacolab.spec.lab import ResolvedSpec
 

@@ -97,10 +97,10 @@ def replay_record(
     ``record_folder`` is where the record lives (for a custom URDF's copy); None for a record
     held in memory, whose URDF must then be on this machine.
     """
-    from jacolab.robot.pinocchio_model import PinocchioArm
+    from jacolab.robot.engines import open_model
 
     urdf, note = record_urdf(record, record_folder)
-    arm = PinocchioArm(urdf, record.robot.tool_link)
+    arm = open_model("pinocchio", urdf, record.robot.tool_link)
     if arm.joint_names != record.robot.joint_names:
         raise RobotModelError(
             f"The URDF {urdf} gives the arm joints {arm.joint_names} in Pinocchio, the record "

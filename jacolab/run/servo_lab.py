@@ -27,7 +27,7 @@ from jacolab.errors import SpecError
 from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import EvidenceRecord, FailureLabel, MetricDefinition, VelocityEllipse
 from jacolab.record.servo import ServoSection
-from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.engines import open_model
 from jacolab.robot.physics import PhysicsArm
 from jacolab.robot.sources import resolve_urdf
 from jacolab.run.assemble import (
@@ -109,7 +109,7 @@ def run_servo_lab(
     dt = 1.0 / spec.rate_hz
     g = servo.gravity_mps2
     with PhysicsArm(urdf_path, tool_link, time_step_s=dt, gravity_mps2=g) as phys, \
-            KinematicArm(urdf_path, tool_link) as model:
+            open_model("pybullet", urdf_path, tool_link) as model:
         resolved = resolve_spec(spec, phys.joint_names, phys.limits.lower_rad.tolist(),
                                 phys.limits.upper_rad.tolist(), posture)
         use_lab_velocity_limits(resolved, phys, model)

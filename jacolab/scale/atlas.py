@@ -101,7 +101,7 @@ def atlas_slice(robot: str | None, joints: Sequence[str], n: int,
     ``custom-<file stem>``, as ``jacolab run --urdf`` names it; its other joints hold 0 rad
     unless ``posture`` says otherwise, and its thresholds are jacolab's defaults).
     """
-    from jacolab.robot.pinocchio_model import PinocchioArm
+    from jacolab.robot.engines import open_model
     from jacolab.robot.sources import PRESETS, resolve_urdf
     from jacolab.spec.catalog import is_lab_path, lab_names
     from jacolab.spec.lab import custom_lab_name, load_lab, resolve_spec, robot_source
@@ -141,7 +141,7 @@ def atlas_slice(robot: str | None, joints: Sequence[str], n: int,
                         f"({', '.join(sorted(PRESETS))}), a lab ({', '.join(lab_names())}) or "
                         "a lab .toml file, or --urdf PATH --tool-link NAME for your own arm.")
     path = resolve_urdf(source)
-    arm = PinocchioArm(path, tool)
+    arm = open_model("pinocchio", path, tool)
     names = arm.joint_names
     lab: ResolvedSpec | None = None
     if spec is not None:
@@ -221,9 +221,9 @@ def _sweep_path(lab: ResolvedSpec, names: Sequence[str], held: Sequence[float],
 
 @functools.lru_cache(maxsize=4)
 def _arm(urdf_path: str, tool_link: str) -> Any:
-    from jacolab.robot.pinocchio_model import PinocchioArm
+    from jacolab.robot.engines import open_model
 
-    return PinocchioArm(Path(urdf_path), tool_link)
+    return open_model("pinocchio", Path(urdf_path), tool_link)
 
 
 def chunk_metrics(task: tuple[AtlasSlice, int, int]) -> dict[str, NDArray[np.float32]]:

@@ -122,7 +122,7 @@ class GridPoint:
 
 def resolve_grid(lab: str, grid: Mapping[str, Sequence[GridValue]]) -> list[GridPoint]:
     """Validate and resolve every point of ``grid`` on lab ``lab`` (one arm load per robot)."""
-    from jacolab.robot.kinematic import KinematicArm
+    from jacolab.robot.engines import open_model
     from jacolab.robot.sources import resolve_urdf
 
     base = load_lab(lab)
@@ -137,7 +137,7 @@ def resolve_grid(lab: str, grid: Mapping[str, Sequence[GridValue]]) -> list[Grid
         spec = build_spec(data, overrides, f"lab {lab} at grid point {where}")
         source = robot_source(spec)
         if source not in arms:
-            with KinematicArm(resolve_urdf(source[0]), source[1]) as arm:
+            with open_model("pybullet", resolve_urdf(source[0]), source[1]) as arm:
                 arms[source] = (list(arm.joint_names), arm.limits.lower_rad.tolist(),
                                 arm.limits.upper_rad.tolist())
         names, lo, hi = arms[source]
