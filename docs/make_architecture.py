@@ -51,6 +51,7 @@ def modules(module: str) -> list[str]:
 
 SEAMS = (
     ("kinematic engine", "jacolab.robot.engines", "ENGINES"),
+    ("plant", "jacolab.robot.plant", None),
 )
 """Where a new kind of lab plugs in: ``(seam, module, its registry table or None)``."""
 

@@ -17,6 +17,8 @@ indexing (same joint names, limits, Jacobian conventions) and adds what a kinema
 Joints that move but are not on the arm chain (the Panda's fingers) are held by a zero-velocity
 motor with their own effort limit.
 
+It is a :class:`~jacolab.robot.plant.Plant` (the closed loop's seam).
+
 PyBullet in DIRECT mode is deterministic: the same URDF, start state and command sequence give
 bit-identical states (measured in ``tests/test_servo.py``).
 """
@@ -36,7 +38,8 @@ DEFAULT_GRAVITY_MPS2 = 9.81
 
 
 class PhysicsArm:
-    """A URDF arm in its own PyBullet DIRECT client, advanced by :meth:`step` (one time step).
+    """A URDF arm in its own PyBullet DIRECT client, advanced by :meth:`step` (one time step);
+    a :class:`~jacolab.robot.plant.Plant`.
 
     It is built on a :class:`~jacolab.robot.kinematic.KinematicArm` (same URDF loading, joint
     names, limits and tool frame) that it holds but never poses kinematically: its state comes
@@ -58,6 +61,7 @@ class PhysicsArm:
             p, c, body = self._arm.pybullet, self._arm.client_id, self._arm.body_id
             self._p, self._client, self._body = p, c, body
             self.time_step_s = float(time_step_s)
+            self._steps = 0
             p.setTimeStep(self.time_step_s, physicsClientId=c)
             p.setPhysicsEngineParameter(fixedTimeStep=self.time_step_s, physicsClientId=c)
             p.setGravity(0.0, 0.0, -float(gravity_mps2), physicsClientId=c)
@@ -99,9 +103,16 @@ class PhysicsArm:
         """The tool link frame's world position (m) and 3 x 3 rotation at the simulated state."""
         return self._arm.tool_pose()
 
+    @property
+    def time_s(self) -> float:
+        """Simulated time since :meth:`reset` (s): ``time_step_s`` times the steps taken."""
+        return self._steps * self.time_step_s
+
     def reset(self, q_rad: FloatArray) -> None:
-        """Place the arm at ``q_rad`` (rad, :attr:`joint_names` order) at rest; others at zero."""
+        """Place the arm at ``q_rad`` (rad, :attr:`joint_names` order) at rest; others at zero;
+        time 0."""
         p, c = self._p, self._client
+        self._steps = 0
         for j, value in zip(self._joints, q_rad, strict=True):
             p.resetJointState(self._body, j, float(value), 0.0, physicsClientId=c)
         for j in self._others:
@@ -127,6 +138,7 @@ class PhysicsArm:
     def step(self) -> None:
         """Advance the simulation by one time step."""
         self._p.stepSimulation(physicsClientId=self._client)
+        self._steps += 1
 
     def measure(self) -> tuple[FloatArray, FloatArray]:
         """Return the measured arm joint positions (rad) and velocities (rad/s)."""

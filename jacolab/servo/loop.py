@@ -2,9 +2,10 @@
 
 Tick ``k`` (time ``k * dt``) runs, in this order:
 
-1. **measure**: joint positions and velocities from the physics (:class:`~jacolab.robot.physics.
-   PhysicsArm`), plus Gaussian encoder noise on the positions when perturbed; the tool pose comes
-   from the physics state;
+1. **measure**: joint positions and velocities from the plant (a :class:`~jacolab.robot.plant.
+   Plant`: PyBullet physics, :class:`~jacolab.robot.physics.PhysicsArm`, in the labs), plus
+   Gaussian encoder noise on the positions when perturbed; the tool pose comes from the plant's
+   state;
 2. **diagnose** (done by the one monitor loop, :func:`jacolab.run.monitor.monitor`, which drives
    :class:`ClosedLoop` as a motion source): the Jacobian of the controller's kinematic model at
    the measured positions and its SVD metrics for every monitored kind (the ``traces`` of the
@@ -17,9 +18,9 @@ Tick ``k`` (time ``k * dt``) runs, in this order:
    and the stop of :mod:`jacolab.servo.stop` sends the targets (``coordinated``: the measured
    joint velocity at the trip times a common factor ramping to 0; ``per-joint``: zeros);
 5. **clamp and send**: each command is clipped to ``[-limit_i, limit_i]`` and sent to the drive;
-   then the physics advances one step of ``dt``.
+   then the plant advances one step of ``dt``.
 
-The per-tick cost of steps 2 to 5 without the physics step (model Jacobians, singular values,
+The per-tick cost of steps 2 to 5 without the plant step (model Jacobians, singular values,
 controller, guard, send) is timed with ``time.perf_counter_ns``: it is what a real controller
 would have to fit in one period.
 """
@@ -34,8 +35,8 @@ from numpy.typing import NDArray
 from jacolab.kinematics.metrics import MetricColumns
 from jacolab.kinematics.rows import ROWS
 from jacolab.kinematics.so3 import so3_log
-from jacolab.robot.kinematic import KinematicArm
-from jacolab.robot.physics import PhysicsArm
+from jacolab.robot.engines import KinematicModel
+from jacolab.robot.plant import Plant
 from jacolab.servo.control import ControlParams, control
 from jacolab.servo.stop import Stop
 from jacolab.spec.choices import StopMode
@@ -127,18 +128,18 @@ class SafetyMonitor:
 class ClosedLoop:
     """The closed loop as a motion source for :func:`jacolab.run.monitor.monitor`.
 
-    ``state(k)`` measures the physics (step 1 of the module docstring), ``act(k, J)`` runs steps
+    ``state(k)`` measures the plant (step 1 of the module docstring), ``act(k, J)`` runs steps
     3 to 5 on the monitor's Jacobian ``J`` of the measured state (step 2 is the monitor's), and
-    ``advance(k)`` steps the physics. :meth:`result` joins the loop's arrays with the monitor's
+    ``advance(k)`` steps the plant. :meth:`result` joins the loop's arrays with the monitor's
     :class:`~jacolab.run.monitor.Measurements` into a :class:`ServoRun`.
     """
 
     def __init__(
-        self, physics: PhysicsArm, model: KinematicArm, q0_rad: FloatArray, cfg: LoopConfig
+        self, plant: Plant, model: KinematicModel, q0_rad: FloatArray, cfg: LoopConfig
     ) -> None:
-        n, dof = cfg.n_ticks, physics.dof
+        n, dof = cfg.n_ticks, plant.dof
         self.n_ticks = n
-        self._physics, self._model, self._cfg = physics, model, cfg
+        self._plant, self._model, self._cfg = plant, model, cfg
         self._rows = ROWS[cfg.control_kind]
         m = self._rows.stop - self._rows.start
         self._limits = np.asarray(cfg.velocity_limits, dtype=np.float64)
@@ -166,7 +167,7 @@ class ClosedLoop:
         self.residual_cmd = np.empty(n)
         self.residual_sent = np.empty(n)
         self.fault_tick: int | None = None
-        physics.reset(q0_rad)
+        plant.reset(q0_rad)
 
     def _jacobian_at(self, q: FloatArray) -> FloatArray:
         self._model.set_q(q)
@@ -175,8 +176,8 @@ class ClosedLoop:
     def state(self, k: int) -> FloatArray:
         """Step 1: the measured joint positions (plus encoder noise) at tick ``k``."""
         cfg = self._cfg
-        q_true, qd = self._physics.measure()
-        pos, rot = self._physics.tool_pose()
+        q_true, qd = self._plant.measure()
+        pos, rot = self._plant.tool_pose()
         q = q_true + self._rng.normal(0.0, cfg.encoder_noise_rad, q_true.shape[0]) \
             if cfg.encoder_noise_rad else q_true
         self.q_rad[k], self.qd_rad_s[k], self.tool_pos_m[k] = q, qd, pos
@@ -211,7 +212,7 @@ class ClosedLoop:
                 sent = self._stop.start(self._qd)
             else:
                 sent = np.clip(qd_cmd, -self._limits, self._limits)
-        self._physics.command_velocity(sent)
+        self._plant.command_velocity(sent)
         self.twist_cmd[k], self.qd_cmd[k], self.qd_sent[k] = twist_cmd, qd_cmd, sent
         self.saturated[k] = over
         self.control_sigma_min[k] = out.sigma_min
@@ -222,8 +223,8 @@ class ClosedLoop:
         self.residual_sent[k] = float(np.linalg.norm(twist_cmd - jac_c[rows] @ sent))
 
     def advance(self, k: int) -> None:
-        """Advance the physics one time step."""
-        self._physics.step()
+        """Advance the plant one time step."""
+        self._plant.step()
 
     def result(
         self,

@@ -1,0 +1,63 @@
+"""The plant seam: what a closed loop drives, whichever simulator (or arm) is behind it.
+
+A :class:`Plant` is stepped at a fixed period ``time_step_s`` (s). Per control tick the loop of
+:mod:`jacolab.servo.loop`
+
+1. reads the **state** in: :meth:`Plant.measure` gives the arm joint positions ``q`` (rad) and
+   velocities ``qd`` (rad/s) at the plant's time ``t = time_s`` (s), and :meth:`Plant.tool_pose`
+   the tool frame's world pose there (m, rotation matrix);
+2. sends the **command** out: :meth:`Plant.command_velocity` sets each arm joint's target
+   velocity (rad/s, already clamped to its limit by the loop);
+3. calls :meth:`Plant.step`, which advances the plant by ``time_step_s``.
+
+Joint order is the arm's chain order (``joint_names`` of its kinematic model). PyBullet's
+:class:`~jacolab.robot.physics.PhysicsArm` is one plant; a MuJoCo plant is one new module with a
+class of these members. The protocol lives in ``robot`` (the bottom layer that knows arms) so that
+``servo`` (above it) can depend on it alone.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+class Plant(Protocol):
+    """An arm under joint velocity control, advanced one fixed time step at a time."""
+
+    time_step_s: float
+    """The step :meth:`step` advances by (s): the control period."""
+
+    @property
+    def dof(self) -> int:
+        """Number of arm joints (length of ``q``, ``qd`` and the command)."""
+        ...
+
+    @property
+    def time_s(self) -> float:
+        """The plant's time (s): ``time_step_s`` times the steps since :meth:`reset`."""
+        ...
+
+    def reset(self, q_rad: FloatArray) -> None:
+        """Place the arm at ``q_rad`` (rad) at rest, zero command, time 0."""
+        ...
+
+    def measure(self) -> tuple[FloatArray, FloatArray]:
+        """The state in: arm joint positions (rad) and velocities (rad/s) now."""
+        ...
+
+    def tool_pose(self) -> tuple[FloatArray, FloatArray]:
+        """The tool frame's world position (m) and 3 x 3 rotation at the current state."""
+        ...
+
+    def command_velocity(self, qd_rad_s: FloatArray) -> None:
+        """The command out: each arm joint's target velocity (rad/s) until the next command."""
+        ...
+
+    def step(self) -> None:
+        """Advance the plant by :attr:`time_step_s`."""
+        ...
