@@ -150,7 +150,7 @@ def _artifact_writer(plots: bool, animate: bool, progress: Progress | None,
 
             artifacts = write_plots(record, folder)
         if animate:
-            from jacolab.report.plots import sweep_axis
+            from jacolab.report.sweep_axes import sweep_axis
 
             path = folder / ANIMATION_FILE
             info = _draw(record, folder, path, path, frames=None, fps=None, dpi=None,

@@ -40,7 +40,8 @@ from numpy.typing import NDArray
 from jacolab.errors import OutputError, SpecError
 from jacolab.formatting import number
 from jacolab.record.models import EvidenceRecord
-from jacolab.report.plots import KIND_STYLE, SweepAxis, sweep_axis
+from jacolab.report.figure_style import KIND_STYLE
+from jacolab.report.sweep_axes import SweepAxis, sweep_axis
 from jacolab.run.replay import ArmReplay
 
 FloatArray = NDArray[np.float64]
@@ -193,7 +194,7 @@ def movie_writer(path: Path, fps: float) -> _GifWriter | _Mp4Writer:
 class AnimationInfo:
     """What each frame showed (for tests and the CLI): the record ticks drawn, the cursor's x
     read back from its artist (the elbow angle in deg on a sweep, else time in s: see
-    :func:`jacolab.report.plots.sweep_axis`), the tool point drawn (m, world), which thresholds
+    :func:`jacolab.report.sweep_axes.sweep_axis`), the tool point drawn (m, world), which thresholds
     were lit (``record.config.thresholds`` order), the ellipsoid scale (m drawn per m/s), the
     frame size."""
 

@@ -2,7 +2,7 @@
 
 Four heatmaps (rows: full 6xN, position 3xN; columns: sigma_min, w) on a log colour scale, axes
 in degrees. On the sigma_min maps, each of the record's thresholds is a black contour line in its
-run-figure dash (:data:`~jacolab.report.plots.THRESHOLD_STYLES`), labelled with its value and
+run-figure dash (:data:`~jacolab.report.figure_style.THRESHOLD_STYLES`), labelled with its value and
 marked on the colour bar. Drawn on each map: the zero set found in the data (where the full
 Jacobian's determinant changes sign, square arms only) and, where the arm has a closed form
 (UR5), each factor's zero set in its own colour, labelled by kind (elbow ``sin q3 = 0``, wrist
@@ -30,7 +30,7 @@ from matplotlib.ticker import NullLocator
 from numpy.typing import NDArray
 
 from jacolab.record.atlas import AtlasRecord
-from jacolab.report.plots import THRESHOLD_STYLES, new_figure
+from jacolab.report.figure_style import THRESHOLD_STYLES, new_figure
 
 FACTOR_STYLE = {
     "elbow": {"color": "tab:red", "label": "elbow: sin q3 = 0"},

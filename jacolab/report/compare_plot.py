@@ -22,22 +22,23 @@ from matplotlib.figure import Figure
 
 from jacolab.errors import OutputError
 from jacolab.record.io import LoadedRecord
-from jacolab.report.plots import (
+from jacolab.record.units import sigma_unit, w_unit
+from jacolab.report.figure_style import (
     SIGMA_DECADES,
     SPAN_DECADES,
-    LabelPlacer,
-    RankLabel,
-    SweepAxis,
     kind_label,
     log_limits,
     log_y,
+    new_figure,
+)
+from jacolab.report.sweep_axes import (
+    LabelPlacer,
+    RankLabel,
+    SweepAxis,
     mark_crossings,
     mark_rank_loss,
-    new_figure,
     place_rank_label,
-    sigma_unit,
     threshold_lines,
-    w_unit,
 )
 
 LINESTYLE = {"full": "-", "position": ":"}

@@ -166,7 +166,7 @@ def warm_up() -> None:
     so neither drawing process pays for it when the record arrives."""
     import io
 
-    from jacolab.report.plots import new_figure
+    from jacolab.report.figure_style import new_figure
 
     fig = new_figure(3, 2)
     ax = fig.subplots()

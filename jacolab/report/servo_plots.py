@@ -28,7 +28,7 @@ from matplotlib.ticker import MaxNLocator
 from jacolab.formatting import number
 from jacolab.record.models import Artifact, EvidenceRecord
 from jacolab.record.servo import ServoSection
-from jacolab.report.plots import _save, _title, new_figure
+from jacolab.report.figure_style import figure_title, new_figure, save_figure
 
 DPI = 100
 """Servo figures are written at 100 dpi, the resolution they are checked at."""
@@ -128,8 +128,8 @@ def draw_speed(record: EvidenceRecord) -> Figure:
     ax.set_ylim(floor * 0.8, None)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(f"tool speed |v| [m/s] (log, floor {floor:g})")
-    ax.set_title(f"{_title(record)}: {s.controller}, tool speed (from tick 1; tick 0 at rest)",
-                 fontsize=10)
+    ax.set_title(f"{figure_title(record)}: {s.controller}, tool speed "
+                 "(from tick 1; tick 0 at rest)", fontsize=10)
     ax.grid(alpha=0.3, which="both")
     _legend(ax, loc="lower left")
     return fig
@@ -189,7 +189,7 @@ def draw_joint_speeds(record: EvidenceRecord) -> Figure:
     ax_m.set_ylim(0, 1.12)
     ax_m.set_xlabel("time [s]")
     ax_m.set_ylabel("measured |q_dot_i| / limit")
-    ax_c.set_title(f"{_title(record)}: {s.controller}, joint speeds vs limits", fontsize=10)
+    ax_c.set_title(f"{figure_title(record)}: {s.controller}, joint speeds vs limits", fontsize=10)
     ax_c.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     ax_m.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     if window:
@@ -235,7 +235,7 @@ def draw_sigma(record: EvidenceRecord) -> Figure:
     _mark_events(ax, record)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("sigma_min [task unit/s per rad/s]")
-    ax.set_title(f"{_title(record)}: {s.controller}, sigma_min (floor {SIGMA_FLOOR:g})",
+    ax.set_title(f"{figure_title(record)}: {s.controller}, sigma_min (floor {SIGMA_FLOOR:g})",
                  fontsize=10)
     ax.grid(alpha=0.3, which="both")
     _legend(ax, loc="lower left")
@@ -276,7 +276,7 @@ def draw_deviation(record: EvidenceRecord) -> Figure:
     ax_a.set_xlabel("time [s]")
     ax_a.grid(alpha=0.3)
     _legend(ax_a, loc="upper left")
-    ax_d.set_title(f"{_title(record)}: {s.controller}, path deviation", fontsize=10)
+    ax_d.set_title(f"{figure_title(record)}: {s.controller}, path deviation", fontsize=10)
     return fig
 
 
@@ -325,7 +325,7 @@ def draw_dual_ellipses(record: EvidenceRecord) -> Figure:
             ax.set_title(f"{what}, tick {e.tick} (elbow {e.elbow_deg:.3g} deg)", fontsize=9)
         row[0].annotate(e.label, (0.5, 1.13), xycoords=(fig.transFigure, row[0].transAxes),
                         ha="center", va="bottom", fontsize=9, fontweight="bold")
-    fig.suptitle(f"{_title(record)}: {s.controller}, velocity vs force ellipse of the linear "
+    fig.suptitle(f"{figure_title(record)}: {s.controller}, velocity vs force ellipse of the linear "
                  "block,\n|q_dot| <= 1 rad/s and |tau| <= 1 N m; one scale per column", fontsize=10,
                  y=1 - 0.12 / fig.get_figheight(), va="top")
     return fig
@@ -333,32 +333,32 @@ def draw_dual_ellipses(record: EvidenceRecord) -> Figure:
 
 def plot_speed(record: EvidenceRecord, folder: Path) -> Artifact:
     """Save :func:`draw_speed` as ``servo_speed.png``."""
-    return _save(draw_speed(record), folder, "servo_speed.png",
+    return save_figure(draw_speed(record), folder, "servo_speed.png",
                  "commanded vs achieved tool speed", dpi=DPI)
 
 
 def plot_joint_speeds(record: EvidenceRecord, folder: Path) -> Artifact:
     """Save :func:`draw_joint_speeds` as ``servo_joint_speeds.png``."""
-    return _save(draw_joint_speeds(record), folder, "servo_joint_speeds.png",
+    return save_figure(draw_joint_speeds(record), folder, "servo_joint_speeds.png",
                  "joint speeds against their limits", dpi=DPI)
 
 
 def plot_sigma(record: EvidenceRecord, folder: Path) -> Artifact:
     """Save :func:`draw_sigma` as ``servo_sigma.png``."""
-    return _save(draw_sigma(record), folder, "servo_sigma.png",
+    return save_figure(draw_sigma(record), folder, "servo_sigma.png",
                  "sigma_min with margin and event ticks", dpi=DPI)
 
 
 def plot_deviation(record: EvidenceRecord, folder: Path) -> Artifact:
     """Save :func:`draw_deviation` as ``servo_path.png``."""
-    return _save(draw_deviation(record), folder, "servo_path.png",
+    return save_figure(draw_deviation(record), folder, "servo_path.png",
                  "distance from and along the commanded line; deviation at stop and at rest",
                  dpi=DPI)
 
 
 def plot_dual_ellipses(record: EvidenceRecord, folder: Path) -> Artifact:
     """Save :func:`draw_dual_ellipses` as ``servo_dual_ellipses.png``."""
-    return _save(draw_dual_ellipses(record), folder, "servo_dual_ellipses.png",
+    return save_figure(draw_dual_ellipses(record), folder, "servo_dual_ellipses.png",
                  "velocity ellipse beside force ellipse at a healthy and a near-singular tick",
                  dpi=DPI)
 
@@ -426,7 +426,7 @@ def draw_overlay(records: Sequence[EvidenceRecord], labels: Sequence[str] | None
     names += [f"nominal {first.speed_mps:g} m/s (top)", "velocity limit (2nd panel)",
               "safety stop tick", "at rest after the stop"]
     axes[0].legend(handles, names, fontsize=8, loc="lower left", ncol=2, framealpha=0.9)
-    axes[0].set_title(f"{_title(records[0])}: controllers compared (tool speed from tick 1)",
+    axes[0].set_title(f"{figure_title(records[0])}: controllers compared (tool speed from tick 1)",
                       fontsize=10)
     return fig
 
@@ -483,7 +483,7 @@ def draw_stop_comparison(records: Sequence[EvidenceRecord]) -> Figure:
     axes[0][-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     axes[1][-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     s0 = _servo(records[0])
-    fig.suptitle(f"{_title(records[0])}: {s0.controller}, the same run stopped "
+    fig.suptitle(f"{figure_title(records[0])}: {s0.controller}, the same run stopped "
                  + " vs ".join(st.mode for st in stops if st is not None), fontsize=10)
     return fig
 

@@ -4,9 +4,9 @@ One panel per Jacobian kind with each threshold's first downward crossing (elbow
 the sub-tick, interpolated angle where the summary holds it), and a bottom panel with each kind's
 minimum sigma_min over the run on a log scale (the refined minimum between ticks where the
 summary holds it), the thresholds drawn across it in the run figures' styles
-(:data:`~jacolab.report.plots.THRESHOLD_STYLES`). A minimum more than
-:data:`~jacolab.report.plots.SIGMA_DECADES` decades below the smallest threshold (a rank loss,
-sigma_min ~ 1e-17) is drawn on the bottom edge and its values and rank written.
+(:data:`~jacolab.report.figure_style.THRESHOLD_STYLES`). A minimum more than
+:data:`~jacolab.report.figure_style.SIGMA_DECADES` decades below the smallest threshold (a
+rank loss, sigma_min ~ 1e-17) is drawn on the bottom edge and its values and rank written.
 
 The x axis is the first swept key with several numeric values (else the first key, its values as
 categories), ticked at the grid's values; the second key with several values is drawn as one
@@ -33,16 +33,16 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from jacolab.record.sweep import GridValue, SweepRun, SweepSummary
-from jacolab.report.plots import (
+from jacolab.report.figure_style import (
     KIND_STYLE,
     RANK_STYLE,
     SIGMA_DECADES,
     THRESHOLD_STYLES,
-    LabelPlacer,
     footnote,
     log_y,
     new_figure,
 )
+from jacolab.report.sweep_axes import LabelPlacer
 
 #: One style per value of the second swept key: marker, size and dash all differ, large hollow
 #: markers first so a smaller one drawn on top of it (the same value) still shows.

@@ -188,7 +188,7 @@ def test_a_custom_urdf_is_found_again_in_the_record_copy(tmp_path: Path) -> None
 
 def test_a_motion_whose_elbow_goes_back_and_forth_is_drawn_against_time(tmp_path: Path) -> None:
     """The elbow angle is no sweep axis when it turns back: the cursor then runs in time, as in
-    the sweep figures (jacolab.report.plots.sweep_axis)."""
+    the sweep figures (jacolab.report.sweep_axes.sweep_axis)."""
     from jacolab.api import run_motion
 
     t = np.linspace(0.0, 1.0, 41)

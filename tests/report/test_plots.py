@@ -15,15 +15,11 @@ from matplotlib.lines import Line2D
 from jacolab.record.io import LoadedRecord
 from jacolab.record.models import EvidenceRecord
 from jacolab.report.compare_plot import draw_overlay
-from jacolab.report.plots import (
-    crossing_elbow_deg,
-    draw_ellipses,
-    draw_kappa,
-    draw_kinds_overlay,
-    draw_sigma_w,
-    rank_loss_runs,
-    sweep_axis,
-)
+from jacolab.report.ellipse_plot import draw_ellipses
+from jacolab.report.kappa_plot import draw_kappa
+from jacolab.report.kinds_overlay_plot import draw_kinds_overlay
+from jacolab.report.sigma_w_plot import draw_sigma_w
+from jacolab.report.sweep_axes import crossing_elbow_deg, rank_loss_runs, sweep_axis
 
 
 @pytest.fixture(scope="module")

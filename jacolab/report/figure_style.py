@@ -1,0 +1,144 @@
+"""The shared look of jacolab's figures: styles, fixed-margin figures, titles, units, log axes.
+
+Figures are built with :class:`matplotlib.figure.Figure` directly (importing ``pyplot`` costs
+about a tenth of a run and keeps a global figure registry) and laid out with fixed margins given
+in inches (:func:`new_figure`) instead of ``bbox_inches="tight"``, which draws every figure twice;
+legends sit at fixed places (``loc="best"`` scans every point). :func:`save_figure` writes one
+and returns its :class:`~jacolab.record.models.Artifact` entry (relative path and SHA-256).
+
+sigma_min, w and kappa are drawn on log scales (:func:`log_y`) whose floor (ceiling for kappa) is
+clipped a fixed number of decades (:data:`SIGMA_DECADES`, :data:`SPAN_DECADES`) from the
+thresholds, so the threshold band stays readable.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
+from numpy.typing import NDArray
+
+from jacolab.files import file_sha256
+from jacolab.record.models import Artifact, EvidenceRecord, Kind
+from jacolab.record.units import row_is_linear
+
+FloatArray = NDArray[np.float64]
+
+KIND_STYLE = {
+    "full": {"color": "tab:red", "label": "full 6xN"},
+    "position": {"color": "tab:blue", "label": "position 3xN"},
+}
+#: One style per threshold (in the record's order): colour and dash both differ, so the lines can
+#: be told apart in grayscale too.
+THRESHOLD_STYLES: tuple[dict[str, Any], ...] = (
+    {"color": "tab:green", "linestyle": (0, (6, 3))},
+    {"color": "tab:purple", "linestyle": (0, (6, 2, 1, 2))},
+    {"color": "tab:orange", "linestyle": (0, (1.5, 1.5))},
+    {"color": "tab:brown", "linestyle": (0, (10, 2, 1, 2, 1, 2))},
+    {"color": "tab:olive", "linestyle": (0, (3, 3))},
+    {"color": "tab:cyan", "linestyle": (0, (8, 2, 2, 2))},
+)
+RANK_STYLE: dict[str, Any] = {"marker": "X", "color": "k", "markersize": 10,
+                              "markeredgecolor": "w", "markeredgewidth": 0.8, "linestyle": "none"}
+#: Decades kept below the smallest threshold on a sigma_min axis (below: clipped, marked).
+SIGMA_DECADES = 2.0
+#: Decades kept below the largest value on a w axis, and above the smallest on a kappa axis.
+SPAN_DECADES = 4.0
+
+def new_figure(
+    width_in: float,
+    height_in: float,
+    *,
+    left_in: float = 0.9,
+    right_in: float = 0.25,
+    top_in: float = 0.5,
+    bottom_in: float = 0.6,
+    hspace: float | None = None,
+    wspace: float | None = None,
+) -> Figure:
+    """A figure of ``width_in`` x ``height_in`` inches whose subplots keep fixed margins (inches).
+
+    The margins are turned into figure fractions here, so they stay the same absolute size
+    whatever the figure size; ``hspace`` / ``wspace`` are matplotlib's gaps between subplot rows
+    / columns (fractions of the mean axes height / width). Call :meth:`Figure.subplots` on the
+    result; the margins apply to it.
+    """
+    fig = Figure(figsize=(width_in, height_in))
+    fig.subplots_adjust(left=left_in / width_in, right=1 - right_in / width_in,
+                        top=1 - top_in / height_in, bottom=bottom_in / height_in,
+                        hspace=hspace, wspace=wspace)
+    return fig
+
+
+def save_figure(fig: Figure, folder: Path, name: str, description: str,
+                dpi: int = 110) -> Artifact:
+    """Write ``fig`` as ``folder/name`` and return its artifact entry."""
+    path = folder / name
+    fig.savefig(path, dpi=dpi)
+    return Artifact(name=name.removesuffix(".png"), path=name, sha256=file_sha256(path),
+                    description=description)
+
+def figure_title(record: EvidenceRecord) -> str:
+    """``lab (robot, tool link)``: how every figure's title names its record."""
+    return f"{record.lab} ({record.robot.name}, tool {record.robot.tool_link})"
+
+# --- units ----------------------------------------------------------------------------------------
+
+def kind_label(record: EvidenceRecord, kind: Kind) -> str:
+    """``full 6xN``, ``position 3xN``, or the monitored rows (``--rows``) of the kind."""
+    rows = record.traces.kinds[kind].rows
+    names = record.metrics.row_order.get(kind, [])
+    if kind == "full" and rows != 6:
+        return f"full rows {','.join(names)} ({rows}xN)"
+    return f"{kind} {rows}xN"
+
+
+def units_footnote(record: EvidenceRecord) -> str | None:
+    if "full" not in record.traces.kinds:
+        return None
+    names = record.metrics.row_order.get("full", [])
+    if all(row_is_linear(n) for n in names):
+        return (f"full rows: {', '.join(names)}, all m/s per rad/s "
+                f"(angular rows times L = {record.config.characteristic_length_m:g} m)."
+                if record.config.characteristic_length_m else None)
+    position = ("; the position rows are m/s per rad/s" if "position" in record.traces.kinds
+                else "")
+    return ("Units: the full Jacobian's rows mix v (m/s) and omega (rad/s) per rad/s of joint "
+            f"speed, so its sigma, w and kappa depend on the length unit (metres){position} "
+            "(record: metrics.units_note).")
+
+# --- small print and log axes --------------------------------------------------------------------
+
+def footnote(fig: Figure, text: str, fontsize: float = 7.0) -> None:
+    """Grey small print along the bottom edge, wrapped here to the figure's width (matplotlib's
+    ``wrap=True`` re-measures the text many times per draw)."""
+    chars = int(fig.get_figwidth() * 72.0 / (fontsize * 0.55))
+    fig.text(0.01, 0.01, "\n".join(textwrap.wrap(text, chars)), fontsize=fontsize, color="0.3")
+
+
+def log_y(ax: Axes, low: float | None = None, high: float | None = None) -> None:
+    """A log y axis on [low, high], labelled in plain numbers (0.01, 1e-05) and without minor
+    ticks (mathtext tick labels and minor ticks are most of a log figure's drawing time); the
+    labels fall at 1-2-5 steps when the axis spans under 2.5 decades, so some always show."""
+    ax.set_yscale("log")
+    if low is not None and high is not None:
+        ax.set_ylim(low, high)
+        span = np.log10(high / low)
+        subs = (1.0,) if span >= 2.5 else (1.0, 2.0, 5.0) if span >= 0.8 else tuple(range(1, 10))
+        ax.yaxis.set_major_locator(LogLocator(base=10.0, subs=subs))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_locator(NullLocator())
+
+
+def log_limits(values: Sequence[FloatArray], floor: float) -> tuple[float, float]:
+    """Log-axis limits around the positive finite ``values``, the lower one no deeper than
+    ``floor`` (values below it are drawn to the edge)."""
+    finite = np.concatenate([v[np.isfinite(v) & (v > 0)] for v in values])
+    high = float(finite.max()) * 1.6
+    return max(float(finite.min()) / 1.6, floor), high
