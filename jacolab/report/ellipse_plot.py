@@ -3,11 +3,17 @@ sigma_min) beside its dual, the force ellipse (1/sigma_1, 1/sigma_min), in the (
 plane of the monitored Jacobian at each of the record's ellipse ticks, and the components of
 u_min.
 
+A sigma_min at the noise floor (:mod:`jacolab.kinematics.noise_floor`: rounding at a rank loss,
+0.0 or 1e-17 depending on the BLAS kernel) is drawn as rank lost, the same on every machine: a
+flat velocity ellipse written "~ 0 (noise floor)" and an unbounded force semi-axis drawn to the
+edge, written "unbounded (off scale)".
+
 Artists the tests look for carry a ``gid``: ``velocity-ellipse``, ``force-ellipse``, ``u-min``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +24,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse
 from matplotlib.ticker import MaxNLocator
 
+from jacolab.kinematics.noise_floor import at_noise_floor, inverse_semi_axis
 from jacolab.record.models import Artifact, EvidenceRecord, Kind
 from jacolab.record.units import row_is_linear
 from jacolab.report.figure_style import (
@@ -67,9 +74,10 @@ def _axis_arrow(ax: Axes, length: float, reach: float, *, vertical: bool, color:
 
 
 def _ellipse_panel(ax: Axes, a: float, b: float, reach: float, *, gid: str, color: str,
-                   names: tuple[str, str]) -> None:
+                   names: tuple[str, str], b_text: str | None = None) -> None:
     """The ellipse with semi-axes ``a`` (x, along u_1) and ``b`` (y, along u_min) on +-reach;
-    a semi-axis beyond ``reach`` is drawn to the edge and written "off scale"."""
+    a semi-axis beyond ``reach`` (``inf`` included) is drawn to the edge and written "off
+    scale". ``b_text`` replaces the written value of ``b`` (a rank loss: no number to write)."""
     big = reach * 40
     patch = Ellipse((0, 0), 2 * min(a, big), 2 * min(b, big), facecolor=to_rgba(color, 0.3),
                     edgecolor=color, lw=1.6)
@@ -80,7 +88,8 @@ def _ellipse_panel(ax: Axes, a: float, b: float, reach: float, *, gid: str, colo
     box = {"boxstyle": "round,pad=0.2", "fc": "w", "ec": "none", "alpha": 0.85}
     ax.text(0.97, 0.03, f"{names[0]} = {a:.3g}" + (" (off scale)" if a > reach else ""),
             transform=ax.transAxes, ha="right", va="bottom", fontsize=9, bbox=box)
-    ax.text(0.03, 0.97, f"{names[1]} = {b:.3g}" + ("\n(off scale)" if b > reach else ""),
+    written = f"{names[1]} = {b:.3g}" if b_text is None else f"{names[1]} {b_text}"
+    ax.text(0.03, 0.97, written + ("\n(off scale)" if b > reach else ""),
             transform=ax.transAxes, ha="left", va="top", fontsize=9, color="tab:red", bbox=box)
     ax.set_xlim(-reach, reach)
     ax.set_ylim(-reach, reach)
@@ -106,15 +115,19 @@ def draw_ellipses(record: EvidenceRecord) -> Figure:
     axes = np.asarray(fig.subplots(n, 3, squeeze=False, gridspec_kw={"width_ratios": [1, 1, 1.1]}))
     mixed = not all(row_is_linear(r) for r in views[0].rows)
     v_reach = 1.15 * max(v.sigma[0] for v in views)
+    force_minor = [inverse_semi_axis(v.sigma[-1], v.sigma[0]) for v in views]  # inf: rank lost
     f_reach = 1.2 * max(max(1 / v.sigma[0] for v in views),
-                        min(1 / max(v.sigma[-1], 1e-300) for v in views))
+                        min((f for f in force_minor if math.isfinite(f)), default=0.0))
     for row, v in zip(axes, views, strict=True):
         s1, smin = v.sigma[0], v.sigma[-1]
+        lost = at_noise_floor(smin, s1)  # rank lost: 0.0 and 1e-17 are the same rounding
         ax_v, ax_f, ax_u = row
-        _ellipse_panel(ax_v, s1, smin, v_reach, gid="velocity-ellipse", color="tab:blue",
-                       names=("sigma_1", "sigma_min"))
-        _ellipse_panel(ax_f, 1 / s1, 1 / max(smin, 1e-300), f_reach, gid="force-ellipse",
-                       color="tab:orange", names=("1/sigma_1", "1/sigma_min"))
+        _ellipse_panel(ax_v, s1, 0.0 if lost else smin, v_reach, gid="velocity-ellipse",
+                       color="tab:blue", names=("sigma_1", "sigma_min"),
+                       b_text="~ 0 (noise floor)" if lost else None)
+        _ellipse_panel(ax_f, 1 / s1, inverse_semi_axis(smin, s1), f_reach, gid="force-ellipse",
+                       color="tab:orange", names=("1/sigma_1", "1/sigma_min"),
+                       b_text="unbounded" if lost else None)
         _u_min_panel(ax_u, record, v)
         ax_v.set_title("velocity ellipse, |q_dot| <= 1 rad/s", fontsize=9.5, y=1.0, pad=5)
         ax_f.set_title("force ellipse, |tau| <= 1 N m", fontsize=9.5, y=1.0, pad=5)

@@ -6,12 +6,19 @@ pixels; the numbers compared come from the record the figure was drawn from.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from jacolab.kinematics.noise_floor import (
+    SIGMA_NOISE_FLOOR_RTOL,
+    at_noise_floor,
+    inverse_semi_axis,
+)
 from jacolab.record.io import LoadedRecord
 from jacolab.record.models import EvidenceRecord
 from jacolab.report.compare_plot import draw_overlay
@@ -143,11 +150,13 @@ def test_ellipses_are_the_monitored_jacobians_at_the_ellipse_ticks_on_one_scale(
         assert len(velocity) == len(force) == len(record.ellipses)
         for e, v, f in zip(record.ellipses, velocity, force, strict=True):
             sigma = trace.sigma[e.tick]
+            lost = at_noise_floor(sigma[-1], sigma[0])  # the figure's rule for a rank loss
             assert v.width / 2 == pytest.approx(sigma[0])
-            assert v.height / 2 == pytest.approx(sigma[-1])
+            assert v.height / 2 == (0.0 if lost else pytest.approx(sigma[-1]))
             assert f.width / 2 == pytest.approx(1 / sigma[0])
             reach = f.axes.get_ylim()[1]
-            assert f.height / 2 == pytest.approx(min(1 / sigma[-1], 40 * reach))
+            assert f.height / 2 == pytest.approx(min(inverse_semi_axis(sigma[-1], sigma[0]),
+                                                     40 * reach))
         for group in (velocity, force):  # healthy and near-singular on one scale
             assert len({(p.axes.get_xlim(), p.axes.get_ylim()) for p in group}) == 1
         bars = _by_gid(fig, "u-min")
@@ -156,6 +165,35 @@ def test_ellipses_are_the_monitored_jacobians_at_the_ellipse_ticks_on_one_scale(
             assert [b.get_height() for b in bars[i * n:(i + 1) * n]] == trace.u_min[e.tick]
     near = ur5_record.ellipses[-1]  # the near-singular tick: the minimum full sigma_min
     assert near.tick == int(np.argmin(ur5_record.traces.kinds["full"].sigma_min))
+
+
+def _drawing(fig: Figure) -> list[tuple[str, object]]:
+    """What the ellipse figure shows: every patch's size and every text, in drawing order."""
+    from matplotlib.patches import Ellipse
+    from matplotlib.text import Text
+
+    return [("ellipse", (a.width, a.height)) if isinstance(a, Ellipse) else ("text", a.get_text())
+            for a in fig.findobj(lambda a: isinstance(a, Ellipse | Text))]
+
+
+def test_a_rank_loss_draws_the_same_whether_the_svd_gave_zero_or_rounding(
+    ur5_record: EvidenceRecord,
+) -> None:
+    """sigma_min at an exact rank loss is 0.0 with one BLAS kernel and 1e-17 with another:
+    both are below the noise floor, so the ellipse figure is the same for either."""
+    kind = ur5_record.config.kinds[0]
+    tick = ur5_record.ellipses[-1].tick  # the near-singular tick
+    drawings = []
+    for rounding in (0.0, 1e-17, 0.5 * SIGMA_NOISE_FLOOR_RTOL):
+        record = ur5_record.model_copy(deep=True)
+        record.traces.kinds[kind].sigma[tick][-1] = rounding
+        drawings.append(_drawing(draw_ellipses(record)))
+    assert drawings[0] == drawings[1] == drawings[2]
+    texts = [t for what, t in drawings[0] if what == "text"]
+    assert "1/sigma_min unbounded\n(off scale)" in texts
+    assert "sigma_min ~ 0 (noise floor)" in texts
+    assert inverse_semi_axis(0.0, 2.0) == inverse_semi_axis(1e-17, 2.0) == math.inf
+    assert inverse_semi_axis(1e-3, 2.0) == 1e3  # above the floor: the plain inverse
 
 
 def test_compare_overlay_runs_the_elbow_axis_in_the_first_records_direction(
