@@ -30,6 +30,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 
+from jacolab.kinematics.noise_floor import SIGMA_NOISE_FLOOR_RTOL
+
 
 class ToleranceClass(StrEnum):
     """How a value may differ between two runs of the same spec on different machines
@@ -85,10 +87,11 @@ CLASS_REASONS: dict[ToleranceClass, str] = {
 """Why each class compares as it does; stated in every golden reference's tolerance."""
 
 
-NOISE_FLOOR_REL = 1e-12
-"""A singular value below ``NOISE_FLOOR_REL x sigma_max`` is rounding (SVD backward error is
-``c eps sigma_max`` with ``eps = 2.2e-16``; measured rank-loss values are below 1e-16 x sigma_max,
-so the floor leaves a factor of about 1e4)."""
+NOISE_FLOOR_REL = SIGMA_NOISE_FLOOR_RTOL
+"""A singular value below ``NOISE_FLOOR_REL x sigma_max`` (1e-12) is rounding: the one floor of
+:mod:`jacolab.kinematics.noise_floor`, shared with the figures (SVD backward error is
+``c eps sigma_max`` with ``eps = 2.2e-16``; measured rank-loss values are below 1e-16 x
+sigma_max, so the floor leaves a factor of about 1e4)."""
 
 CLOSED_LOOP_RTOL = 1e-5
 """Closed-loop traces agree to this fraction of their column's scale before the loop is
