@@ -50,10 +50,27 @@ def modules(module: str) -> list[str]:
 
 
 SEAMS = (
+    ("lab mode", "jacolab.run.modes", "MODES"),
+    ("record kind", "jacolab.record.models", "RECORD_KINDS"),
     ("kinematic engine", "jacolab.robot.engines", "ENGINES"),
-    ("plant", "jacolab.robot.plant", None),
+    ("plant", "jacolab.robot.plant", "PLANTS"),
+    ("tolerance class", "jacolab.record.columns", "ToleranceClass"),
 )
 """Where a new kind of lab plugs in: ``(seam, module, its registry table or None)``."""
+
+
+def _registered(module: str, table: str) -> list[str]:
+    """The names a registry holds once the package is imported (lab modes register themselves
+    when their modules load; the tolerance classes are an enum)."""
+    import importlib
+
+    if module == "jacolab.run.modes":
+        from jacolab.run.modes import MODES, _register_shipped
+
+        _register_shipped()
+        return sorted(MODES)
+    value = getattr(importlib.import_module(module), table)
+    return [m.value for m in value] if isinstance(value, type) else list(value)
 
 
 def registry_names(module: str, table: str) -> list[str]:
@@ -75,7 +92,7 @@ def seam_lines() -> list[str]:
     for seam, module, table in SEAMS:
         entries = ""
         if table is not None:
-            names = ", ".join(f"`{n}`" for n in registry_names(module, table))
+            names = ", ".join(f"`{n}`" for n in _registered(module, table))
             entries = f" Registered in `{table}`: {names}."
         lines.append(f"- **{seam}** (`{module}`): {_cell(owns(module))}{entries}")
     return lines
@@ -140,8 +157,25 @@ def render() -> str:
         "",
         "## Seams",
         "",
-        "Where the next kind of lab plugs in: a new engine or plant is one new module plus, for "
-        "a registry, one table entry.",
+        "Where the next kind of lab plugs in: a new lab mode, record kind, engine or plant is "
+        "one new module plus one registry entry. `jacolab.run.modes.execute` runs every mode: "
+        "it resolves the URDF, opens the arm model, calls the mode's `measure`, assembles the "
+        "record (of the mode's kind) and saves it; `tests/run/test_lab_modes.py` adds a toy "
+        "mode from a test module alone. Every compared value belongs to one tolerance class "
+        "(`jacolab.record.columns`, see [reproducibility](reproducibility.md)).",
+        "",
+        "```text",
+        "LabSpec --> execute(mode) --+-- resolve URDF --> open_model(engine) --> arm",
+        "                            |                        ENGINES: pybullet | pinocchio",
+        "                            +-- MODES[mode].measure(session) --> Measured",
+        "                            |      sweep  : scripted elbow sweep --+",
+        "                            |      motion : recorded trajectory  --+-- run_sweep / monitor",
+        "                            |      servo  : open_plant(PLANTS) ----+   (the one loop)",
+        "                            +-- assemble_record(kind) --> RECORD_KINDS[kind] (frozen)",
+        "                            +-- write_record (atomic) --> records/<lab>/<id>/record.json",
+        "",
+        "records --> compare (by ToleranceClass: record/columns.py) --> verdict",
+        "```",
         "",
         *seam_lines(),
         "",

@@ -150,12 +150,39 @@ def render() -> str:
         "fields unless it says otherwise.",
         "",
         _model("EvidenceRecord", schema, level="##", holds=HOLDS),
+        "## Record kinds",
+        "",
+        "Each record is one of these models, chosen by its `kind` (a pydantic discriminated "
+        "union; `jacolab schema` prints it as `oneOf`). A loaded record is frozen: assigning a "
+        "field raises.",
+        "",
+        *_kind_rows(),
+        "",
         "## The models it refers to",
         "",
         "Every model that `EvidenceRecord.model_json_schema()` defines, in alphabetical order.",
         "",
         "\n".join(models),
     ]).rstrip() + "\n"
+
+
+def _kind_rows() -> list[str]:
+    """One bullet per record kind: its model and the sections it requires or forbids."""
+    from jacolab.record.models import RECORD_KINDS, EvidenceRecord
+
+    rows = []
+    for kind, model in RECORD_KINDS.items():
+        fixed = []
+        for name in ("servo", "motion"):
+            info = model.model_fields[name]
+            base = EvidenceRecord.model_fields[name]
+            if info.annotation is type(None):
+                fixed.append(f"no `{name}`")
+            elif info.is_required() and not base.is_required():
+                fixed.append(f"`{name}` required")
+        doc = (model.__doc__ or "").strip().splitlines()[0]
+        rows.append(f"- `{kind}`: `{model.__name__}`, {doc} ({', '.join(fixed)})")
+    return rows
 
 
 def main(argv: list[str]) -> int:

@@ -157,7 +157,7 @@ def _artifact_writer(plots: bool, animate: bool, progress: Progress | None,
                          progress=progress)
             artifacts.append(Artifact(
                 name="animation", path=ANIMATION_FILE, sha256=file_sha256(path),
-                description=f"the {'sweep' if record.motion is None else 'motion'} as a GIF: "
+                description=f"the {'motion' if record.kind == 'motion' else 'sweep'} as a GIF: "
                 f"arm (forward kinematics of the URDF), tool velocity ellipsoid (1 m/s drawn as "
                 f"{info.scale_m:g} m) and sigma_min against "
                 f"{'the elbow angle' if sweep_axis(record).elbow else 'time'} with a moving "

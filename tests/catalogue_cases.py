@@ -549,8 +549,8 @@ def interrupt_after_rename(tmp: Path) -> tuple[int, str]:
     from jacolab.cli.app import Terminated, interrupt_exit
     from jacolab.record.io import load_record, save_record
 
-    record = load_record(base_record())
-    record.record_id = record.record_id[:-6] + "abcdef"
+    loaded = load_record(base_record())
+    record = loaded.model_copy(update={"record_id": loaded.record_id[:-6] + "abcdef"})
     saved = save_record(record, tmp / "out")
     buf = io.StringIO()
     with contextlib.redirect_stderr(buf):

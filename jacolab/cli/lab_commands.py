@@ -262,9 +262,11 @@ def check_command(
 @app.command("schema")
 @user_errors
 def schema_command() -> None:
-    """Print the EvidenceRecord JSON Schema."""
+    """Print the EvidenceRecord JSON Schema (one model per record kind, chosen by `kind`)."""
     import json
 
-    from jacolab.record.models import EvidenceRecord
+    from pydantic import TypeAdapter
 
-    print(json.dumps(EvidenceRecord.model_json_schema(), indent=2))
+    from jacolab.record.models import AnyRecord
+
+    print(json.dumps(TypeAdapter(AnyRecord).json_schema(), indent=2))

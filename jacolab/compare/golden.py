@@ -230,6 +230,7 @@ def golden_data(
         "format": GOLDEN_FORMAT,
         "format_version": GOLDEN_FORMAT_VERSION,
         "lab": record.lab,
+        "kind": record.kind,
         "record_schema_version": record.schema_version,
         "created_at": dump["created_at"],
         "seed": record.seed,

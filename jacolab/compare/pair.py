@@ -243,7 +243,7 @@ def judge_column(
         else:
             not_compared = allow is NOT_COMPARED
     result = compare_values(ref, other, tol, path, None if not_compared else allow)
-    result.tclass = rule.tclass.value
+    result.tclass = rule.tclass.value if numeric or not_compared else "exact"
     if not_compared:
         result.informational = True
     return result

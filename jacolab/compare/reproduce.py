@@ -136,7 +136,8 @@ def reproduce(
     else:
         new = run_lab(rerun.config, out=None, command=command)
     if urdf is not None:  # the record states the source as given, not the extracted copy
-        new.config = new.config.model_copy(update={"urdf": stored.record.config.urdf})
+        new = new.model_copy(update={"config": new.config.model_copy(
+            update={"urdf": stored.record.config.urdf})})
         new.robot.urdf_source = stored.record.robot.urdf_source
     if target is not None:
         used = urdf

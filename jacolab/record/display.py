@@ -37,6 +37,7 @@ def _minima(record: EvidenceRecord) -> list[tuple[str, float, float]]:
 
 def repr_args(record: EvidenceRecord) -> Iterator[tuple[str, Any]]:
     """The few fields ``repr(record)`` shows (pydantic's ``__repr_args__`` protocol)."""
+    from jacolab.record.models import ServoRecord
     yield "lab", record.lab
     yield "record_id", record.record_id
     yield "robot", record.robot.name
@@ -45,12 +46,13 @@ def repr_args(record: EvidenceRecord) -> Iterator[tuple[str, Any]]:
     minima = ", ".join(f"{kind}={number(value, 4)} at elbow {number(angle, 5)} deg"
                        for kind, value, angle in _minima(record))
     yield "min_sigma_min", _Text(f"<{minima}>")
-    if record.servo is not None:
+    if isinstance(record, ServoRecord):
         yield "controller", record.servo.controller
     yield "failures", sorted({f.code for f in record.failures})
 
 
 def _rows(record: EvidenceRecord) -> list[tuple[str, str]]:
+    from jacolab.record.models import ServoRecord
     rec, cfg = record, record.config
     tr = rec.traces
     rows = [("lab", rec.lab), ("record id", rec.record_id),
@@ -70,7 +72,7 @@ def _rows(record: EvidenceRecord) -> list[tuple[str, str]]:
                  if o.first_down_elbow_deg is not None else "")
         rows.append((f"{o.kind}: sigma_min < {number(o.threshold)}",
                      o.outcome.replace("_", " ") + where))
-    if rec.servo is not None:
+    if isinstance(rec, ServoRecord):
         out = rec.servo.outcome
         rows.append(("servo", f"{out.controller}: "
                               + ("safety stop" if out.faulted else "no safety stop")

@@ -81,6 +81,7 @@ def _row_names(record: EvidenceRecord, kind: str, m: int) -> list[str]:
 
 def columns(record: EvidenceRecord, kind: str | None = None) -> dict[str, list[Any]]:
     """``{column name: per-tick values}`` of :func:`to_dataframe`, without pandas."""
+    from jacolab.record.models import ServoRecord
     kind = check_kind(record, kind)
     tr = record.traces
     n = len(tr.t_s)
@@ -101,13 +102,14 @@ def columns(record: EvidenceRecord, kind: str | None = None) -> dict[str, list[A
     if record.joint_limits is not None:
         out["limit_distance_rad"] = list(record.joint_limits.distance)
         out["limit_joint"] = [joints[i] for i in record.joint_limits.joint]
-    if record.servo is not None:
+    if isinstance(record, ServoRecord):
         out.update(_servo_columns(record))
     return out
 
 
 def _servo_columns(record: EvidenceRecord) -> dict[str, list[Any]]:
-    assert record.servo is not None
+    from jacolab.record.models import ServoRecord
+    assert isinstance(record, ServoRecord)
     st = record.servo.trace
     joints = record.robot.joint_names
     out: dict[str, list[Any]] = {}

@@ -163,6 +163,8 @@ class GoldenReference(StrictModel):
     format: Literal["jacolab-golden-reference"]
     format_version: Literal[2]
     lab: str
+    kind: str = Field(description="The record kind of the run it was written from "
+                      "('sweep', 'motion', 'servo', ...).")
     record_schema_version: int = Field(description="Schema of the record it was written from.")
     created_at: datetime = Field(description="UTC start of the run it was written from.")
     seed: int

@@ -27,6 +27,7 @@ import errno
 import json
 import os
 import re
+import select
 import shutil
 import signal
 import stat
@@ -42,7 +43,13 @@ from jacolab.base import item_words
 from jacolab.errors import OutputError, RecordError
 from jacolab.files import SAFE_NAME_RULE, is_inside, unsafe_name_reason
 from jacolab.record.migrations import Migration, migrate, source_version
-from jacolab.record.models import RECORD_FILE, SCHEMA_VERSION, Artifact, EvidenceRecord
+from jacolab.record.models import (
+    RECORD_FILE,
+    SCHEMA_VERSION,
+    Artifact,
+    EvidenceRecord,
+    record_model,
+)
 
 ArtifactWriter = Callable[[EvidenceRecord, Path], list[Artifact]]
 
@@ -169,15 +176,28 @@ def _test_pause() -> None:
     if not stat.S_ISFIFO(mode):
         raise OutputError(f"{PAUSE_ENV}={path} is not a FIFO; this variable is a test hook "
                           "that makes a save wait on a FIFO; unset it.")
-    with open(path, "rb") as fifo:  # blocks until the test opens its end
-        while fifo.read(4096):
-            pass
+    with open(path, "rb", buffering=0) as fifo:  # blocks until the test opens its end
+        # Wake every 50 ms: a signal the kernel hands to another thread of this process (a pool's
+        # management thread) interrupts no read here, but its Python handler runs between waits.
+        while True:
+            ready, _, _ = select.select([fifo], [], [], 0.05)
+            if ready and not fifo.read(4096):
+                return
 
 
 def save_record(
     record: EvidenceRecord, out: Path, write_artifacts: ArtifactWriter | None = None
 ) -> Path:
-    """Write ``record`` (and its artifacts) under ``out`` atomically; return the record.json path.
+    """Write ``record`` (and its artifacts) under ``out`` atomically; return the record.json path
+    (:func:`write_record` also returns the record as saved, with its artifacts listed)."""
+    return write_record(record, out, write_artifacts)[1]
+
+
+def write_record(
+    record: EvidenceRecord, out: Path, write_artifacts: ArtifactWriter | None = None
+) -> tuple[EvidenceRecord, Path]:
+    """Write ``record`` (and its artifacts) under ``out`` atomically; return the record as saved
+    (``artifacts`` filled in: records are frozen, so it is a new object) and its record.json path.
 
     The folder is built as ``<out>/<lab>/.<record_id>.<pid>.partial`` and renamed into place only
     when complete; on any error or interrupt (SIGINT, or SIGTERM through the CLI's handler) the
@@ -198,7 +218,7 @@ def save_record(
         # folder is made (even inside mkdir, after the system call) still removes it
         staging.mkdir()
         if write_artifacts is not None:
-            record.artifacts = write_artifacts(record, staging)
+            record = record.model_copy(update={"artifacts": write_artifacts(record, staging)})
         _test_pause()
         target = staging / RECORD_FILE
         with open(target, "w", encoding="utf-8") as fh:
@@ -217,7 +237,7 @@ def save_record(
         if isinstance(exc, OSError):
             raise _write_failed(exc, out) from None
         raise
-    return final / RECORD_FILE
+    return record, final / RECORD_FILE
 
 
 @dataclass
@@ -347,7 +367,12 @@ def parse_loaded(text: str, path: Path, *, consistency: bool = True) -> LoadedRe
     version = source_version(data, source)
     data, steps = migrate(data, source, SCHEMA_VERSION)
     try:
-        record = EvidenceRecord.model_validate(data)
+        model = record_model(data.get("kind"))
+    except ValueError as exc:
+        raise RecordError(f"{source} is not a valid EvidenceRecord: field 'kind': {exc}.") \
+            from None
+    try:
+        record = model.model_validate(data)
     except ValidationError as exc:
         raise RecordError(describe_validation_error(exc, source)) from None
     if consistency:

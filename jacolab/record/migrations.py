@@ -194,3 +194,23 @@ def _v2_to_v3(data: dict[str, Any]) -> dict[str, Any]:
     v2 and a v3 record rather than different.
     """
     return data
+
+
+@register(
+    from_version=3,
+    summary="schema v4 states each record's kind ('sweep', 'motion', 'servo'); a v3 record's "
+    "kind is read off the sections it has",
+    changed=("kind",),
+)
+def _v3_to_v4(data: dict[str, Any]) -> dict[str, Any]:
+    """v3 -> v4: the explicit ``kind``. A v3 record with a ``servo`` section is a closed loop,
+    one with a ``motion`` section a monitored recording, any other a scripted sweep. The only
+    place that still reads a record's kind off its sections."""
+    if "kind" not in data:
+        if data.get("servo") is not None:
+            data["kind"] = "servo"
+        elif data.get("motion") is not None:
+            data["kind"] = "motion"
+        else:
+            data["kind"] = "sweep"
+    return data

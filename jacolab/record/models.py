@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import Field, field_validator
+from pydantic import ConfigDict, Field, field_validator
 
 from jacolab.base import StrictModel
 from jacolab.files import SAFE_NAME_RULE, unsafe_name_reason
@@ -24,7 +24,7 @@ from jacolab.spec.lab import ResolvedSpec
 if TYPE_CHECKING:
     import pandas as pd
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 RECORD_FILE = "record.json"
 
 FailureCategory = Literal["perception", "state", "planning", "control", "evaluation"]
@@ -354,9 +354,22 @@ class StraightElbowInfo(StrictModel):
 
 
 class EvidenceRecord(StrictModel):
-    """One run of a lab, with everything needed to read, trust and rerun it."""
+    """One run of a lab, with everything needed to read, trust and rerun it.
+
+    The fields every kind of run has; each kind is a subclass that fixes ``kind`` and the
+    sections it adds (:class:`SweepRecord`, :class:`MotionRecord`, :class:`ServoRecord`, and any
+    registered with :func:`register_record_kind`): the loader picks the model by ``kind``
+    (:func:`record_model`), a discriminated union. A record is frozen once built: assigning a
+    field raises; derive a changed record with ``model_copy(update=...)``.
+    """
+
+    model_config = ConfigDict(frozen=True)
 
     schema_version: int = Field(SCHEMA_VERSION)
+    kind: str = Field(description="What kind of run made the record: 'sweep' (a scripted "
+                      "elbow sweep), 'motion' (a recorded trajectory, jacolab monitor), 'servo' "
+                      "(a closed loop in physics), or a registered lab mode's kind. It decides "
+                      "which sections the record has.")
     record_id: str = Field(description=f"Folder name of the record: {SAFE_NAME_RULE}.")
     lab: str = Field(description=f"Lab name, the record's parent folder: {SAFE_NAME_RULE}.")
     created_at: datetime = Field(description="UTC time the run started.")
@@ -431,3 +444,58 @@ def new_record_id(now: datetime | None = None) -> str:
     stamp = (now or datetime.now(UTC)).strftime("%Y%m%dT%H%M%SZ")
     return f"{stamp}-{secrets.token_hex(3)}"
 
+
+
+class SweepRecord(EvidenceRecord):
+    """A scripted sweep (``jacolab run`` of a sweep lab): no closed loop, no recorded motion."""
+
+    kind: Literal["sweep"] = "sweep"
+    servo: None = None
+    motion: None = None
+
+
+class MotionRecord(EvidenceRecord):
+    """A recorded joint trajectory monitored on an arm (``jacolab monitor``)."""
+
+    kind: Literal["motion"] = "motion"
+    motion: MotionSource = Field(description="The recorded trajectory monitored.")
+    servo: None = None
+
+
+class ServoRecord(EvidenceRecord):
+    """A closed loop in physics (``jacolab run`` of a servo lab)."""
+
+    kind: Literal["servo"] = "servo"
+    servo: ServoSection = Field(
+        description="Closed-loop trace, events and outcome.")
+    motion: None = None
+
+
+RECORD_KINDS: dict[str, type[EvidenceRecord]] = {
+    "sweep": SweepRecord, "motion": MotionRecord, "servo": ServoRecord}
+"""The record model of each kind: the discriminated union the loader resolves ``kind`` by."""
+
+AnyRecord = Annotated[SweepRecord | MotionRecord | ServoRecord, Field(discriminator="kind")]
+"""The shipped kinds as one pydantic discriminated union (the JSON schema's ``oneOf``)."""
+
+
+def register_record_kind(model: type[EvidenceRecord]) -> type[EvidenceRecord]:
+    """Register the record model of a new lab mode (its ``kind`` field's one literal value);
+    usable as a class decorator. Registering a kind twice is a ValueError."""
+    default = model.model_fields["kind"].default
+    if not isinstance(default, str) or not default:
+        raise ValueError(f"{model.__name__}.kind needs a default: the kind's name")
+    if default in RECORD_KINDS and RECORD_KINDS[default] is not model:
+        raise ValueError(f"record kind {default!r} is registered already "
+                         f"({RECORD_KINDS[default].__name__})")
+    RECORD_KINDS[default] = model
+    return model
+
+
+def record_model(kind: object) -> type[EvidenceRecord]:
+    """The model of record kind ``kind``; ValueError naming the known kinds otherwise."""
+    model = RECORD_KINDS.get(kind) if isinstance(kind, str) else None
+    if model is None:
+        raise ValueError(f"unknown record kind {kind!r}; known kinds: "
+                         f"{', '.join(sorted(RECORD_KINDS))}")
+    return model

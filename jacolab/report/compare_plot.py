@@ -82,8 +82,9 @@ def plot_overlays(records: Sequence[LoadedRecord], path: Path) -> list[Path]:
     """Write the sigma_min / w overlay to ``path``; when every record is closed-loop, also one
     panel per servo quantity (tool speed, joint speed / limit, sigma_min, path deviation) to
     ``<stem>-servo<suffix>``. Return the paths written."""
+    from jacolab.record.models import ServoRecord
     written = [plot_overlay(records, path)]
-    if records and all(r.record.servo is not None for r in records):
+    if records and all(isinstance(r.record, ServoRecord) for r in records):
         from jacolab.report.servo_plots import plot_overlay as plot_servo_overlay
 
         servo_path = Path(path).with_name(f"{Path(path).stem}-servo{Path(path).suffix}")

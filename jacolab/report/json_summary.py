@@ -52,6 +52,7 @@ def run_summary(record: EvidenceRecord, saved: Path | None, command: str = "run"
     ``crosscheck`` its verdict (null when not run); ``servo`` the closed-loop outcome (null for a
     sweep or a motion).
     """
+    from jacolab.record.models import MotionRecord, ServoRecord
     folder = None if saved is None else saved.parent
     out = _head(command)
     out.update({
@@ -64,9 +65,10 @@ def run_summary(record: EvidenceRecord, saved: Path | None, command: str = "run"
         "summary": [s.model_dump(mode="json") for s in record.summary],
         "failures": [f.model_dump(mode="json") for f in record.failures],
         "crosscheck": None if record.crosscheck is None else record.crosscheck.verdict,
-        "servo": None if record.servo is None else record.servo.outcome.model_dump(mode="json"),
+        "servo": (record.servo.outcome.model_dump(mode="json")
+                  if isinstance(record, ServoRecord) else None),
     })
-    if command == "monitor" and record.motion is not None:
+    if command == "monitor" and isinstance(record, MotionRecord):
         out["motion"] = {"path": record.motion.path, "format": record.motion.format,
                          "sha256": record.motion.sha256}
     return out

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from jacolab.record.models import Artifact, EvidenceRecord
+from jacolab.record.models import Artifact, EvidenceRecord, ServoRecord
 from jacolab.report.ellipse_plot import plot_ellipses
 from jacolab.report.kappa_plot import plot_kappa
 from jacolab.report.kinds_overlay_plot import plot_kinds_overlay
@@ -41,7 +41,7 @@ def plot_jobs(record: EvidenceRecord) -> list[tuple[PlotJob, float]]:
         jobs.append((_one(plot_kinds_overlay), 1.5))
     if record.ellipses:
         jobs.append((_one(plot_ellipses), 4.5))
-    if record.servo is not None:
+    if isinstance(record, ServoRecord):
         jobs.append((write_servo_plots, 12.0))
     return jobs
 

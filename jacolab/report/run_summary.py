@@ -9,7 +9,7 @@ from rich.console import Console
 from rich.table import Table
 
 from jacolab.formatting import number
-from jacolab.record.models import EvidenceRecord
+from jacolab.record.models import EvidenceRecord, ServoRecord
 from jacolab.report.fit import print_fitted
 
 SHORT_KIND = {"full": "6xN", "position": "3xN"}
@@ -113,7 +113,7 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
         print_fitted(console, refined, drop=("evals",))
     console.print("Crossing elbow deg: interpolated between the two ticks around the crossing "
                   "(tick values in the record's events).", highlight=False)
-    if record.servo is not None:
+    if isinstance(record, ServoRecord):
         from jacolab.report.servo_table import servo_outcome_table
 
         print_fitted(console, servo_outcome_table([record]))

@@ -26,7 +26,7 @@ from matplotlib.patches import Ellipse
 from matplotlib.ticker import MaxNLocator
 
 from jacolab.formatting import number
-from jacolab.record.models import Artifact, EvidenceRecord
+from jacolab.record.models import Artifact, EvidenceRecord, ServoRecord
 from jacolab.record.servo import ServoSection
 from jacolab.report.figure_style import figure_title, new_figure, save_figure
 
@@ -61,7 +61,7 @@ REST_MARKER: dict[str, Any] = {"marker": "s", "markersize": 7, "markerfacecolor"
 
 
 def _servo(record: EvidenceRecord) -> ServoSection:
-    if record.servo is None:
+    if not isinstance(record, ServoRecord):
         raise ValueError(f"record {record.record_id} has no servo section")
     return record.servo
 

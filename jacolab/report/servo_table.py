@@ -11,7 +11,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from jacolab.formatting import markdown_table, number
-from jacolab.record.models import EvidenceRecord
+from jacolab.record.models import EvidenceRecord, ServoRecord
 
 COLUMNS: tuple[str, ...] = (
     "controller", "perturbation", "safety stop (tick, elbow deg)", "fallback / halt tick",
@@ -39,7 +39,7 @@ def perturbation_label(record: EvidenceRecord) -> str:
 
 def outcome_row(record: EvidenceRecord) -> list[str]:
     """The cells of :data:`COLUMNS` for one record."""
-    if record.servo is None:
+    if not isinstance(record, ServoRecord):
         raise ValueError(f"record {record.record_id} has no servo section")
     o = record.servo.outcome
     fault = ("no" if o.fault_tick is None
@@ -64,7 +64,7 @@ def outcome_row(record: EvidenceRecord) -> list[str]:
 
 
 def _stop_cell(record: EvidenceRecord) -> str:
-    stop = record.servo.outcome.safety_stop if record.servo is not None else None
+    stop = record.servo.outcome.safety_stop if isinstance(record, ServoRecord) else None
     if stop is None:
         return "-"
     rest = "" if stop.at_rest else " (run ended first)"

@@ -18,7 +18,9 @@ class of these members. The protocol lives in ``robot`` (the bottom layer that k
 
 from __future__ import annotations
 
-from typing import Protocol
+import importlib
+from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -61,3 +63,23 @@ class Plant(Protocol):
     def step(self) -> None:
         """Advance the plant by :attr:`time_step_s`."""
         ...
+
+
+PLANTS: dict[str, str] = {"pybullet": "jacolab.robot.physics:PhysicsArm"}
+"""Every plant by name: ``module:class`` of a class taking ``(urdf_path, tool_link, *,
+time_step_s, gravity_mps2)`` (imported on first use, so a simulator loads only when asked for).
+A MuJoCo plant is one new module and one entry here."""
+
+
+def open_plant(
+    name: str, urdf_path: Path, tool_link: str, *, time_step_s: float, gravity_mps2: float
+) -> Any:
+    """Open plant ``name`` on the URDF (a context manager); SpecError naming the plants."""
+    from jacolab.errors import SpecError
+
+    target = PLANTS.get(name)
+    if target is None:
+        raise SpecError(f"Unknown plant {name!r}; the plants are: {', '.join(sorted(PLANTS))}.")
+    module, _, cls = target.partition(":")
+    factory = getattr(importlib.import_module(module), cls)
+    return factory(urdf_path, tool_link, time_step_s=time_step_s, gravity_mps2=gravity_mps2)

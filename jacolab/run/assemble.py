@@ -36,6 +36,7 @@ from jacolab.record.models import (
     VelocityEllipse,
     finite_or_none,
     new_record_id,
+    record_model,
 )
 from jacolab.robot.engines import KinematicModel
 from jacolab.robot.kinematic import KinematicArm
@@ -268,6 +269,7 @@ def threshold_sections(
 def assemble_record(
     ctx: RunContext,
     *,
+    kind: str,
     t_s: FloatArray,
     q_rad: FloatArray,
     metrics: MetricsByKind,
@@ -282,6 +284,7 @@ def assemble_record(
 ) -> EvidenceRecord:
     """Build the record of one run from its measurements.
 
+    ``kind`` is the record kind (its model: :func:`jacolab.record.models.record_model`).
     ``crossings`` is :func:`threshold_sections` of ``metrics``. ``failures`` are the runner's own
     labels; the latency and cross-check labels are added here. ``definitions`` extend the metric
     definitions; ``sections`` are extra record fields (such as ``servo=...``). The cross-check
@@ -309,7 +312,8 @@ def assemble_record(
     info = metrics_info(spec, ctx.arm.joint_names)
     info.units_note += prismatic_note(ctx.arm.joint_names, ctx.arm.joint_types)
     info.definitions += list(definitions)
-    record = EvidenceRecord(
+    record = record_model(kind)(
+        kind=kind,
         record_id=new_record_id(ctx.started),
         lab=spec.name,
         created_at=ctx.started,
@@ -333,9 +337,8 @@ def assemble_record(
         **sections,
     )
     if jacobians is not None:
-        apply_task_rows(record, jacobians, rows)
-    add_limit_distance(record, q_rad, ctx.arm)
-    return record
+        record = apply_task_rows(record, jacobians, rows)
+    return add_limit_distance(record, q_rad, ctx.arm)
 
 
 def velocity_ellipses(

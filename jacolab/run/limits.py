@@ -49,14 +49,16 @@ def closest_approach(
                          t_s=float(t_s[k]))
 
 
-def add_limit_distance(record: EvidenceRecord, q_rad: FloatArray, arm: KinematicArm) -> None:
-    """Fill ``record.joint_limits`` (distance and joint per tick, the closest approach)."""
+def add_limit_distance(
+    record: EvidenceRecord, q_rad: FloatArray, arm: KinematicArm
+) -> EvidenceRecord:
+    """``record`` with ``joint_limits`` (distance and joint per tick, the closest approach)."""
     lower, upper = arm.limits.lower_rad, arm.limits.upper_rad
     found = limit_distance(q_rad, lower, upper)
     if found is None:
-        return
+        return record
     distance, joint = found
-    record.joint_limits = JointLimitDistance(
+    return record.model_copy(update={"joint_limits": JointLimitDistance(
         distance=distance.tolist(), joint=joint.tolist(),
         closest=closest_approach(distance, joint, q_rad, lower, upper,
-                                 np.asarray(record.traces.t_s), arm.joint_names))
+                                 np.asarray(record.traces.t_s), arm.joint_names))})

@@ -14,26 +14,24 @@ The record adds a ``motion`` section (file, format, sha256, rate statistics) so 
 from __future__ import annotations
 
 import math
-from datetime import UTC, datetime
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from jacolab.errors import MotionError
-from jacolab.record.io import ArtifactWriter, save_record
+from jacolab.errors import MotionError, SpecError
+from jacolab.record.io import ArtifactWriter
 from jacolab.record.models import EvidenceRecord
-from jacolab.robot.engines import open_model
 from jacolab.robot.kinematic import KinematicArm
-from jacolab.robot.sources import get_preset, resolve_urdf
+from jacolab.robot.sources import get_preset
 from jacolab.robot.straight_elbow import check_elbow_joint
 from jacolab.run.assemble import (
-    RunContext,
-    assemble_record,
     latency_summary,
     threshold_sections,
     velocity_ellipses,
 )
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
+from jacolab.run.modes import LabSession, Measured, execute, register_mode
 from jacolab.run.monitor import LOOP_NOTE, Progress, run_sweep
 from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
@@ -44,7 +42,6 @@ from jacolab.run.motion_files import (
     motion_sha256,
     read_motion,
 )
-from jacolab.run.portable import attach_urdf_copy
 from jacolab.run.task_rows import check_rows_spec, select_rows
 from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
 from jacolab.spec.lab import LabSpec, ResolvedSpec, build_spec, robot_source
@@ -113,7 +110,6 @@ def run_motion(
     ``max_ticks``: refuse a motion of more samples than that (each costs about
     ``BYTES_PER_TICK["sweep"]`` of memory).
     """
-    started = datetime.now(UTC)
     unknown = sorted(set(overrides) - set(MONITOR_FIELDS))
     if unknown:
         raise TypeError(f"run_motion got unexpected LabSpec field(s) {unknown}; "
@@ -133,10 +129,36 @@ def run_motion(
     spec = build_spec({"name": name or stem, "robot": robot, "urdf": urdf,
                        "tool_link": tool_link, "elbow_joint": elbow_joint},
                       overrides, "the command line")
-    urdf_source, tool = robot_source(spec)
-    urdf_path = resolve_urdf(urdf_source)
-    with open_model("pybullet", urdf_path, tool) as arm:
-        recorded = read_motion(path, arm.joint_names, topic=topic, rate_hz=rate_hz)
+    return execute(
+        "motion", spec,
+        options={"path": path, "topic": topic, "rate_hz": rate_hz,
+                 "max_gap_factor": max_gap_factor, "max_ticks": max_ticks},
+        out=out, write_artifacts=write_artifacts, progress=progress,
+        command=command or f"jacolab.run_motion({str(motion)!r}, robot={robot!r})")
+
+
+class MotionMode:
+    """A recorded joint trajectory (:mod:`jacolab.run.motion_files`) through the monitor loop."""
+
+    name: str = "motion"
+    record_kind: str = "motion"
+    spec_section: str | None = None
+    record_sections: tuple[str, ...] = ("motion",)
+    figures: tuple[str, ...] = ("sigma_w", "kappa", "full_vs_position", "velocity_ellipse")
+
+    def check(self, spec: LabSpec, options: Mapping[str, Any]) -> None:
+        """A motion needs its file."""
+        if "path" not in options:
+            raise SpecError(f"The motion mode monitors a recorded trajectory: give its file "
+                            f"(options path=...) for {spec.name}.")
+
+    def measure(self, session: LabSession) -> Measured:
+        """Read the file's joints by name, replay them on the arm and measure every sample."""
+        opts, arm = session.options, session.arm
+        path, max_ticks = Path(opts["path"]), int(opts["max_ticks"])
+        max_gap_factor = float(opts["max_gap_factor"])
+        recorded = read_motion(path, arm.joint_names, topic=opts["topic"],
+                               rate_hz=opts["rate_hz"])
         n = int(recorded.q_rad.shape[0])
         if n > max_ticks:
             per = BYTES_PER_TICK["sweep"]
@@ -146,18 +168,16 @@ def run_motion(
                 "Monitor a shorter stretch, or raise the cap with --max-ticks (max_ticks= in "
                 f"Python) to at least {n:,} if the machine has that memory.")
         source = recorded.source.model_copy(update={"max_gap_factor": max_gap_factor})
-        spec, straight = straight_elbow_setup(spec, arm)
+        spec, straight = straight_elbow_setup(session.spec, arm)
         resolved = _motion_spec(spec, arm, recorded)
         check_rows_spec(resolved)
         t_s, q_rad = recorded.t_s, recorded.q_rad
         primary = resolved.kinds[0]
         meas = run_sweep(arm, q_rad, resolved.kinds, task_speed=resolved.task_speed_mps,
-                         rank_rtol=resolved.rank_rtol, progress=progress,
+                         rank_rtol=resolved.rank_rtol, progress=session.progress,
                          characteristic_length_m=resolved.characteristic_length_m)
         select_rows(meas, resolved, arm)
-        ctx = RunContext(resolved, arm, urdf_source, urdf_path, started,
-                         command or f"jacolab.run_motion({str(motion)!r}, robot={robot!r})")
-        elbow_deg = ctx.elbow_deg(q_rad)
+        elbow_deg = session.elbow_deg(resolved, q_rad)
         failures = [*limit_labels(q_rad, arm.joint_names, arm.limits.lower_rad,
                                   arm.limits.upper_rad, t_s),
                     *gap_labels(t_s, max_gap_factor)]
@@ -171,16 +191,15 @@ def run_motion(
         )
         crossings = threshold_sections(resolved, meas.kinds, t_s, elbow_deg)
         failures += straight_elbow_findings(straight, resolved, crossings[0], None)
-        record = assemble_record(
-            ctx, t_s=t_s, q_rad=q_rad, metrics=meas.kinds, crossings=crossings, latency=latency,
+        return Measured(
+            spec=resolved, t_s=t_s, q_rad=q_rad, metrics=meas.kinds, crossings=crossings,
+            latency=latency,
             ellipses=velocity_ellipses(meas, elbow_deg, primary, "start of motion"),
-            failures=failures, jacobians=meas.jacobians, rows=resolved.rows, motion=source,
-            straight_elbow=straight,
-        )
-        write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)
-    if out is not None:
-        save_record(record, Path(out), write_artifacts)
-    return record
+            failures=failures, jacobians=meas.jacobians, rows=resolved.rows,
+            sections={"motion": source}, straight_elbow=straight)
+
+
+register_mode(MotionMode())
 
 
 def motion_file_for_rerun(record: EvidenceRecord, record_file: Path | None = None) -> Path:

@@ -1,12 +1,13 @@
-"""run_servo_lab: a servo LabSpec -> physics + model -> closed loop -> EvidenceRecord.
+"""The servo mode: a servo LabSpec -> plant + model -> closed loop -> a ``servo`` record.
 
-Called by :func:`jacolab.run.lab.run_lab` for specs with ``mode = "servo"``::
+Registered in :data:`jacolab.run.modes.MODES`; :func:`jacolab.run.lab.run_lab` runs it for specs
+with ``mode = "servo"``::
 
     import jacolab.run.lab
     record = jacolab.run.lab.run_lab("lab-ur5-servo", servo={"controller": "pinv"}, out=None)
     record.servo.outcome.faulted
 
-The record is the same :class:`~jacolab.record.models.EvidenceRecord` the sweep labs write:
+The record (:class:`~jacolab.record.models.ServoRecord`) has every section a sweep's has:
 ``traces`` holds the Jacobian diagnostics of the **measured** states (same columns as a sweep, so
 plots and compare work unchanged), ``events``/``outcomes``/``summary`` their sigma_min crossings,
 and ``servo`` the closed-loop trace, controller events, force duals and measured outcome.
@@ -17,33 +18,27 @@ from __future__ import annotations
 import importlib.metadata
 import math
 from collections.abc import Mapping, Sequence
-from datetime import UTC, datetime
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from jacolab.errors import SpecError
-from jacolab.record.io import ArtifactWriter, save_record
 from jacolab.record.models import (
-    EvidenceRecord,
     FailureLabel,
     MetricDefinition,
     VelocityEllipse,
     finite_or_none,
 )
 from jacolab.record.servo import ServoSection
-from jacolab.robot.engines import open_model
 from jacolab.robot.physics import PhysicsArm
-from jacolab.robot.sources import resolve_urdf
+from jacolab.robot.plant import open_plant
 from jacolab.run.assemble import (
-    RunContext,
-    assemble_record,
     latency_summary,
     threshold_sections,
     use_lab_velocity_limits,
 )
-from jacolab.run.monitor import LOOP_NOTE, Progress, monitor
+from jacolab.run.modes import LabSession, Measured, register_mode
+from jacolab.run.monitor import LOOP_NOTE, monitor
 from jacolab.servo.analysis import (
     controller_events,
     dual_ellipses,
@@ -54,7 +49,7 @@ from jacolab.servo.analysis import (
 from jacolab.servo.control import ControlParams
 from jacolab.servo.loop import ClosedLoop, LoopConfig, ServoRun
 from jacolab.spec.catalog import lab_names
-from jacolab.spec.lab import FLAG_NAMES, LabSpec, resolve_spec, robot_source
+from jacolab.spec.lab import FLAG_NAMES, LabSpec, ResolvedSpec, resolve_spec
 from jacolab.spec.servo import ServoSpec, merge_servo, window_ticks
 
 PHYSICS_NOTE = (
@@ -88,75 +83,80 @@ def _resolve_direction(servo: ServoSpec, physics: PhysicsArm) -> np.ndarray:
     return d / np.linalg.norm(d)
 
 
-def run_servo_lab(
-    spec: LabSpec,
-    servo_overrides: Mapping[str, Any] | None = None,
-    *,
-    out: str | Path | None,
-    write_artifacts: ArtifactWriter | None = None,
-    posture: Sequence[float] | None = None,
-    progress: Progress | None = None,
-    command: str = "jacolab.run.lab.run_lab(...)",
-) -> EvidenceRecord:
-    """Run the closed-loop lab ``spec`` with ``servo_overrides`` (ServoSpec fields) applied."""
-    if spec.mode != "servo":
-        raise SpecError(
-            f"--controller, --damping, --margin, --damping-max, --stop and --perturb apply to "
-            f"servo labs only, and {spec.name!r} is a sweep lab. Servo labs: "
-            f"{', '.join(servo_lab_names()) or '(none)'}.")
-    if spec.characteristic_length_m is not None:
-        raise SpecError(
-            f"--length-scale (characteristic_length_m = {spec.characteristic_length_m:g} m) "
-            "applies to sweep labs only; the servo controllers work on the unscaled Jacobian.")
-    started = datetime.now(UTC)
-    servo = merge_servo(spec.servo, servo_overrides or {}, spec.origin("servo"), FLAG_NAMES)
-    urdf_source, tool_link = robot_source(spec)
-    urdf_path = resolve_urdf(urdf_source)
-    dt = 1.0 / spec.rate_hz
-    g = servo.gravity_mps2
-    with PhysicsArm(urdf_path, tool_link, time_step_s=dt, gravity_mps2=g) as phys, \
-            open_model("pybullet", urdf_path, tool_link) as model:
-        resolved = resolve_spec(spec, phys.joint_names, phys.limits.lower_rad.tolist(),
-                                phys.limits.upper_rad.tolist(), posture)
-        use_lab_velocity_limits(resolved, phys, model)
-        e = phys.joint_index(resolved.elbow_joint)
-        q0 = np.array([math.radians(resolved.elbow_from_deg) if i == e
-                       else resolved.posture_rad[n] for i, n in enumerate(phys.joint_names)])
-        phys.reset(q0)
-        direction = _resolve_direction(servo, phys)
-        servo = servo.model_copy(update={"direction": direction.tolist()})
-        resolved = resolved.model_copy(update={"servo": servo})
-        unlimited = [n for n, v in zip(phys.joint_names, phys.limits.velocity_rad_s, strict=True)
-                     if not math.isfinite(v)]
-        if unlimited:
+class ServoMode:
+    """A closed loop in physics: a Cartesian line command through a controller into the plant."""
+
+    name: str = "servo"
+    record_kind: str = "servo"
+    spec_section: str | None = "servo"
+    record_sections: tuple[str, ...] = ("servo",)
+    figures: tuple[str, ...] = (
+        "sigma_w", "kappa", "full_vs_position", "velocity_ellipse", "servo_speed",
+        "servo_joint_speeds", "servo_sigma", "servo_path", "servo_dual_ellipses")
+
+    def check(self, spec: LabSpec, options: Mapping[str, Any]) -> None:
+        """Servo options apply to servo labs only; PyBullet physics only; no length scale."""
+        if spec.mode != "servo":
             raise SpecError(
-                f"A servo lab clamps every joint to its URDF velocity limit, but the URDF states "
-                f"none for {', '.join(unlimited)}; add <limit velocity=...> to those joints.")
-        limits = phys.limits.velocity_rad_s * servo.perturb.velocity_limit_scale
-        cfg = LoopConfig(
-            controller=servo.controller,
-            params=ControlParams(
-                damping=servo.damping, margin=servo.margin, damping_max=servo.damping_max,
-                lower_kappa=servo.lower_kappa, hard_stop_kappa=servo.hard_stop_kappa,
-                leaving_multiplier=servo.leaving_multiplier, rcond=servo.rcond),
-            control_kind=servo.control_jacobian, direction=direction,
-            speed_mps=spec.task_speed_mps, n_ticks=spec.n_ticks, dt_s=dt,
-            velocity_limits=limits, window_ticks=window_ticks(servo.safety_window_s, spec.rate_hz),
-            kinds=spec.kinds, rank_rtol=spec.rank_rtol,
-            encoder_noise_rad=servo.perturb.encoder_noise_rad,
-            latency_ticks=servo.perturb.latency_ticks, seed=spec.seed,
-            stop_mode=servo.stop, stop_ramp_s=servo.stop_ramp_s,
-        )
-        loop = ClosedLoop(phys, model, q0, cfg)
-        measured = monitor(model, loop, cfg.kinds, task_speed=cfg.speed_mps,
-                           velocity_limits_rad_s=limits, rank_rtol=cfg.rank_rtol,
-                           progress=progress)
-        run = loop.result(measured.jacobians, measured.kinds, measured.latency_ns)
-        ctx = RunContext(resolved, model, urdf_source, urdf_path, started, command)
-        record = _assemble(ctx, servo, cfg, run)
-    if out is not None:
-        save_record(record, Path(out), write_artifacts)
-    return record
+                f"--controller, --damping, --margin, --damping-max, --stop and --perturb apply "
+                f"to servo labs only, and {spec.name!r} is a sweep lab. Servo labs: "
+                f"{', '.join(servo_lab_names()) or '(none)'}.")
+        if spec.engine != "pybullet":
+            raise SpecError(
+                f"engine = {spec.engine!r} applies to sweep labs only; {spec.name} is closed-loop "
+                "and runs in PyBullet physics. Use engine = 'pybullet' (the default) for it.")
+        if spec.characteristic_length_m is not None:
+            raise SpecError(
+                f"--length-scale (characteristic_length_m = {spec.characteristic_length_m:g} m) "
+                "applies to sweep labs only; the servo controllers work on the unscaled Jacobian.")
+
+    def measure(self, session: LabSession) -> Measured:
+        """Run the closed loop on the plant, the controller seeing the session's arm model."""
+        spec, model = session.spec, session.arm
+        overrides = session.options.get("servo") or {}
+        servo = merge_servo(spec.servo, overrides, spec.origin("servo"), FLAG_NAMES)
+        dt = 1.0 / spec.rate_hz
+        with open_plant("pybullet", session.urdf_path, model.tool_link, time_step_s=dt,
+                        gravity_mps2=servo.gravity_mps2) as phys:
+            resolved = resolve_spec(spec, phys.joint_names, phys.limits.lower_rad.tolist(),
+                                    phys.limits.upper_rad.tolist(), session.posture)
+            use_lab_velocity_limits(resolved, phys, model)
+            e = phys.joint_index(resolved.elbow_joint)
+            q0 = np.array([math.radians(resolved.elbow_from_deg) if i == e
+                           else resolved.posture_rad[n] for i, n in enumerate(phys.joint_names)])
+            phys.reset(q0)
+            direction = _resolve_direction(servo, phys)
+            servo = servo.model_copy(update={"direction": direction.tolist()})
+            resolved = resolved.model_copy(update={"servo": servo})
+            unlimited = [n for n, v in zip(phys.joint_names, phys.limits.velocity_rad_s,
+                                           strict=True) if not math.isfinite(v)]
+            if unlimited:
+                raise SpecError(
+                    f"A servo lab clamps every joint to its URDF velocity limit, but the URDF "
+                    f"states none for {', '.join(unlimited)}; add <limit velocity=...> to those "
+                    "joints.")
+            limits = phys.limits.velocity_rad_s * servo.perturb.velocity_limit_scale
+            cfg = LoopConfig(
+                controller=servo.controller,
+                params=ControlParams(
+                    damping=servo.damping, margin=servo.margin, damping_max=servo.damping_max,
+                    lower_kappa=servo.lower_kappa, hard_stop_kappa=servo.hard_stop_kappa,
+                    leaving_multiplier=servo.leaving_multiplier, rcond=servo.rcond),
+                control_kind=servo.control_jacobian, direction=direction,
+                speed_mps=spec.task_speed_mps, n_ticks=spec.n_ticks, dt_s=dt,
+                velocity_limits=limits,
+                window_ticks=window_ticks(servo.safety_window_s, spec.rate_hz),
+                kinds=spec.kinds, rank_rtol=spec.rank_rtol,
+                encoder_noise_rad=servo.perturb.encoder_noise_rad,
+                latency_ticks=servo.perturb.latency_ticks, seed=spec.seed,
+                stop_mode=servo.stop, stop_ramp_s=servo.stop_ramp_s,
+            )
+            loop = ClosedLoop(phys, model, q0, cfg)
+            measured = monitor(model, loop, cfg.kinds, task_speed=cfg.speed_mps,
+                               velocity_limits_rad_s=limits, rank_rtol=cfg.rank_rtol,
+                               progress=session.progress)
+            run = loop.result(measured.jacobians, measured.kinds, measured.latency_ns)
+        return _measured(session, resolved, servo, cfg, run)
 
 
 def _servo_definitions() -> list[MetricDefinition]:
@@ -222,12 +222,12 @@ def _failures(run: ServoRun, cfg: LoopConfig, names: Sequence[str], elbow_deg: n
     return labels
 
 
-def _assemble(
-    ctx: RunContext, servo: ServoSpec, cfg: LoopConfig, run: ServoRun
-) -> EvidenceRecord:
-    spec = ctx.spec
-    names = list(ctx.arm.joint_names)
-    elbow_deg = ctx.elbow_deg(run.q_rad)
+def _measured(
+    session: LabSession, spec: ResolvedSpec, servo: ServoSpec, cfg: LoopConfig, run: ServoRun
+) -> Measured:
+    """The closed loop's measurements and its ``servo`` section, ready to assemble."""
+    names = list(session.arm.joint_names)
+    elbow_deg = session.elbow_deg(spec, run.q_rad)
     crossings = threshold_sections(spec, run.metrics, run.t_s, elbow_deg)
     events = crossings[0]
     failures = _failures(run, cfg, names, elbow_deg, servo)
@@ -257,11 +257,14 @@ def _assemble(
         force_duals=force_duals(run, events, cfg.control_kind), ellipses=duals,
         outcome=servo_outcome(run, cfg, names, elbow_deg, servo.stop_speed_ratio),
     )
-    return assemble_record(
-        ctx, t_s=run.t_s, q_rad=run.q_rad, metrics=run.metrics, crossings=crossings,
+    return Measured(
+        spec=spec, t_s=run.t_s, q_rad=run.q_rad, metrics=run.metrics, crossings=crossings,
         latency=latency,
         ellipses=[VelocityEllipse(label=d.label, tick=d.tick, elbow_deg=d.elbow_deg,
                                   semi_axes_mps=d.velocity_semi_axes_mps,
                                   directions=d.directions) for d in duals],
-        failures=failures, definitions=_servo_definitions(), servo=section,
+        failures=failures, definitions=_servo_definitions(), sections={"servo": section},
     )
+
+
+register_mode(ServoMode())

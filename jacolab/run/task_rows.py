@@ -69,8 +69,9 @@ def check_rows_spec(spec: SpecBase) -> None:
 
 def apply_task_rows(
     record: EvidenceRecord, jacobians: FloatArray, rows: Sequence[str] | None
-) -> None:
-    """State the monitored rows in ``record`` and explain identically-zero rows (in place)."""
+) -> EvidenceRecord:
+    """``record`` stating the monitored rows and explaining identically-zero rows (its sections
+    are updated in place; the frozen record's failures come back in a copy)."""
     index = None if rows is None else row_index(rows)
     if index is not None:
         names = [FULL_NAMES[i] for i in index]
@@ -83,7 +84,8 @@ def apply_task_rows(
     row_max = np.abs(jacobians).max(axis=(0, 2))
     zero = [i for i in range(6) if row_max[i] <= ZERO_ROW_ATOL]
     if not zero:
-        return
+        return record
+    failures = list(record.failures)
     moving = [ROW_KEYS[i] for i in range(6) if i not in zero]
     for kind in record.traces.kinds:
         kind_rows = index if (kind == "full" and index is not None) else KIND_ROWS[kind]
@@ -98,12 +100,11 @@ def apply_task_rows(
         for s in record.summary:
             if s.kind == kind:
                 s.refined = None  # sigma_min is 0 at every tick: nothing to refine
-        record.failures = [f for f in record.failures
-                           if not (f.kind == kind and f.code in CONTROL_CODES)]
+        failures = [f for f in failures if not (f.kind == kind and f.code in CONTROL_CODES)]
         dead_max = float(max(row_max[i] for i in dead))
         shown = "the selected" if kind == "full" and index is not None else (
             "the full 6xN" if kind == "full" else "the position-only 3xN")
-        record.failures.append(FailureLabel(
+        failures.append(FailureLabel(
             category="evaluation", code="zero_task_rows", tick=None, kind=kind,
             message=f"Row(s) {', '.join(FULL_NAMES[i] for i in dead)} of {shown} Jacobian are "
             f"zero at every tick (max |J| {dead_max:.3g} <= {ZERO_ROW_ATOL:g}): the arm cannot "
@@ -113,4 +114,5 @@ def apply_task_rows(
             f"--rows {','.join(moving)}.",
             value=finite_or_none(dead_max), quantity="max_abs_jacobian_row",
         ))
-    record.failures_note = failures_note(record.failures)
+    return record.model_copy(update={"failures": failures,
+                                     "failures_note": failures_note(failures)})

@@ -110,7 +110,7 @@ def test_timestamps_ids_latency_provenance_and_plots_never_decide(
     rec.artifacts[0].sha256 = "0" * 64
     rec.failures.append(FailureLabel(category="control", code="latency_over_budget",
                                      message="p95 over budget"))
-    rec.failures_note = "3 failure label(s)"
+    other.record = rec.model_copy(update={"failures_note": "3 failure label(s)"})
     pair = compare_pair(base, other, Tolerance())
     assert pair.equivalent, verdict_lines(pair)
     shown = next(line for line in verdict_lines(pair) if line.startswith("Shown, never deciding"))

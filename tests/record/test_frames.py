@@ -128,7 +128,7 @@ def test_repr_is_short_and_says_what_the_record_found(saved: tuple[EvidenceRecor
     rec = saved[0]
     text = repr(rec)
     assert len(text) < 500 and len(str(rec)) < 500 and len(repr(servo_record)) < 500
-    assert text.startswith("EvidenceRecord(lab='lab-ur5', ")
+    assert text.startswith("SweepRecord(lab='lab-ur5', ")  # the record's kind, by its model
     assert f"record_id={rec.record_id!r}" in text and f"ticks={len(rec.traces.t_s)}" in text
     assert "kinds=['full', 'position']" in text and "min_sigma_min=<full=" in text
     assert "controller='dls-adaptive'" in repr(servo_record)

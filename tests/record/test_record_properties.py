@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 from jacolab.errors import OutputError, RecordError
 from jacolab.record.io import load_record, parse_record, save_record
-from jacolab.record.models import EvidenceRecord
+from jacolab.record.models import record_model
 
 
 @functools.cache
@@ -85,7 +85,8 @@ def test_accepted_records_round_trip(data: st.DataObject) -> None:
 
 
 def test_the_unperturbed_record_round_trips(tmp_path: Path) -> None:
-    record = EvidenceRecord.model_validate(base_json())
+    data = base_json()
+    record = record_model(data["kind"]).model_validate(data)
     assert load_record(save_record(record, tmp_path)) == record
 
 

@@ -245,9 +245,10 @@ def test_compare_overlay_takes_its_direction_from_a_one_way_elbow_and_keeps_labe
                                      for f in ("sigma", "sigma_min", "w", "kappa", "rank",
                                                "u_min", "demand_rad_s", "saturated")})
              for k, t in tr.kinds.items()}
-    there_and_back.traces = there_and_back.traces.model_copy(update={
-        "kinds": kinds, "t_s": tr.t_s + [tr.t_s[-1] + t for t in tr.t_s],
-        "q_rad": tr.q_rad + tr.q_rad[::-1]})
+    there_and_back = there_and_back.model_copy(update={
+        "traces": there_and_back.traces.model_copy(update={
+            "kinds": kinds, "t_s": tr.t_s + [tr.t_s[-1] + t for t in tr.t_s],
+            "q_rad": tr.q_rad + tr.q_rad[::-1]})})
     loaded = [LoadedRecord(path=tmp_path / "a.json", record=there_and_back),
               LoadedRecord(path=tmp_path / "b.json", record=ur5_record)]
     fig = draw_overlay(loaded)
