@@ -113,7 +113,7 @@ def reproduce(
     """
     from jacolab.robot.sources import is_file_source, resolve_urdf
     from jacolab.run.lab import run_lab
-    from jacolab.run.portable import attach_urdf_copy, urdf_for_rerun
+    from jacolab.run.portable import attach_urdf_copy, rerun_urdf
 
     if is_golden_reference(Path(path)):
         raise RecordError(f"{path} is a compact golden reference, not a record: check it with "
@@ -124,27 +124,28 @@ def reproduce(
     writer = write_artifacts if save else None
     command = command or f"jacolab reproduce {stored.path}"
     # a custom URDF file: the source path if it holds the recorded bytes, else the record's copy
-    urdf, urdf_note = urdf_for_rerun(stored.record, stored.path.parent)
-    rerun = stored.record
-    if urdf is not None:
-        rerun = rerun.model_copy(update={"config": rerun.config.model_copy(
-            update={"urdf": str(urdf)})})
-    if rerun.motion is not None:  # a monitored recording: rerun from its file
-        from jacolab.run.motion_lab import rerun_motion
+    # (unpacked into a private temporary folder, removed when the rerun ends, on every path)
+    with rerun_urdf(stored.record, stored.path.parent) as (urdf, urdf_note):
+        rerun = stored.record
+        if urdf is not None:
+            rerun = rerun.model_copy(update={"config": rerun.config.model_copy(
+                update={"urdf": str(urdf)})})
+        if rerun.motion is not None:  # a monitored recording: rerun from its file
+            from jacolab.run.motion_lab import rerun_motion
 
-        new = rerun_motion(rerun, out=None, command=command, record_file=stored.path)
-    else:
-        new = run_lab(rerun.config, out=None, command=command)
-    if urdf is not None:  # the record states the source as given, not the extracted copy
-        new.config = new.config.model_copy(update={"urdf": stored.record.config.urdf})
-        new.robot.urdf_source = stored.record.robot.urdf_source
-    if target is not None:
-        used = urdf
-        if used is None and is_file_source(new.robot.urdf_source):
-            used = resolve_urdf(new.robot.urdf_source)
-        if used is not None:
-            writer = attach_urdf_copy(new, used, writer)
-        save_record(new, target, writer)
+            new = rerun_motion(rerun, out=None, command=command, record_file=stored.path)
+        else:
+            new = run_lab(rerun.config, out=None, command=command)
+        if urdf is not None:  # the record states the source as given, not the extracted copy
+            new.config = new.config.model_copy(update={"urdf": stored.record.config.urdf})
+            new.robot.urdf_source = stored.record.robot.urdf_source
+        if target is not None:
+            used = urdf
+            if used is None and is_file_source(new.robot.urdf_source):
+                used = resolve_urdf(new.robot.urdf_source)
+            if used is not None:
+                writer = attach_urdf_copy(new, used, writer)
+            save_record(new, target, writer)
     comparison = compare_pair(stored, LoadedRecord(path=Path("(rerun)"), record=new),
                               tol or Tolerance())
     saved = None if target is None else record_dir(target, new) / RECORD_FILE

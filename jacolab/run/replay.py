@@ -9,13 +9,16 @@ SVD (as :func:`jacolab.kinematics.metrics.velocity_ellipse_axes`, with the full 
 Nothing is added to the record.
 
 The URDF is found again as ``jacolab reproduce`` finds it (:func:`jacolab.run.portable.
-urdf_for_rerun`: a custom file's source path if it holds the recorded bytes, else the record's
-gzip copy; a package source such as ``example-robot-data:...`` resolved on this machine). A URDF
+rerun_urdf`: a custom file's source path if it holds the recorded bytes, else the record's
+gzip copy, unpacked into a private temporary folder removed when the replay ends; a package
+source such as ``example-robot-data:...`` resolved on this machine). A URDF
 whose SHA-256 differs from the record's (another example-robot-data version) is used with a note.
 """
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,7 +27,7 @@ from numpy.typing import NDArray
 
 from jacolab.errors import RobotModelError, SpecError
 from jacolab.record.models import EvidenceRecord
-from jacolab.run.portable import urdf_for_rerun
+from jacolab.run.portable import rerun_urdf
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -72,21 +75,24 @@ def frame_ticks(n_ticks: int, frames: int) -> IntArray:
     return np.unique(np.round(np.linspace(0, n_ticks - 1, count)).astype(np.intp))
 
 
-def record_urdf(record: EvidenceRecord, record_folder: Path | None) -> tuple[Path, str]:
-    """The URDF file the record was made with, on this machine, and a note (module docstring)."""
+@contextlib.contextmanager
+def record_urdf(record: EvidenceRecord, record_folder: Path | None) -> Iterator[tuple[Path, str]]:
+    """The URDF file the record was made with, on this machine, and a note (module docstring);
+    a record's unpacked copy is removed when the ``with`` block ends."""
     from jacolab.robot.sources import file_sha256, resolve_urdf
 
     robot = record.robot
-    path, note = (urdf_for_rerun(record, record_folder) if record_folder is not None
-                  else (None, ""))
-    if path is None:
-        path = resolve_urdf(record.config.urdf or robot.urdf_source)
-    found = file_sha256(path)
-    if found != robot.urdf_sha256:
-        note = "; ".join(filter(None, [note, (
-            f"URDF {path} differs from the record's (sha256 {found[:12]} here, "
-            f"{robot.urdf_sha256[:12]} recorded): the arm is drawn from the file found")]))
-    return path, note
+    with contextlib.ExitStack() as stack:
+        path, note = (stack.enter_context(rerun_urdf(record, record_folder))
+                      if record_folder is not None else (None, ""))
+        if path is None:
+            path = resolve_urdf(record.config.urdf or robot.urdf_source)
+        found = file_sha256(path)
+        if found != robot.urdf_sha256:
+            note = "; ".join(filter(None, [note, (
+                f"URDF {path} differs from the record's (sha256 {found[:12]} here, "
+                f"{robot.urdf_sha256[:12]} recorded): the arm is drawn from the file found")]))
+        yield path, note
 
 
 def replay_record(
@@ -99,8 +105,8 @@ def replay_record(
     """
     from jacolab.robot.engines import open_model
 
-    urdf, note = record_urdf(record, record_folder)
-    arm = open_model("pinocchio", urdf, record.robot.tool_link)
+    with record_urdf(record, record_folder) as (urdf, note):
+        arm = open_model("pinocchio", urdf, record.robot.tool_link)
     if arm.joint_names != record.robot.joint_names:
         raise RobotModelError(
             f"The URDF {urdf} gives the arm joints {arm.joint_names} in Pinocchio, the record "
