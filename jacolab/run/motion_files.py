@@ -35,7 +35,9 @@ import hashlib
 import io
 import math
 import os
-from collections.abc import Sequence
+import zipfile
+import zlib
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -45,6 +47,15 @@ from numpy.typing import NDArray
 
 from jacolab.errors import MotionError
 from jacolab.record.models import FailureLabel, MotionFormat, MotionSource, finite_or_none
+from jacolab.run.motion_inputs import (
+    check_physical,
+    check_shifted_times,
+    decode_csv,
+    names_array,
+    numeric_array,
+    require_regular,
+    sniff,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -85,6 +96,7 @@ def motion_sha256(path: Path) -> str:
     digest = hashlib.sha256()
     files = _bag_storage_files(path) if path.is_dir() else [path]
     for f in files:
+        require_regular(f)
         with open(f, "rb") as fh:
             for block in iter(lambda: fh.read(1 << 20), b""):
                 digest.update(block)
@@ -93,6 +105,8 @@ def motion_sha256(path: Path) -> str:
 
 def _bag_storage_files(folder: Path) -> list[Path]:
     files = sorted(p for p in folder.iterdir() if p.suffix in BAG_STORAGE and p.is_file())
+    for f in files:
+        sniff(f, f.suffix)
     if not files:
         raise MotionError(f"The bag folder {folder} holds no .db3 or .mcap storage file.")
     return files
@@ -133,10 +147,16 @@ def _delimiter(header: str) -> str:
 
 def _read_csv(path: Path) -> _Raw:
     # utf-8-sig: a spreadsheet's byte-order mark is not part of the first column's name
-    with open(path, newline="", encoding="utf-8-sig") as fh:
-        text = fh.read()
+    sniff(path, ".csv")
+    with open(path, "rb") as fh:
+        text = decode_csv(fh.read(), path)
     delimiter = _delimiter(text.split("\n", 1)[0])
-    rows = list(csv.reader(io.StringIO(text, newline=""), delimiter=delimiter))
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline=""), delimiter=delimiter))
+    except csv.Error as exc:  # a field over csv.field_size_limit(), a NUL byte
+        raise MotionError(f"The CSV file {path} cannot be split into rows and columns ({exc}); "
+                          "it must hold a header row of joint names, then one row of numbers "
+                          "per sample.") from None
     if not rows:
         raise MotionError(f"The CSV file {path} is empty; it needs a header row of joint names.")
     header = [h.strip() for h in rows[0]]
@@ -173,16 +193,36 @@ def _split_time(values: FloatArray, names: Sequence[str], fmt: MotionFormat, wha
     return _Raw(None, names, values, fmt, "--rate")
 
 
+def _load_failed(path: Path, exc: Exception) -> MotionError:
+    """A NumPy load error as one message; an object array is refused, never unpickled."""
+    if "allow_pickle" in str(exc):
+        return MotionError(f"{path} holds an object array (Python objects, which loading would "
+                           "unpickle: running code from the file); refused. Save plain numeric "
+                           "arrays: q (float), joint_names (text) and t (float).")
+    return MotionError(f"{path} cannot be read as a NumPy file ({type(exc).__name__}: {exc}); "
+                       "write it with numpy.savez (.npz: q, joint_names, t) or numpy.save (.npy).")
+
+
 def _read_npz(path: Path) -> _Raw:
+    sniff(path, ".npz")
+    try:
+        return _npz_arrays(path)
+    except MotionError:
+        raise
+    except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        raise _load_failed(path, exc) from None
+
+
+def _npz_arrays(path: Path) -> _Raw:
     with np.load(path, allow_pickle=False) as data:
         missing = [k for k in ("q", "joint_names") if k not in data.files]
         if missing:
             raise MotionError(f"The .npz file {path} lacks the array(s) {', '.join(missing)}; it "
                               f"needs q (samples x joints), joint_names and t (s). It has: "
                               f"{', '.join(data.files) or '(nothing)'}.")
-        q = np.asarray(data["q"], dtype=np.float64)
-        names = [str(n) for n in np.asarray(data["joint_names"]).ravel()]
-        t = np.asarray(data["t"], dtype=np.float64).ravel() if "t" in data.files else None
+        q = numeric_array(data["q"], "q", path)
+        names = names_array(data["joint_names"], path)
+        t = numeric_array(data["t"], "t", path).ravel() if "t" in data.files else None
     if q.ndim == 1:
         q = q.reshape(-1, 1)
     if q.ndim != 2 or q.shape[1] != len(names):
@@ -194,12 +234,19 @@ def _read_npz(path: Path) -> _Raw:
 
 
 def _read_npy(path: Path, arm_joints: Sequence[str]) -> _Raw:
-    data = np.load(path, allow_pickle=False)
+    sniff(path, ".npy")
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as exc:
+        raise _load_failed(path, exc) from None
     if data.dtype.names:
         names = list(data.dtype.names)
-        values = np.column_stack([np.asarray(data[n], dtype=np.float64).ravel() for n in names])
+        if data.ndim == 0:
+            data = data.reshape(1)
+        values = np.column_stack([numeric_array(data[n], f"field {n!r}", path).ravel()
+                                  for n in names])
         return _split_time(values, names, "npy", "field", path)
-    q = np.asarray(data, dtype=np.float64)
+    q = numeric_array(data, "the array", path)
     if q.ndim != 2 or q.shape[1] != len(arm_joints):
         raise MotionError(
             f"The .npy file {path} holds a plain array of shape {q.shape}; without joint names it "
@@ -246,10 +293,21 @@ def _read_bag(path: Path, topic: str, arm_joints: Sequence[str]) -> _Raw:
         rows: list[FloatArray] = []
         maps: dict[tuple[str, ...], tuple[NDArray[np.intp], NDArray[np.intp]]] = {}
         extras: set[str] = set()
-        for m, (conn, timestamp, raw) in enumerate(reader.messages(connections=conns)):
-            msg: Any = reader.deserialize(raw, conn.msgtype)
+        for m, (conn, timestamp, raw) in enumerate(_messages(reader, conns, folder)):
+            try:
+                msg: Any = reader.deserialize(raw, conn.msgtype)
+            except Exception as exc:  # rosbags' own errors for a malformed message
+                raise MotionError(f"JointState message {m} on {topic} in {folder} cannot be "
+                                  f"decoded ({type(exc).__name__}: {exc}); the bag is "
+                                  "corrupted.") from None
             names = tuple(msg.name)
             if names not in maps:
+                twice = sorted({n for n in names if names.count(n) > 1})
+                if twice:
+                    raise MotionError(
+                        f"JointState message {m} on {topic} in {folder} lists the joint(s) "
+                        f"{', '.join(twice)} more than once ({', '.join(names)}); each joint "
+                        "may appear once per message.")
                 missing = [n for n in arm_joints if n not in names]
                 if missing:
                     raise MotionError(
@@ -278,6 +336,25 @@ def _read_bag(path: Path, topic: str, arm_joints: Sequence[str]) -> _Raw:
     return _Raw(t, list(arm_joints), values, fmt, what, topic, tuple(sorted(extras)))
 
 
+def _messages(reader: Any, conns: list[Any], folder: Path) -> Iterator[tuple[Any, int, bytes]]:
+    """``reader.messages`` with a damaged storage file (a corrupted MCAP chunk, a broken sqlite
+    page) turned into one MotionError naming the bag."""
+    it = reader.messages(connections=conns)
+    m = 0
+    while True:
+        try:
+            item = next(it)
+        except StopIteration:
+            return
+        except Exception as exc:  # rosbags, zstd, lz4, sqlite3: each its own types
+            raise MotionError(
+                f"The ROS 2 bag {folder} is damaged: reading stopped after {m} message(s) "
+                f"({type(exc).__name__}: {exc}). Re-record it, or repair it (e.g. `mcap "
+                "recover` for an MCAP file).") from None
+        m += 1
+        yield item
+
+
 def read_motion(
     path: str | Path,
     joint_names: Sequence[str],
@@ -295,6 +372,8 @@ def read_motion(
         raise MotionError(f"The motion file {path} does not exist; give a .csv, .npz, .npy file "
                           "or a ROS 2 bag folder.")
     suffix = path.suffix.lower()
+    if not path.is_dir():
+        require_regular(path)
     if path.is_dir() or suffix in BAG_STORAGE:
         raw = _read_bag(path, topic, joint_names)
         path = _bag_folder(path)
@@ -328,8 +407,12 @@ def read_motion(
         raise MotionError(f"The motion {path} has {n} sample(s); monitoring needs at least two "
                           "(a start and an end).")
     t = raw.t_s if raw.t_s is not None else _times_from_rate(n, rate_hz, path)
-    _check_values(path, t, q, joint_names)
-    t = t - t[0]
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below
+        _check_values(path, t, q, joint_names)
+        shifted = t - t[0]
+    check_physical(path, q, joint_names)
+    check_shifted_times(path, t, shifted)
+    t = shifted
     steps = np.diff(t)
     source = MotionSource(
         format=raw.fmt, path=_display_path(path), sha256=motion_sha256(path),
