@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 from jacolab.record.io import PAUSE_ENV
+from jacolab.record.staging import MARKER as STAGING_MARKER
 from tests.processes import read_stderr_until
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -434,7 +435,8 @@ def signal_during_save(sig: int) -> Callable[[Path], tuple[int, str]]:
         out = tmp / "out"
         proc, writer = _paused_save(["run", "lab-planar", *TINY, "--out", str(out)], tmp,
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        staged = [sorted(f.name for f in p.iterdir()) for p in _partials(out)]  # while paused
+        staged = [sorted(f.name for f in p.iterdir() if f.name != STAGING_MARKER)
+                  for p in _partials(out)]  # while paused; jacolab's marker aside
         if writer is not None:
             proc.send_signal(sig)
         so, se = proc.communicate(timeout=HANG_GUARD_S)

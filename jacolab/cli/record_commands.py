@@ -208,7 +208,8 @@ def validate_command(
     ] = None,
     clean: Annotated[
         bool, typer.Option("--clean", help="Remove stale staging folders (.<id>.<pid>.partial) "
-                           "left by killed runs.")
+                           "left by killed runs: only folders holding jacolab's own marker, "
+                           "never a link.")
     ] = False,
     as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
@@ -219,8 +220,7 @@ def validate_command(
     here. Stale staging folders left by a killed run are
     reported (exit 2) or, with --clean, removed.
     """
-    import shutil
-
+    from jacolab.record.staging import remove_staging
     from jacolab.record.validate import stale_staging, validate_paths
 
     if not paths:
@@ -237,11 +237,13 @@ def validate_command(
         from jacolab.report.json_summary import validate_summary
 
         stale = stale_staging(paths)
-        if clean:
-            for folder in stale:
-                shutil.rmtree(folder, ignore_errors=True)
+        kept: list[Path] = []
+        if clean:  # listed as removed only when gone
+            kept = [f for f in stale if remove_staging(f) is not None]
+            stale = [f for f in stale if f not in kept]
         print_json(validate_summary(results, stale, clean))
-        raise typer.Exit(2 if any(not r.ok for r in results) or (stale and not clean) else 0)
+        raise typer.Exit(2 if any(not r.ok for r in results) or (stale and not clean) or kept
+                         else 0)
     for r in results:
         if r.ok and r.golden is not None:
             g = r.golden
@@ -270,21 +272,29 @@ def validate_command(
                 text = problem if str(r.path) in problem else f"{r.path}: {problem}"
                 console.print(f"INVALID  {text}", style="red", soft_wrap=True, markup=False)
     stale = stale_staging(paths)
+    failed = 0
     for folder in stale:
         if clean:
-            shutil.rmtree(folder, ignore_errors=True)
-            console.print(f"REMOVED  {folder} (stale staging folder of a killed run)",
-                          soft_wrap=True, markup=False)
+            why = remove_staging(folder)
+            if why is None:
+                console.print(f"REMOVED  {folder} (stale staging folder of a killed run, with "
+                              "jacolab's marker inside)", soft_wrap=True, markup=False)
+            else:
+                failed += 1
+                console.print(f"KEPT     {folder}: {why}.", style="red", soft_wrap=True,
+                              markup=False)
         else:
             console.print(f"STALE    {folder}: staging folder of a killed run (its process is "
                           "gone); remove it with `jacolab validate --clean`.", style="red",
                           soft_wrap=True, markup=False)
     bad = sum(not r.ok for r in results)
-    kept = 0 if clean else len(stale)
-    tail = f", {kept} stale staging folders" if kept else ""
-    tail += f", {len(stale)} stale staging folders removed" if clean and stale else ""
+    left = 0 if clean else len(stale)
+    tail = f", {left} stale staging folders" if left else ""
+    tail += (f", {len(stale) - failed} stale staging folders removed" if clean and stale
+             else "")
+    tail += f", {failed} could not be removed" if failed else ""
     console.print(f"{len(results) - bad} valid, {bad} invalid{tail}.")
-    raise typer.Exit(2 if bad or kept else 0)
+    raise typer.Exit(2 if bad or left or failed else 0)
 
 
 @app.command("golden")

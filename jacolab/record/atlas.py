@@ -26,6 +26,7 @@ from jacolab.base import StrictModel
 from jacolab.errors import OutputError
 from jacolab.files import file_sha256
 from jacolab.record.models import Provenance
+from jacolab.record.staging import drop_marker, write_marker
 
 ATLAS_FILE = "atlas.json"
 ARRAYS_FILE = "atlas.npz"
@@ -128,8 +129,11 @@ def save_atlas(record: AtlasRecord, arrays: dict[str, NDArray[np.float32]], out:
     staging = final.with_name(f".{record.record_id}.partial")
     if final.exists():
         raise OutputError(f"{final} already exists; an atlas record is never overwritten.")
+    made = False
     try:
         staging.mkdir(parents=True)
+        made = True  # only a folder made here is removed below, never one found there
+        write_marker(staging)
         with open(staging / ARRAYS_FILE, "wb") as fh:
             np.savez(fh, **arrays)  # type: ignore[arg-type]  # numpy's stub mistypes **kwds
         record.arrays_sha256 = file_sha256(staging / ARRAYS_FILE)
@@ -138,11 +142,13 @@ def save_atlas(record: AtlasRecord, arrays: dict[str, NDArray[np.float32]], out:
             record.artifacts.append(name)
         text = AtlasRecord.model_validate(record.model_dump()).model_dump_json(indent=1)
         (staging / ATLAS_FILE).write_text(text + "\n", encoding="utf-8")
+        drop_marker(staging)
         os.replace(staging, final)
     except OSError as exc:
         raise OutputError(f"Cannot write the atlas under {out}: {exc.strerror}.") from None
     finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        if made:
+            shutil.rmtree(staging, ignore_errors=True)
     return final / ATLAS_FILE
 
 

@@ -43,6 +43,7 @@ from jacolab.errors import OutputError, RecordError
 from jacolab.files import SAFE_NAME_RULE, is_inside, unsafe_name_reason
 from jacolab.record.migrations import Migration, migrate, source_version
 from jacolab.record.models import RECORD_FILE, SCHEMA_VERSION, Artifact, EvidenceRecord
+from jacolab.record.staging import drop_marker, made_by_jacolab, write_marker
 
 ArtifactWriter = Callable[[EvidenceRecord, Path], list[Artifact]]
 
@@ -125,7 +126,9 @@ def _write_failed(exc: OSError, out: Path) -> OutputError:
 def stale_partials(folder: Path) -> list[Path]:
     """Staging folders under ``folder`` (searched recursively, links not followed) whose writing
     process no longer runs: leftovers of a killed (SIGKILL) save. A staging folder of a live
-    process (another run saving right now) is not stale. Old-style names without a pid count as
+    process (another run saving right now) is not stale. Only folders jacolab can prove it made
+    count (:func:`jacolab.record.staging.made_by_jacolab`: its marker inside, not a link): a
+    user's own ``.backup.partial`` is never listed. Names without a pid (an atlas) count as
     stale."""
     found: list[Path] = []
     folder = Path(folder)
@@ -135,7 +138,7 @@ def stale_partials(folder: Path) -> list[Path]:
         for d in list(dirs):
             if d.startswith(".") and d.endswith(PARTIAL_SUFFIX):
                 dirs.remove(d)
-                if not _pid_alive(d):
+                if made_by_jacolab(Path(root, d)) and not _pid_alive(d):
                     found.append(Path(root, d))
     return sorted(found)
 
@@ -197,6 +200,7 @@ def save_record(
         # made inside the try whose handler removes it: an interrupt that lands just after the
         # folder is made (even inside mkdir, after the system call) still removes it
         staging.mkdir()
+        write_marker(staging)  # proof for `validate --clean` that jacolab made this folder
         if write_artifacts is not None:
             record.artifacts = write_artifacts(record, staging)
         _test_pause()
@@ -208,6 +212,7 @@ def save_record(
         if final.exists():
             raise OutputError(f"A record already exists at {final}; records are never replaced.")
         with _signals_held():
+            drop_marker(staging)  # a finished record folder holds only the record
             os.rename(staging, final)
             _saved.append(final / RECORD_FILE)
     except BaseException as exc:
