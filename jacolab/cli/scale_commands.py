@@ -48,6 +48,10 @@ def sweep_command(
     plots: Annotated[
         bool, typer.Option(help="Also write every run's PNG plots (on the client).")
     ] = False,
+    max_runs: Annotated[
+        int, typer.Option(help="Refuse a grid of more runs than this (raise it explicitly for "
+                          "a bigger sweep).")
+    ] = 1000,
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="Print only the summary path.")
     ] = False,
@@ -61,7 +65,7 @@ def sweep_command(
     from jacolab.scale.grid import parse_grid
     from jacolab.scale.sweep import run_grid
 
-    parsed = parse_grid(grid)
+    parsed = parse_grid(grid, max_runs)
     if out.exists() and not out.is_dir():
         from jacolab.errors import OutputError
 

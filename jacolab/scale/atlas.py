@@ -268,6 +268,10 @@ def compute_atlas(
     """Compute the atlas arrays; chunks run here unless ``workers`` > 1 or ``scheduler``.
     The arm: ``robot``, or ``urdf`` and ``tool_link`` (:func:`atlas_slice`)."""
     start = time.perf_counter()
+    if isinstance(chunk_points, bool) or not isinstance(chunk_points, int) or chunk_points < 1:
+        raise SpecError(f"--chunk {chunk_points!r} is not allowed: the grid points per chunk "
+                        "must be a whole number >= 1 (default "
+                        f"{DEFAULT_CHUNK_POINTS}).")
     where = atlas_slice(robot, joints, n, posture, urdf=urdf, tool_link=tool_link)
     rows = max(1, chunk_points // where.axis_a.n)
     tasks = [(where, r, min(r + rows, where.axis_b.n)) for r in range(0, where.axis_b.n, rows)]

@@ -38,7 +38,18 @@ def _value(text: str) -> GridValue:
     return text
 
 
-def _range(key: str, text: str) -> list[GridValue]:
+DEFAULT_MAX_RUNS = 1000
+"""Most runs one ``jacolab sweep`` starts unless ``--max-runs`` raises it (as ticks are capped)."""
+
+
+def _too_many(what: str, n: int, max_runs: int) -> SpecError:
+    return SpecError(
+        f"{what} gives {n:,} runs, above the cap of {max_runs:,} runs per sweep (each run is a "
+        f"full lab run and a record). Narrow the grid, or raise the cap explicitly with "
+        f"--max-runs {n}.")
+
+
+def _range(key: str, text: str, max_runs: int = DEFAULT_MAX_RUNS) -> list[GridValue]:
     parts = text.split(":")
     bad = f"--grid {key}={text!r}: a range is a:b (integers a .. b-1) or a:b:step (step > 0)."
     if len(parts) not in (2, 3):
@@ -56,17 +67,28 @@ def _range(key: str, text: str) -> list[GridValue]:
         raise SpecError(bad)
     values: list[GridValue]
     if ints:
-        values = list(range(ints[0], ints[1], ints[2] if len(ints) == 3 else 1))
+        span = range(ints[0], ints[1], ints[2] if len(ints) == 3 else 1)
+        if len(span) > max_runs:  # counted before any value is made
+            raise _too_many(f"--grid {key}={text}", len(span), max_runs)
+        values = list(span)
     else:
         count = math.ceil((nums[1] - nums[0]) / step - 1e-9)
+        if count > max_runs:
+            raise _too_many(f"--grid {key}={text}", count, max_runs)
         values = [nums[0] + i * step for i in range(max(count, 0))]
     if not values:
         raise SpecError(f"--grid {key}={text!r} is an empty range.")
     return values
 
 
-def parse_grid(items: Sequence[str]) -> dict[str, list[GridValue]]:
-    """Parse ``key=v1,v2`` / ``key=a:b`` items into a grid; errors name the item and valid keys."""
+def parse_grid(items: Sequence[str], max_runs: int = DEFAULT_MAX_RUNS
+               ) -> dict[str, list[GridValue]]:
+    """Parse ``key=v1,v2`` / ``key=a:b`` items into a grid; errors name the item and valid keys.
+
+    A key with no values is refused; a grid of more than ``max_runs`` points is refused before
+    any run starts (the message names the count and the ``--max-runs`` override)."""
+    if max_runs < 1:
+        raise SpecError(f"--max-runs {max_runs} is not allowed: give a whole number >= 1.")
     sweepable = [k for k in LabSpec.model_fields if k not in NOT_SWEPT]
     grid: dict[str, list[GridValue]] = {}
     if not items:
@@ -82,9 +104,16 @@ def parse_grid(items: Sequence[str]) -> dict[str, list[GridValue]]:
         if key in grid:
             raise SpecError(f"--grid {key} is given twice; give all its values in one --grid.")
         if ":" in rest and "," not in rest:
-            grid[key] = _range(key, rest.strip())
+            grid[key] = _range(key, rest.strip(), max_runs)
         else:
             grid[key] = [_value(v.strip()) for v in rest.split(",") if v.strip()]
+            if not grid[key]:
+                raise SpecError(f"--grid {item!r} lists no values; give key=v1,v2 (at least one "
+                                "value) or key=a:b.")
+    total = math.prod(len(v) for v in grid.values())
+    if total > max_runs:
+        raise _too_many("The grid " + " x ".join(f"{k} ({len(v)})" for k, v in grid.items()),
+                        total, max_runs)
     return grid
 
 
