@@ -965,3 +965,8 @@ CASES: list[Case] = [
 
 def case_ids() -> list[str]:
     return [c.id for c in CASES]
+
+
+from tests.catalogue_hostile import HOSTILE  # noqa: E402  (its cases build on the helpers above)
+
+CASES += HOSTILE
