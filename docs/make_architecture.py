@@ -169,7 +169,7 @@ def render() -> str:
         "                            |                        ENGINES: pybullet | pinocchio",
         "                            +-- MODES[mode].measure(session) --> Measured",
         "                            |      sweep  : scripted elbow sweep --+",
-        "                            |      motion : recorded trajectory  --+-- run_sweep / monitor",
+        "                            |      motion : recorded trajectory  --+-- run_sweep/monitor",
         "                            |      servo  : open_plant(PLANTS) ----+   (the one loop)",
         "                            +-- assemble_record(kind) --> RECORD_KINDS[kind] (frozen)",
         "                            +-- write_record (atomic) --> records/<lab>/<id>/record.json",
