@@ -269,4 +269,7 @@ def schema_command() -> None:
 
     from jacolab.record.models import AnyRecord
 
-    print(json.dumps(TypeAdapter(AnyRecord).json_schema(), indent=2))
+    schema = {"title": "EvidenceRecord",
+              "description": "One run of a lab: one model per record kind, chosen by 'kind'.",
+              **TypeAdapter(AnyRecord).json_schema()}
+    print(json.dumps(schema, indent=2))

@@ -91,7 +91,10 @@ def test_labs_lists_every_lab() -> None:
 def test_schema_prints_json_schema() -> None:
     result = _invoke("schema")
     assert result.exit_code == 0
-    assert json.loads(result.output)["title"] == "EvidenceRecord"
+    schema = json.loads(result.output)
+    assert schema["title"] == "EvidenceRecord"
+    assert schema["discriminator"]["propertyName"] == "kind"
+    assert set(schema["discriminator"]["mapping"]) == {"sweep", "motion", "servo"}
 
 
 def test_help_does_not_import_pybullet_or_matplotlib() -> None:
