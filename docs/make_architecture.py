@@ -114,7 +114,7 @@ def render() -> str:
             continue
         sources = ", ".join(f"`{m}`" for m in c["source_modules"])
         banned = ", ".join(f"`{m}`" for m in c["forbidden_modules"])
-        indirect = ""
+        indirect = " (directly or indirectly)"
         if c.get("allow_indirect_imports"):
             indirect = " (directly; indirect imports allowed)"
         forbidden += [f"- **{c['name']}**: {sources} never import {banned}{indirect}."]

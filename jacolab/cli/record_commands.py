@@ -131,10 +131,10 @@ def reproduce_command(
 
     Exit 0 / 1 / 2.
     """
-    from jacolab.compare.reproduce import reproduce
     from jacolab.record.golden import is_golden_reference
     from jacolab.report.compare_render import print_pair
     from jacolab.report.plots import write_plots
+    from jacolab.rerun.reproduce import reproduce
 
     console = _console()
     command = shlex.join(["jacolab", *sys.argv[1:]])
@@ -169,9 +169,9 @@ def _reproduce_golden(
     console: Console, as_json: bool = False,
 ) -> None:
     """``jacolab reproduce GOLDEN.json``: the golden check; the rerun is saved unless --no-save."""
-    from jacolab.compare.golden import check_golden
-    from jacolab.compare.reproduce import default_out
     from jacolab.report.plots import write_plots
+    from jacolab.rerun.golden import check_golden
+    from jacolab.rerun.reproduce import default_out
 
     target = (out or default_out(path)) if save else None
     check = check_golden(path, tol, out=target, write_artifacts=write_plots if save else None,
@@ -310,8 +310,8 @@ def golden_command(
     The check uses the tolerance each golden states unless --rtol or --atol is given. --update
     writes only to --dir, or to records/golden/ of the jacolab checkout in the current directory.
     """
-    from jacolab.compare.golden import check_goldens, update_goldens
-    from jacolab.compare.golden_target import update_command, update_folder
+    from jacolab.rerun.golden import check_goldens, update_goldens
+    from jacolab.rerun.golden_target import update_command, update_folder
 
     console = _console()
     if update:

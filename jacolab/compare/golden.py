@@ -1,26 +1,24 @@
-"""Golden references: one compact committed reference per lab, written by the code, checked by CI.
+"""Golden references: the compact view of a record, and how a rerun's view is compared with one.
 
 ``records/golden/<lab>.json`` is a :class:`~jacolab.record.golden.GoldenReference` built from the
-record of ``jacolab run <lab>`` with the lab's TOML defaults: the resolved spec, provenance,
+record of a run of ``<lab>`` with the lab's TOML defaults: the resolved spec, provenance,
 robot, metric definitions, the whole-run results (summary, outcomes, events, ellipses, measured
 failure labels, closed-loop outcome and events, cross-check verdicts), statistics of every
 per-tick column over the whole run, and every per-tick column at a fixed set of ticks
 (:func:`select_ticks`). It is about 1/30 of the record, so a refresh rewrites kilobytes, not
 megabytes.
 
-:func:`check_golden` (``jacolab golden``, ``jacolab reproduce GOLDEN.json`` and
-``tests/compare/test_golden.py``) reruns the stored spec, builds the same view of the rerun,
-sampled at the *stored* ticks, and compares the two column by column with the machinery of
-:mod:`jacolab.compare.pair` and :mod:`jacolab.compare.flatten`, with the tolerance stated in the
-file. The stored tick list is compared with the one the rule picks on the rerun, and the stated
-tolerance with the code's (:data:`GOLDEN_TOLERANCE`), so editing either is a difference too.
-They are never edited by hand; :func:`update_goldens` (``jacolab golden --update``) rewrites them.
+:func:`compare_golden` takes a golden reference and a record someone already ran, builds the
+same view of that record, sampled at the *stored* ticks, and compares the two column by column
+with the machinery of :mod:`jacolab.compare.pair` and :mod:`jacolab.compare.flatten`, with the
+tolerance stated in the file. The stored tick list is compared with the one the rule picks on
+the rerun, and the stated tolerance with the code's (:data:`GOLDEN_TOLERANCE`), so editing either
+is a difference too. Rerunning (``jacolab golden``, its ``--update``, ``jacolab reproduce
+GOLDEN.json``) is :mod:`jacolab.rerun.golden`; this module never runs a lab.
 
-Refresh on purpose, after a change that is meant to alter records::
-
-    .venv/bin/jacolab golden --update          # every lab in labs/
-    .venv/bin/jacolab golden --update lab-ur5  # one lab
-    git diff --stat records/golden/            # review, then commit
+Owns the golden view (:func:`golden_from_record`, its JSON layout, where it is written) and its
+comparison. May import ``compare``, ``record`` and below; never the runner (a contract in
+``pyproject.toml``).
 """
 
 from __future__ import annotations
@@ -38,7 +36,6 @@ import numpy as np
 from jacolab._data import golden_dir
 from jacolab.compare.classes import context_from_flat, ill_conditioned_tick
 from jacolab.compare.flatten import flatten
-from jacolab.compare.golden_target import update_command, update_folder
 from jacolab.compare.pair import (
     ABSENT,
     TIMING_FAILURE_CODES,
@@ -49,8 +46,7 @@ from jacolab.compare.pair import (
     is_informational,
     judge_column,
 )
-from jacolab.compare.reproduce import environment_differences
-from jacolab.errors import JacolabError, SpecError
+from jacolab.errors import SpecError
 from jacolab.files import atomic_write
 from jacolab.record.columns import (
     CLOSED_LOOP_RTOL,
@@ -68,14 +64,9 @@ from jacolab.record.golden import (
     GoldenReference,
     GoldenServo,
     GoldenTolerance,
-    load_golden,
 )
-from jacolab.record.io import ArtifactWriter, record_dir
-from jacolab.record.models import RECORD_FILE, EvidenceRecord
+from jacolab.record.models import EvidenceRecord
 
-REFRESH_COMMAND = "jacolab golden --update"
-"""The start of every update command a check prints (:func:`update_command` gives the rest)."""
-UPDATE_PROVENANCE = "jacolab golden --update"
 N_EVEN = 64
 """Evenly spaced ticks stored per golden, on top of the crossing and extreme ticks."""
 
@@ -305,26 +296,6 @@ def write_golden(golden: GoldenReference, path: Path) -> Path:
     return path
 
 
-def update_goldens(labs: Sequence[str] | None = None, folder: Path | None = None) -> list[Path]:
-    """Run each lab (default: every lab in ``labs/``) and write its golden reference atomically.
-
-    ``folder`` default: the ``records/golden`` of the jacolab checkout in the current directory;
-    never the goldens of the installed package (:func:`~jacolab.compare.golden_target.
-    update_folder` raises an OutputError, exit 2, naming the folder it would have written).
-    """
-    from jacolab.run.lab import run_lab
-    from jacolab.spec.catalog import lab_names
-
-    folder = update_folder(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    written = []
-    for lab in labs or lab_names():
-        path = golden_path(lab, folder)  # a plain name, checked before anything runs
-        record = run_lab(lab, out=None, command=f"{UPDATE_PROVENANCE} {lab}")
-        written.append(write_golden(golden_from_record(record), path))
-    return written
-
-
 # ---- checking ------------------------------------------------------------------------------
 
 @dataclass
@@ -414,111 +385,5 @@ def compare_golden(
     return comparison
 
 
-@dataclass
-class GoldenCheck:
-    """The outcome for one golden reference: a comparison, or the error that prevented one."""
-
-    path: Path
-    comparison: GoldenComparison | None = None
-    error: str | None = None
-    environment: tuple[str, ...] = ()
-    saved: Path | None = None
-    update_command: str = REFRESH_COMMAND
-    """The exact command that rewrites this golden (set by :func:`check_goldens`)."""
-
-    @property
-    def exit_code(self) -> int:
-        """0 equivalent, 1 different, 2 missing or invalid golden."""
-        if self.comparison is None:
-            return 2
-        return 0 if self.comparison.equivalent else 1
-
-    def message(self) -> str:
-        """One paragraph: what happened, and how to refresh when it is stale."""
-        hint = (f" If the change is intended, refresh the golden references with "
-                f"`{self.update_command}` and commit them.")
-        if self.comparison is None:
-            error = str(self.error).rstrip(".")
-            return f"{self.path}: {error}.{hint}"
-        pair = self.comparison
-        g = pair.golden
-        if pair.equivalent:
-            max_abs, _ = pair.max_errors()
-            exact = ("whole trace bit-identical" if pair.bit_exact else
-                     "whole trace not bit-identical, within tolerance where stored")
-            close = pair.closest_call()
-            nearest = ("" if close is None else
-                       f"; largest difference {close.excess:.2g} of its allowance, in "
-                       f"{close.path} ({close.tclass or 'uniform'})")
-            return (f"{self.path}: reproduced, equivalent by tolerance class (tight {pair.tol}) "
-                    f"at {len(g.ticks)} of {g.n_ticks} ticks and on the whole-run summary, "
-                    f"events and outcomes (max abs {max_abs:.3g}{nearest}; {exact}).")
-        first = pair.first_difference
-        assert first is not None
-        tick = pair.first_tick_difference
-        where = "" if tick is None else f"; first differing tick {tick[1]} in {tick[0].path}"
-        env = ("; environment differs: " + ", ".join(self.environment)
-               if self.environment else "")
-        klass = f" [{first.tclass}]" if first.tclass else ""
-        return (f"{self.path}: DIFFERENT from its reproduction ({len(pair.differing)} columns): "
-                f"first differing column {first.path}{klass}: {first.detail}{where}{env}.{hint}")
-
-
-def check_golden(
-    path: Path,
-    tol: Tolerance | None = None,
-    *,
-    out: Path | None = None,
-    write_artifacts: ArtifactWriter | None = None,
-    command: str | None = None,
-    record: EvidenceRecord | None = None,
-) -> GoldenCheck:
-    """Rerun one golden reference's spec and compare (no save unless ``out`` is given).
-
-    ``record`` skips the rerun and compares that record instead (a test that already ran it).
-    """
-    from jacolab.run.lab import run_lab
-
-    path = Path(path)
-    if not path.exists():
-        return GoldenCheck(path, error="no golden reference here (missing)")
-    try:
-        golden = load_golden(path)
-    except JacolabError as exc:
-        return GoldenCheck(path, error=f"stale or invalid golden reference: {exc}")
-    if record is None:
-        try:
-            record = run_lab(golden.config, out=out, write_artifacts=write_artifacts,
-                             command=command or f"jacolab golden {path.name}")
-        except JacolabError as exc:
-            return GoldenCheck(path, error=f"its stored spec no longer runs: {exc}")
-    saved = None if out is None else record_dir(out, record) / RECORD_FILE
-    return GoldenCheck(path, compare_golden(golden, record, tol),
-                       environment=tuple(environment_differences(golden, record)), saved=saved)
-
-
-def check_goldens(
-    labs: Sequence[str] | None = None, folder: Path | None = None, tol: Tolerance | None = None
-) -> list[GoldenCheck]:
-    """Check the golden reference of each lab (default: every lab in ``labs/``).
-
-    A name that is neither a shipped lab nor has a golden file in ``folder`` is a SpecError
-    naming the valid labs, not a "missing golden" to refresh.
-    """
-    from jacolab.errors import SpecError
-    from jacolab.spec.catalog import lab_names
-
-    known = lab_names()
-    for lab in labs or ():
-        if lab not in known and not golden_path(lab, folder).exists():
-            raise SpecError(f"Unknown lab {lab!r}: golden references are kept for the shipped "
-                            f"labs ({', '.join(known)}).")
-    checks = [check_golden(golden_path(lab, folder), tol) for lab in labs or known]
-    for check in checks:
-        check.update_command = update_command([check.path.stem], folder)
-    return checks
-
-
-__all__ = ["GOLDEN_TOLERANCE", "GoldenCheck", "GoldenComparison",
-           "check_golden", "check_goldens", "compare_golden", "golden_from_record",
-           "golden_json", "golden_path", "select_ticks", "update_goldens", "write_golden"]
+__all__ = ["GOLDEN_TOLERANCE", "GoldenComparison", "compare_golden", "golden_from_record",
+           "golden_json", "golden_path", "select_ticks", "write_golden"]

@@ -17,8 +17,9 @@ A golden reference is not a record. It keeps what a rerun must reproduce, and on
 
 The file is strict JSON (no NaN, no Infinity), its first key is ``format`` (so a reader can tell
 it from a record by its first bytes, :func:`is_golden_reference`), and unknown keys are errors.
-Building and checking goldens (which need a rerun) is :mod:`jacolab.compare.golden`; this module
-only describes and reads them, so ``jacolab validate`` can check one without running anything.
+Building and comparing goldens is :mod:`jacolab.compare.golden`, rerunning and refreshing them
+:mod:`jacolab.rerun.golden`; this module only describes and reads them, so ``jacolab validate``
+can check one without running anything.
 """
 
 from __future__ import annotations

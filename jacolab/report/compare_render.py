@@ -20,9 +20,9 @@ from rich.table import Table as RichTable
 from rich.text import Text
 
 from jacolab.compare.align import is_crossing_angle
+from jacolab.compare.environment import provenance_differences
 from jacolab.compare.flatten import parent
 from jacolab.compare.pair import ColumnResult, CompareReport, PairComparison
-from jacolab.compare.reproduce import provenance_differences
 from jacolab.compare.table import Row, Table
 from jacolab.formatting import markdown_table, number
 from jacolab.record.io import LoadedRecord

@@ -16,12 +16,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from jacolab.compare.golden import GoldenCheck
     from jacolab.compare.pair import ColumnResult
-    from jacolab.compare.reproduce import Reproduction
     from jacolab.record.crosscheck import CrossCheckSection
     from jacolab.record.models import EvidenceRecord
     from jacolab.record.validate import ValidationResult
+    from jacolab.rerun.golden import GoldenCheck
+    from jacolab.rerun.reproduce import Reproduction
     from jacolab.run.check import CheckResult
 
 JSON_SCHEMA = 1

@@ -11,8 +11,8 @@ import pytest
 from typer.testing import CliRunner
 
 from jacolab.cli.app import app
+from jacolab.compare.environment import ENV_FIELDS, environment_differences, provenance_differences
 from jacolab.compare.pair import Tolerance, compare_pair
-from jacolab.compare.reproduce import ENV_FIELDS, environment_differences, provenance_differences
 from jacolab.record.io import LoadedRecord, load_one
 from jacolab.record.models import EvidenceRecord
 from jacolab.report.compare_render import verdict_lines

@@ -29,9 +29,7 @@ from jacolab.compare.classes import allowance, context_from_flat, ill_conditione
 from jacolab.compare.flatten import flatten
 from jacolab.compare.golden import (
     GOLDEN_TOLERANCE,
-    REFRESH_COMMAND,
     _rerun_view,
-    check_golden,
     compare_golden,
     golden_dir,
     golden_path,
@@ -41,6 +39,7 @@ from jacolab.compare.pair import Tolerance, judge_column
 from jacolab.errors import RecordError
 from jacolab.record.golden import load_golden
 from jacolab.record.models import EvidenceRecord
+from jacolab.rerun.golden import REFRESH_COMMAND, check_golden
 from jacolab.spec.catalog import lab_names
 from tests.text import prose
 
@@ -389,7 +388,7 @@ def test_validate_and_compare_treat_goldens_as_goldens(tmp_path: Path) -> None:
 
 
 def test_reproduce_api_on_a_golden_points_to_the_golden_check() -> None:
-    from jacolab.compare.reproduce import reproduce
+    from jacolab.rerun.reproduce import reproduce
 
     with pytest.raises(RecordError, match="golden reference, not a record"):
         reproduce(golden_path("lab-planar"), save=False)

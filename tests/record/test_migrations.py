@@ -133,7 +133,7 @@ def test_a_real_v2_record_loads_through_the_v2_to_v3_step_with_the_new_fields_nu
 
 
 def test_reproducing_a_real_v2_record_marks_the_v3_fields_not_comparable() -> None:
-    from jacolab.compare.reproduce import reproduce
+    from jacolab.rerun.reproduce import reproduce
 
     pair = reproduce(V2_RECORD, save=False).comparison
     assert pair.equivalent, [c.path for c in pair.differing]
@@ -146,7 +146,7 @@ def test_reproducing_a_real_v2_record_marks_the_v3_fields_not_comparable() -> No
 def test_reproducing_a_real_v1_record_is_equivalent_with_the_v2_fields_not_comparable(
     tmp_path: Path,
 ) -> None:
-    from jacolab.compare.reproduce import reproduce
+    from jacolab.rerun.reproduce import reproduce
 
     result = reproduce(V1_RECORD, save=False)
     pair = result.comparison

@@ -13,10 +13,10 @@ from typer.testing import CliRunner
 
 from jacolab.api import run_lab
 from jacolab.cli.app import app
-from jacolab.compare.reproduce import reproduce
 from jacolab.errors import MotionError
 from jacolab.record.io import load_record
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
+from jacolab.rerun.reproduce import reproduce
 from jacolab.run.motion_files import gap_labels, limit_labels, read_motion
 from jacolab.run.motion_lab import run_motion
 from tests.text import prose

@@ -11,12 +11,12 @@ import pytest
 from typer.testing import CliRunner
 
 from jacolab.cli.app import app
-from jacolab.compare.reproduce import reproduce
 from jacolab.errors import RobotModelError
 from jacolab.files import file_sha256
 from jacolab.record.io import load_record
 from jacolab.record.models import RECORD_FILE
 from jacolab.record.validate import validate_file
+from jacolab.rerun.reproduce import reproduce
 from jacolab.robot.sources import resolve_urdf
 from jacolab.run.lab import run_lab
 from tests.text import prose

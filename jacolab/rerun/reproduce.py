@@ -9,7 +9,7 @@ before the verdict; it never decides it.
 Where the new record is saved (never over the old one): a ``<root>/<lab>/<id>/record.json`` is
 reproduced into ``<root>``; a golden ``<root>/golden/<lab>.json`` into ``<root>``; any other file
 into its own folder; ``out`` overrides. A compact golden reference is not a record: it is checked
-by :func:`jacolab.compare.golden.check_golden` (``jacolab reproduce GOLDEN.json`` does that).
+by :func:`jacolab.rerun.golden.check_golden` (``jacolab reproduce GOLDEN.json`` does that).
 """
 
 from __future__ import annotations
@@ -17,16 +17,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from jacolab.compare.environment import environment_differences
 from jacolab.compare.pair import PairComparison, Tolerance, compare_pair
 from jacolab.errors import RecordError
 from jacolab.record.discover import GOLDEN_FOLDER
-from jacolab.record.golden import GoldenReference, is_golden_reference
+from jacolab.record.golden import is_golden_reference
 from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir, save_record
-from jacolab.record.models import RECORD_FILE, EvidenceRecord, Provenance
-
-ENV_FIELDS = ("python", "numpy", "pybullet", "pinocchio", "pydantic", "jacolab", "platform",
-              "cpu_model", "cpu_features", "blas", "blas_version", "blas_kernel")
-"""The provenance fields that say where a run was computed: compared, shown, never deciding."""
+from jacolab.record.models import RECORD_FILE, EvidenceRecord
 
 
 @dataclass
@@ -56,48 +53,6 @@ def default_out(path: Path, record: EvidenceRecord | None = None) -> Path:
     return path.parent
 
 
-def _shown(value: object) -> str:
-    if value is None:
-        return "(not recorded)"
-    if isinstance(value, list):  # a long list of vector extensions: first..last (count)
-        if len(value) > 6:
-            return f"{value[0]}..{value[-1]} ({len(value)})"
-        return " ".join(map(str, value)) or "(none)"
-    return str(value)
-
-
-def provenance_differences(a: Provenance, b: Provenance) -> list[str]:
-    """``name: a -> b`` for each :data:`ENV_FIELDS` entry that differs between two provenances.
-
-    Vector extensions recorded on both sides are shown as what ``b`` adds (``+AVX512F``) and
-    lacks (``-AVX2``); a field one side never recorded (a migrated record) shows
-    ``(not recorded)``. Information only: where a run was computed never decides a verdict.
-    """
-    out = []
-    for name in ENV_FIELDS:
-        x, y = getattr(a, name), getattr(b, name)
-        if x == y:
-            continue
-        if isinstance(x, list) and isinstance(y, list):
-            change = [f"+{f}" for f in y if f not in x] + [f"-{f}" for f in x if f not in y]
-            out.append(f"{name}: {' '.join(change) or 'same set, other order'}")
-        else:
-            out.append(f"{name}: {_shown(x)} -> {_shown(y)}")
-    return out
-
-
-def environment_differences(
-    stored: EvidenceRecord | GoldenReference, new: EvidenceRecord
-) -> list[str]:
-    """``name: stored -> now`` for each package version, platform, CPU, BLAS kernel or URDF file
-    that changed (``stored``: a record or a golden reference)."""
-    out = provenance_differences(stored.provenance, new.provenance)
-    if stored.robot.urdf_sha256 != new.robot.urdf_sha256:
-        out.append(f"URDF sha256: {stored.robot.urdf_sha256[:12]} -> "
-                   f"{new.robot.urdf_sha256[:12]} ({new.robot.urdf_source})")
-    return out
-
-
 def reproduce(
     path: str | Path,
     *,
@@ -110,6 +65,7 @@ def reproduce(
     """Rerun the record at ``path`` with its stored config and seed; compare; maybe save.
 
     Raises :class:`~jacolab.errors.RecordError` (exit 2) when the stored record is invalid.
+    The runner is imported here, not at the top, so an error about the file comes fast.
     """
     from jacolab.robot.sources import is_file_source, resolve_urdf
     from jacolab.run.lab import run_lab
@@ -117,7 +73,7 @@ def reproduce(
 
     if is_golden_reference(Path(path)):
         raise RecordError(f"{path} is a compact golden reference, not a record: check it with "
-                          "jacolab.compare.golden.check_golden (`jacolab golden`, or "
+                          "jacolab.rerun.golden.check_golden (`jacolab golden`, or "
                           "`jacolab reproduce` on the command line).")
     stored = load_one(path)
     target = (out or default_out(stored.path, stored.record)) if save else None

@@ -16,10 +16,10 @@ from typer.testing import CliRunner
 
 from jacolab._data import golden_dir
 from jacolab.cli.app import app
-from jacolab.compare import golden_target
-from jacolab.compare.golden import update_goldens
-from jacolab.compare.golden_target import checkout_golden_dir, update_command, update_folder
 from jacolab.errors import OutputError
+from jacolab.rerun import golden_target
+from jacolab.rerun.golden import update_goldens
+from jacolab.rerun.golden_target import checkout_golden_dir, update_command, update_folder
 from tests.text import prose
 
 runner = CliRunner()
