@@ -219,72 +219,40 @@ def validate_command(
     here. Stale staging folders left by a killed run are
     reported (exit 2) or, with --clean, removed.
     """
-    import shutil
+    from jacolab.record.validate import (
+        remove_staging,
+        stale_staging,
+        validate_paths,
+        validation_exit_code,
+    )
 
-    from jacolab.record.validate import stale_staging, validate_paths
-
-    if not paths:
-        paths = [Path("records")]
-        if not paths[0].exists():
-            from jacolab.errors import SpecError
-
-            raise SpecError("No records/ folder here (the default of `jacolab validate` with no "
-                            "argument): give the record files or folders to check, e.g. "
-                            "`jacolab validate path/to/records`.")
-    console = _console()
+    paths = paths or [_records_here()]
     results = validate_paths(paths)
+    stale = stale_staging(paths)
+    if clean:
+        remove_staging(stale)
     if as_json:
         from jacolab.report.json_summary import validate_summary
 
-        stale = stale_staging(paths)
-        if clean:
-            for folder in stale:
-                shutil.rmtree(folder, ignore_errors=True)
         print_json(validate_summary(results, stale, clean))
-        raise typer.Exit(2 if any(not r.ok for r in results) or (stale and not clean) else 0)
-    for r in results:
-        if r.ok and r.golden is not None:
-            g = r.golden
-            console.print(f"OK       {r.path} (golden reference of {g.lab}, {len(g.ticks)} of "
-                          f"{g.n_ticks} ticks stored, record schema v{g.record_schema_version}; "
-                          "`jacolab golden` checks it against a rerun)", soft_wrap=True,
-                          markup=False)
-        elif r.ok and r.atlas is not None:
-            a = r.atlas
-            console.print(f"OK       {r.path} (atlas of {a.robot}, {a.axis_a.joint} x "
-                          f"{a.axis_b.joint}, {a.axis_a.n} x {a.axis_b.n} points, arrays and "
-                          f"{len(a.artifacts)} figure(s) intact)", soft_wrap=True, markup=False)
-        elif r.ok and r.sweep is not None:
-            s = r.sweep
-            counts = ", ".join(f"{n} {k}" for k, n in s.counts.items())
-            console.print(f"OK       {r.path} (sweep of {s.lab}, {len(s.runs)} runs: {counts}; "
-                          "every listed record present)", soft_wrap=True, markup=False)
-        elif r.ok and r.loaded is not None:
-            rec = r.loaded.record
-            migrated = f", migrated from v{r.loaded.source_version}" if r.loaded.migrations else ""
-            console.print(f"OK       {r.path} ({rec.lab}, {rec.record_id}, schema "
-                          f"v{rec.schema_version}{migrated}, {len(rec.artifacts)} artifacts "
-                          "intact)", soft_wrap=True, markup=False)
-        else:
-            for problem in r.problems:
-                text = problem if str(r.path) in problem else f"{r.path}: {problem}"
-                console.print(f"INVALID  {text}", style="red", soft_wrap=True, markup=False)
-    stale = stale_staging(paths)
-    for folder in stale:
-        if clean:
-            shutil.rmtree(folder, ignore_errors=True)
-            console.print(f"REMOVED  {folder} (stale staging folder of a killed run)",
-                          soft_wrap=True, markup=False)
-        else:
-            console.print(f"STALE    {folder}: staging folder of a killed run (its process is "
-                          "gone); remove it with `jacolab validate --clean`.", style="red",
-                          soft_wrap=True, markup=False)
-    bad = sum(not r.ok for r in results)
-    kept = 0 if clean else len(stale)
-    tail = f", {kept} stale staging folders" if kept else ""
-    tail += f", {len(stale)} stale staging folders removed" if clean and stale else ""
-    console.print(f"{len(results) - bad} valid, {bad} invalid{tail}.")
-    raise typer.Exit(2 if bad or kept else 0)
+    else:
+        from jacolab.report.validation_lines import print_validation
+
+        print_validation(_console(), results, stale, clean)
+    raise typer.Exit(validation_exit_code(results, stale, clean))
+
+
+def _records_here() -> Path:
+    """``records/`` in the current directory, the default of ``jacolab validate``; a SpecError
+    (exit 2) saying what to give when there is none."""
+    folder = Path("records")
+    if not folder.exists():
+        from jacolab.errors import SpecError
+
+        raise SpecError("No records/ folder here (the default of `jacolab validate` with no "
+                        "argument): give the record files or folders to check, e.g. "
+                        "`jacolab validate path/to/records`.")
+    return folder
 
 
 @app.command("golden")

@@ -14,11 +14,17 @@ repeat its stored samples and whole-run statistics exactly); whether it still re
 file hashes as stated, with the names, shapes and dtypes it lists, and every figure it lists is
 beside it; a sweep summary (``sweep.json``, :mod:`jacolab.record.sweep`) when it passes its
 schema and every run it lists as recorded has its record file under the sweep's output folder.
+
+How: each file type has a :class:`Validator`, a list of small named checks (each takes the
+:class:`ValidationResult` being filled and returns the problems it found), run in order by
+:func:`validate_file` until one finds a problem (the first check loads the file; what it loaded
+is what the later checks read). :data:`VALIDATORS` lists them, the first that claims a path wins.
+Owns what "valid" means for every file jacolab writes; may import ``record`` and below.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,6 +40,9 @@ from jacolab.record.sweep import SWEEP_FILE, SweepSummary, load_summary
 
 VALIDATED_FILES = frozenset({RECORD_FILE, ATLAS_FILE, SWEEP_FILE})
 """The files ``jacolab validate`` looks for in folders (and ``golden/*.json``)."""
+
+MAX_GOLDEN_PROBLEMS = 6
+"""At most this many inconsistencies of a golden reference are named (the rest are counted)."""
 
 
 @dataclass
@@ -55,6 +64,21 @@ class ValidationResult:
         return any(x is not None for x in found) and not self.problems
 
 
+Check = Callable[[ValidationResult], list[str]]
+"""One named check: reads (or loads into) the result, returns the problems it found."""
+
+
+@dataclass(frozen=True)
+class Validator:
+    """How one type of file is validated: which paths it claims, and its checks in order."""
+
+    name: str
+    claims: Callable[[Path], bool]
+    checks: tuple[Check, ...]
+
+
+# ---- shared ----------------------------------------------------------------------------------
+
 def _listed_file_problem(folder: Path, listed: str, what: str, where: str) -> str | None:
     """Why the file a record lists (``listed``, relative to ``folder``) is unusable, or None:
     a path leading outside ``folder`` (absolute, or through ``..``) is refused without being
@@ -67,6 +91,14 @@ def _listed_file_problem(folder: Path, listed: str, what: str, where: str) -> st
         return f"{what} ({target}) is missing"
     return None
 
+
+def _loaded(result: ValidationResult) -> LoadedRecord:
+    """The record a load check put into ``result`` (a later check runs only after one did)."""
+    assert result.loaded is not None
+    return result.loaded
+
+
+# ---- records ---------------------------------------------------------------------------------
 
 def artifact_problems(loaded: LoadedRecord) -> list[str]:
     """Artifacts of ``loaded`` that are missing, or whose bytes no longer hash as recorded."""
@@ -84,66 +116,125 @@ def artifact_problems(loaded: LoadedRecord) -> list[str]:
     return problems
 
 
-def validate_atlas(path: Path) -> ValidationResult:
-    """An atlas record: schema, arrays (hash, names, shapes, dtypes), listed figures present."""
-    result = ValidationResult(path)
+def check_record_loads(result: ValidationResult) -> list[str]:
+    """Strict JSON, migrations, schema and consistency (:func:`~jacolab.record.io.load_one`)."""
     try:
-        result.atlas, _arrays = load_atlas(path)
-    except OutputError as exc:
-        result.problems.append(str(exc))
-        return result
-    for name in result.atlas.artifacts:
-        problem = _listed_file_problem(path.parent, name, f"figure {name!r}", "the atlas folder")
-        if problem is not None:
-            result.problems.append(problem)
-    return result
+        result.loaded = load_one(result.path)
+    except RecordError as exc:
+        return [str(exc)]
+    return []
 
 
-def validate_sweep(path: Path) -> ValidationResult:
-    """A sweep summary: schema, and the record file of every run it lists as recorded
-    (``record`` is relative to the sweep's output folder, ``<out>/sweeps/<name>/sweep.json``)."""
-    result = ValidationResult(path)
+def check_record_artifacts(result: ValidationResult) -> list[str]:
+    """Every artifact listed is inside the record folder and hashes as recorded."""
+    return artifact_problems(_loaded(result))
+
+
+# ---- golden references -------------------------------------------------------------------------
+
+def check_golden_loads(result: ValidationResult) -> list[str]:
+    """Strict JSON and the GoldenReference schema (:func:`~jacolab.record.golden.load_golden`)."""
     try:
-        result.sweep = load_summary(path)
+        result.golden = load_golden(result.path)
+    except RecordError as exc:
+        return [str(exc)]
+    return []
+
+
+def check_golden_consistent(result: ValidationResult) -> list[str]:
+    """Its summary, events and outcomes repeat its samples and whole-run statistics exactly."""
+    assert result.golden is not None
+    problems = golden_consistency_problems(result.golden)
+    if not problems:
+        return []
+    more = len(problems) - MAX_GOLDEN_PROBLEMS
+    return [f"{result.path} is inconsistent (hand-edited?): "
+            + "; ".join(problems[:MAX_GOLDEN_PROBLEMS])
+            + (f"; and {more} more" if more > 0 else "") + "."]
+
+
+# ---- atlases -------------------------------------------------------------------------------------
+
+def check_atlas_loads(result: ValidationResult) -> list[str]:
+    """Schema and arrays: hash, names, shapes, dtypes (:func:`~jacolab.record.atlas.load_atlas`)."""
+    try:
+        result.atlas, _arrays = load_atlas(result.path)
     except OutputError as exc:
-        result.problems.append(str(exc))
-        return result
-    out = path.resolve().parent.parent.parent
-    for run in result.sweep.runs:
-        if run.record is not None:
-            problem = _listed_file_problem(out, run.record, f"run {run.index} ({run.status})'s "
-                                           "record", "the sweep's output folder")
-            if problem is not None:
-                result.problems.append(problem)
+        return [str(exc)]
+    return []
+
+
+def check_atlas_figures(result: ValidationResult) -> list[str]:
+    """Every figure the atlas lists is beside it."""
+    assert result.atlas is not None
+    folder = result.path.parent
+    found = (_listed_file_problem(folder, name, f"figure {name!r}", "the atlas folder")
+             for name in result.atlas.artifacts)
+    return [problem for problem in found if problem is not None]
+
+
+# ---- sweep summaries -----------------------------------------------------------------------------
+
+def check_sweep_loads(result: ValidationResult) -> list[str]:
+    """The sweep summary schema (:func:`~jacolab.record.sweep.load_summary`)."""
+    try:
+        result.sweep = load_summary(result.path)
+    except OutputError as exc:
+        return [str(exc)]
+    return []
+
+
+def check_sweep_records(result: ValidationResult) -> list[str]:
+    """The record file of every run listed as recorded (``record`` is relative to the sweep's
+    output folder, ``<out>/sweeps/<name>/sweep.json``)."""
+    assert result.sweep is not None
+    out = result.path.resolve().parent.parent.parent
+    found = (_listed_file_problem(out, run.record, f"run {run.index} ({run.status})'s record",
+                                  "the sweep's output folder")
+             for run in result.sweep.runs if run.record is not None)
+    return [problem for problem in found if problem is not None]
+
+
+# ---- the driver ------------------------------------------------------------------------------
+
+VALIDATORS: tuple[Validator, ...] = (
+    Validator("atlas", lambda path: path.name == ATLAS_FILE,
+              (check_atlas_loads, check_atlas_figures)),
+    Validator("sweep", lambda path: path.name == SWEEP_FILE,
+              (check_sweep_loads, check_sweep_records)),
+    Validator("golden", is_golden_reference, (check_golden_loads, check_golden_consistent)),
+    Validator("record", lambda path: True, (check_record_loads, check_record_artifacts)),
+)
+"""Every file type ``jacolab validate`` knows, in the order they claim a path (record last)."""
+
+
+def validator_for(path: Path) -> Validator:
+    """The first of :data:`VALIDATORS` that claims ``path`` (a record when no other does)."""
+    return next(v for v in VALIDATORS if v.claims(path))
+
+
+def run_checks(result: ValidationResult, checks: Sequence[Check]) -> ValidationResult:
+    """Run ``checks`` in order on ``result``, stopping after the first that finds a problem."""
+    for check in checks:
+        result.problems += check(result)
+        if result.problems:
+            break
     return result
 
 
 def validate_file(path: Path) -> ValidationResult:
     """Validate one record, golden reference, atlas record or sweep summary."""
-    if path.name == ATLAS_FILE:
-        return validate_atlas(path)
-    if path.name == SWEEP_FILE:
-        return validate_sweep(path)
-    result = ValidationResult(path)
-    if is_golden_reference(path):
-        try:
-            result.golden = load_golden(path)
-        except RecordError as exc:
-            result.problems.append(str(exc))
-            return result
-        problems = golden_consistency_problems(result.golden)
-        if problems:
-            result.problems.append(
-                f"{path} is inconsistent (hand-edited?): " + "; ".join(problems[:6])
-                + (f"; and {len(problems) - 6} more" if len(problems) > 6 else "") + ".")
-        return result
-    try:
-        result.loaded = load_one(path)
-    except RecordError as exc:
-        result.problems.append(str(exc))
-        return result
-    result.problems += artifact_problems(result.loaded)
-    return result
+    return run_checks(ValidationResult(path), validator_for(path).checks)
+
+
+def validate_atlas(path: Path) -> ValidationResult:
+    """An atlas record: schema, arrays (hash, names, shapes, dtypes), listed figures present."""
+    return run_checks(ValidationResult(path), (check_atlas_loads, check_atlas_figures))
+
+
+def validate_sweep(path: Path) -> ValidationResult:
+    """A sweep summary: schema, and the record file of every run it lists as recorded."""
+    return run_checks(ValidationResult(path), (check_sweep_loads, check_sweep_records))
 
 
 def validate_paths(paths: Sequence[str | Path]) -> list[ValidationResult]:
@@ -166,3 +257,19 @@ def stale_staging(paths: Sequence[str | Path]) -> list[Path]:
     for raw in paths:
         found += stale_partials(Path(raw))
     return found
+
+
+def remove_staging(folders: Sequence[Path]) -> None:
+    """Remove stale staging folders (``jacolab validate --clean``); a folder already gone is
+    not an error."""
+    import shutil
+
+    for folder in folders:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def validation_exit_code(results: Sequence[ValidationResult], stale: Sequence[Path],
+                         cleaned: bool) -> int:
+    """``jacolab validate``'s exit code: 0 when every file is valid and no stale staging folder
+    is left (``cleaned``: they were removed), else 2."""
+    return 2 if any(not r.ok for r in results) or (stale and not cleaned) else 0
