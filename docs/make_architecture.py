@@ -81,6 +81,88 @@ def seam_lines() -> list[str]:
     return lines
 
 
+RENAMES = (
+    ("jacolab.compare.reproduce", "jacolab.rerun.reproduce", None,
+     "reproducing reruns a lab, so it left compare (which now only compares)"),
+    ("jacolab.compare.golden_target", "jacolab.rerun.golden_target", None,
+     "where `jacolab golden --update` writes belongs with the update"),
+    ("jacolab.compare.golden", "jacolab.rerun.golden", "check_golden",
+     "also `check_goldens`, `update_goldens`, `GoldenCheck`, `REFRESH_COMMAND`: they rerun"),
+    ("jacolab.compare.reproduce", "jacolab.compare.environment", "environment_differences",
+     "also `provenance_differences`, `ENV_FIELDS`: pure, shown beside every verdict"),
+    ("jacolab.compare.align", "jacolab.compare.align", "crossing_ticks -> crossing_column_tick",
+     "one tick read from a flattened crossing column; `jacolab.run.events.crossing_ticks` "
+     "lists the crossings of a trace"),
+    ("jacolab.compare.table", "jacolab.compare.table", "Table -> CompareTable",
+     "also `Row -> CompareRow`: plain rows of the compare report, not a rich `Table`"),
+    ("jacolab.report.compare_render", "jacolab.report.compare_render",
+     "fit_table -> fit_compare_layout",
+     "chooses a compare `Layout`; `jacolab.report.fit.fit_table` fits any rich table"),
+    ("jacolab.report.compare_plot", "jacolab.report.compare_plot",
+     "draw_overlay -> draw_compare_overlay",
+     "also `plot_overlay -> plot_compare_overlay`: sigma_min and w of compared records"),
+    ("jacolab.report.servo_plots", "jacolab.report.servo_plots",
+     "draw_overlay -> draw_servo_overlay",
+     "also `plot_overlay -> plot_servo_overlay`: closed-loop quantities per controller"),
+)
+"""Names changed by the seams work: ``(old module, new module, name or "old -> new" or None for
+the module itself, why)``. :func:`rename_lines` checks each against the sources."""
+
+CLASHES_KEPT = (
+    ("`sweep`", "`jacolab.run.sweep` (the scripted elbow sweep, a lab mode) vs "
+     "`jacolab.record.sweep` and `jacolab.scale.sweep` (`jacolab sweep`, a grid of runs)"),
+    ("`engines`", "`jacolab.robot.engines` (kinematic engines) vs `jacolab.scale.engines` "
+     "(where the work runs: local processes or Dask)"),
+    ("`MotionSource`", "`jacolab.record.models.MotionSource` (a record section) vs "
+     "`jacolab.run.monitor.MotionSource` (the protocol a source of joint positions follows)"),
+    ("`kind`", "a Jacobian kind (`full`, `position`, `record.models.Kind`) vs a file type in "
+     "`jacolab validate --json` (`record`, `golden`, `atlas`, `sweep`) vs the record kind "
+     "(`sweep`, `motion`, `servo`) being added"),
+    ("`stacked_metrics`", "`jacolab.kinematics.metrics` (every metric column) vs "
+     "`jacolab.kinematics.batch` (sigma_min, w, det only; used by `jacolab.scale.atlas`)"),
+)
+"""Names that still mean different things, kept because their modules are being changed
+elsewhere: ``(name, where)``."""
+
+
+def _defines(module: str, name: str) -> bool:
+    """True when ``module``'s source defines ``name`` at its top level (read with ast)."""
+    path = ROOT.joinpath(*module.split(".")).with_suffix(".py")
+    if not path.is_file():
+        return False
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.FunctionDef | ast.ClassDef) and node.name == name:
+            return True
+        targets = node.targets if isinstance(node, ast.Assign) else []
+        if any(isinstance(t, ast.Name) and t.id == name for t in targets):
+            return True
+    return False
+
+
+def _module_exists(module: str) -> bool:
+    path = ROOT.joinpath(*module.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
+
+
+def rename_lines() -> list[str]:
+    """One bullet per rename in :data:`RENAMES`, each checked: the new name exists, the old one
+    is gone (a stale entry stops the script)."""
+    lines = []
+    for old_module, new_module, name, why in RENAMES:
+        if name is None:
+            ok = _module_exists(new_module) and not _module_exists(old_module)
+            what = f"`{old_module}` -> `{new_module}`"
+        else:
+            old, _, new = name.partition(" -> ")
+            new = new or old
+            ok = _defines(new_module, new) and not _defines(old_module, old)
+            what = f"`{old_module}.{old}` -> `{new_module}.{new}`"
+        if not ok:
+            raise SystemExit(f"RENAMES entry {what} does not match the sources")
+        lines.append(f"- {what}: {why}.")
+    return lines
+
+
 def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
@@ -144,6 +226,18 @@ def render() -> str:
         "a registry, one table entry.",
         "",
         *seam_lines(),
+        "",
+        "## Names",
+        "",
+        "Renamed where one word meant two things, or a module held what its package does not "
+        "own (no old import path was documented API, so none is kept):",
+        "",
+        *rename_lines(),
+        "",
+        "Still meaning different things in different places (their modules are being changed "
+        "elsewhere; rename them there):",
+        "",
+        *[f"- {name}: {where}." for name, where in CLASHES_KEPT],
         "",
     ]
     return "\n".join(lines)

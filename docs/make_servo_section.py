@@ -18,7 +18,7 @@ import numpy as np
 
 from jacolab.api import run_lab
 from jacolab.record.models import EvidenceRecord
-from jacolab.report.servo_plots import plot_overlay, plot_stop_comparison
+from jacolab.report.servo_plots import plot_servo_overlay, plot_stop_comparison
 from jacolab.report.servo_table import servo_outcome_markdown, stop_comparison_markdown
 from jacolab.servo.stop import LEAD_GAIN, LEADING_FRACTION, MIN_LEAD
 
@@ -117,7 +117,7 @@ def main() -> None:
     q5_start = wrist[0].config.posture_rad["wrist_2_joint"]
     perturbed = [run_lab("lab-ur5-servo", out=None, servo={"controller": c, "perturb": p})
                  for p in PERTURBATIONS for c in ("pinv", "dls-adaptive")]
-    plot_overlay(ur5, ROOT / "docs" / "servo_overlay_ur5.png")
+    plot_servo_overlay(ur5, ROOT / "docs" / "servo_overlay_ur5.png")
     stops = stop_pairs("lab-ur5-servo", ur5) + stop_pairs("lab-panda-servo", panda) \
         + stop_pairs("lab-ur5-wrist-servo", wrist)
     low = stop_pairs("lab-ur5-servo", [], LOW_LIMITS)

@@ -346,7 +346,7 @@ def is_crossing_angle(path: str) -> bool:
     return section(path) in ("events", "outcomes") and leaf_key(path) in CROSSING_ANGLE_COLUMNS
 
 
-def crossing_ticks(flat: Mapping[str, Any], path: str) -> int | None:
+def crossing_column_tick(flat: Mapping[str, Any], path: str) -> int | None:
     """The target record's tick of a crossing-angle column (events[..].tick, first_down_tick)."""
     head = path.rsplit(".", 1)[0]
     tick = flat.get(f"{head}.tick", flat.get(f"{head}.first_down_tick"))

@@ -35,7 +35,7 @@ import numpy as np
 from jacolab.compare.align import (
     Alignment,
     align_columns,
-    crossing_ticks,
+    crossing_column_tick,
     is_crossing_angle,
     sampled_reason,
     trace_alignment,
@@ -511,7 +511,7 @@ def _aligned_verdict(result: ColumnResult, x: Any, y: Any, tol: Tolerance, al: A
         result.sampled = reason
         return
     if is_crossing_angle(result.path) and _is_number(x) and _is_number(y):
-        step = al.crossing_step_deg(crossing_ticks(target_flat, result.path))
+        step = al.crossing_step_deg(crossing_column_tick(target_flat, result.path))
         err = abs(float(y) - float(x))
         limit = step + tol.atol + tol.rtol * abs(float(x))
         result.status = "same" if err == 0 else ("close" if err <= limit else "different")

@@ -43,7 +43,7 @@ MAX_SECTION_ROWS = 30
 
 
 @dataclass
-class Row:
+class CompareRow:
     """One table row: raw values (for diffing) and cells (for showing), one per record."""
 
     label: str
@@ -56,11 +56,11 @@ class Row:
 
 
 @dataclass
-class Table:
+class CompareTable:
     """The rows of a report, the record headers, and notes printed under the table."""
 
     headers: list[str]
-    rows: list[Row]
+    rows: list[CompareRow]
     notes: list[str] = field(default_factory=list)
 
 
@@ -80,14 +80,14 @@ def _g(value: Any, digits: int = 6, notation: Notation = "g", none: str = "null"
 
 def _row(label: str, records: list[LoadedRecord], get: Callable[[LoadedRecord], Any],
          show: Callable[[Any], str] = _g, *, info: bool = False,
-         columns: tuple[str, ...] = ()) -> Row:
+         columns: tuple[str, ...] = ()) -> CompareRow:
     values = []
     for r in records:
         try:
             values.append(get(r))
         except (KeyError, IndexError, AttributeError, StopIteration):
             values.append(ABSENT)
-    return Row(label, values, [show(v) for v in values], info, columns)
+    return CompareRow(label, values, [show(v) for v in values], info, columns)
 
 
 def _kinds(records: list[LoadedRecord]) -> list[str]:
@@ -146,7 +146,7 @@ def _failures(r: LoadedRecord, timing: bool) -> list[str]:
                   if (f.code in TIMING) == timing)
 
 
-def _setup_rows(records: list[LoadedRecord]) -> list[Row]:
+def _setup_rows(records: list[LoadedRecord]) -> list[CompareRow]:
     def version(r: LoadedRecord) -> str:
         return str(r.source_version) + (" (migrated)" if r.migrations else "")
 
@@ -200,7 +200,7 @@ def _setup_rows(records: list[LoadedRecord]) -> list[Row]:
     ]
 
 
-def _outcome_rows(records: list[LoadedRecord]) -> list[Row]:
+def _outcome_rows(records: list[LoadedRecord]) -> list[CompareRow]:
     rows = []
     for kind, c in _pairs(records):
         row = _row(f"{kind}: sigma_min < {c:g} at elbow [deg]", records,
@@ -236,7 +236,7 @@ def _outcome_rows(records: list[LoadedRecord]) -> list[Row]:
     return rows
 
 
-def _section_rows(records: list[LoadedRecord]) -> list[Row]:
+def _section_rows(records: list[LoadedRecord]) -> list[CompareRow]:
     """Scalar leaves of sections jacolab's core does not know (crosscheck, servo, ...).
 
     Shown per section: its verdict-like fields (:data:`VERDICT_KEYS`) if any, else the fields of
@@ -245,7 +245,7 @@ def _section_rows(records: list[LoadedRecord]) -> list[Row]:
     flats = [flatten(equivalence_view(r)) for r in records]
     extra = list(dict.fromkeys(section(p) for f in flats for p in f
                                if section(p) not in CORE_SECTIONS))
-    rows: list[Row] = []
+    rows: list[CompareRow] = []
     for name in extra:
         paths = [p for p in dict.fromkeys(p for f in flats for p in f)
                  if (p == name or p.startswith((name + ".", name + "[")))
@@ -257,10 +257,10 @@ def _section_rows(records: list[LoadedRecord]) -> list[Row]:
         chosen = verdicts or outcome or paths
         for p in chosen[:MAX_SECTION_ROWS]:
             values = [f.get(p, ABSENT) for f in flats]
-            rows.append(Row(p, values, [_g(v) for v in values], is_informational(p), (p,)))
+            rows.append(CompareRow(p, values, [_g(v) for v in values], is_informational(p), (p,)))
         if len(chosen) > MAX_SECTION_ROWS:
-            rows.append(Row(f"{name}: {len(chosen) - MAX_SECTION_ROWS} more fields", [None] *
-                            len(records), [""] * len(records), True))
+            rows.append(CompareRow(f"{name}: {len(chosen) - MAX_SECTION_ROWS} more fields",
+                                   [None] * len(records), [""] * len(records), True))
     return rows
 
 
@@ -273,7 +273,8 @@ def _delta(value: Any, ref: Any) -> str:
     return f" (Δ {number(d, plus=True)}{rel})"
 
 
-def _mark(rows: Iterable[Row], reference: int, report: CompareReport, tol: Tolerance) -> None:
+def _mark(rows: Iterable[CompareRow], reference: int, report: CompareReport,
+          tol: Tolerance) -> None:
     incomparable = {p: f"{why} (vs {pair.other.record_id})" for pair in report.pairs
                     for p, why in pair.not_comparable.items()}
     aligned = any(pair.alignment is not None for pair in report.pairs)
@@ -296,7 +297,7 @@ def _mark(rows: Iterable[Row], reference: int, report: CompareReport, tol: Toler
             row.mark = "≠"
 
 
-def build_table(report: CompareReport, *, only_changed: bool = False) -> Table:
+def build_table(report: CompareReport, *, only_changed: bool = False) -> CompareTable:
     """Rows for every record of ``report``, marked; with a baseline, numeric deltas added."""
     records = report.records
     ref_index = records.index(report.reference) if report.reference in records else 0
@@ -311,4 +312,4 @@ def build_table(report: CompareReport, *, only_changed: bool = False) -> Table:
     if only_changed:
         rows = [r for r in rows if r.mark]
     notes = [f"n/c {row.label}: {row.note}" for row in rows if row.mark == "n/c"]
-    return Table(headers=headers, rows=rows, notes=notes)
+    return CompareTable(headers=headers, rows=rows, notes=notes)

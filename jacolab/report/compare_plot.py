@@ -82,9 +82,9 @@ def plot_overlays(records: Sequence[LoadedRecord], path: Path) -> list[Path]:
     """Write the sigma_min / w overlay to ``path``; when every record is closed-loop, also one
     panel per servo quantity (tool speed, joint speed / limit, sigma_min, path deviation) to
     ``<stem>-servo<suffix>``. Return the paths written."""
-    written = [plot_overlay(records, path)]
+    written = [plot_compare_overlay(records, path)]
     if records and all(r.record.servo is not None for r in records):
-        from jacolab.report.servo_plots import plot_overlay as plot_servo_overlay
+        from jacolab.report.servo_plots import plot_servo_overlay
 
         servo_path = Path(path).with_name(f"{Path(path).stem}-servo{Path(path).suffix}")
         labels = [f"{r.record_id} ({d})" for r, d in zip(records, what_differs(records),
@@ -144,7 +144,7 @@ def _one_way(elbow: Sequence[float]) -> bool:
     return bool(d.size) and (bool(np.all(d >= 0)) or bool(np.all(d <= 0))) and bool(np.any(d))
 
 
-def draw_overlay(records: Sequence[LoadedRecord]) -> Figure:
+def draw_compare_overlay(records: Sequence[LoadedRecord]) -> Figure:
     """sigma_min (top) and w (bottom) against the elbow angle for every record and Jacobian kind,
     log scales, the x axis in the first record's sweep direction; each threshold value its own
     labelled line; each crossing marked and labelled with its angle; rank loss marked."""
@@ -214,12 +214,12 @@ def draw_overlay(records: Sequence[LoadedRecord]) -> Figure:
     return fig
 
 
-def plot_overlay(records: Sequence[LoadedRecord], path: Path) -> Path:
-    """Write the sigma_min / w overlay (:func:`draw_overlay`) to ``path`` and return it."""
+def plot_compare_overlay(records: Sequence[LoadedRecord], path: Path) -> Path:
+    """Write the sigma_min / w overlay (:func:`draw_compare_overlay`) to ``path`` and return it."""
     if not records:
         raise OutputError("--plot needs at least one valid record to draw.")
     path = check_plot_target(path)
-    fig = draw_overlay(records)
+    fig = draw_compare_overlay(records)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=110)

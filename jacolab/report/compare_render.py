@@ -23,7 +23,7 @@ from jacolab.compare.align import is_crossing_angle
 from jacolab.compare.environment import provenance_differences
 from jacolab.compare.flatten import parent
 from jacolab.compare.pair import ColumnResult, CompareReport, PairComparison
-from jacolab.compare.table import Row, Table
+from jacolab.compare.table import CompareRow, CompareTable
 from jacolab.formatting import markdown_table, number
 from jacolab.record.io import LoadedRecord
 
@@ -34,7 +34,7 @@ SAMPLING_LEGEND = ("; ≈ differs only by sampling (different rates, traces alig
                    "elbow angle or on time; never decides)")
 
 
-def legend(table: Table) -> str:
+def legend(table: CompareTable) -> str:
     """The marks legend, with ``≈`` explained when a row carries it."""
     return LEGEND + (SAMPLING_LEGEND if any(r.mark == "≈" for r in table.rows) else "")
 
@@ -214,15 +214,15 @@ def _shorten_words(text: str, width: int) -> str:
 
 @dataclass
 class Layout:
-    """How the compare table fits a terminal of ``width`` columns (see :func:`fit_table`)."""
+    """How the compare table fits a terminal of ``width`` columns (:func:`fit_compare_layout`)."""
 
     headers: list[str]
     """Column headers: the record ids, or letters A, B, ... explained by ``key``."""
     widths: list[int]
     """Content width of every column (mark, row, one per record); empty when fully stacked."""
-    rows: list[Row]
+    rows: list[CompareRow]
     """Rows shown in the table."""
-    stacked: list[Row]
+    stacked: list[CompareRow]
     """Rows too wide for the table, printed below it one record per line."""
     key: list[str]
     """Lines naming each letter's record (letters only)."""
@@ -234,7 +234,7 @@ def _table_width(widths: Sequence[int]) -> int:
     return sum(widths) + 3 * len(widths) + 1
 
 
-def _min_widths(rows: Sequence[Row], headers: Sequence[str]) -> list[int]:
+def _min_widths(rows: Sequence[CompareRow], headers: Sequence[str]) -> list[int]:
     marks = max((cell_len(r.mark) for r in rows), default=1) or 1
     label = max([_longest_word("row"), *(_longest_word(r.label) for r in rows)])
     cells = [max([_longest_word(h), *(_longest_word(r.cells[j]) for r in rows)])
@@ -242,7 +242,7 @@ def _min_widths(rows: Sequence[Row], headers: Sequence[str]) -> list[int]:
     return [marks, label, *cells]
 
 
-def _max_widths(rows: Sequence[Row], headers: Sequence[str]) -> list[int]:
+def _max_widths(rows: Sequence[CompareRow], headers: Sequence[str]) -> list[int]:
     marks = max((cell_len(r.mark) for r in rows), default=1) or 1
     label = max([3, *(cell_len(r.label) for r in rows)])
     cells = [max([cell_len(h), *(cell_len(r.cells[j]) for r in rows)])
@@ -270,7 +270,7 @@ MIN_TABLE_SHARE = 0.5
 """Below this share of rows left in the table, every row is stacked instead."""
 
 
-def fit_table(table: Table, records: Sequence[LoadedRecord], width: int) -> Layout:
+def fit_compare_layout(table: CompareTable, records: Sequence[LoadedRecord], width: int) -> Layout:
     """Choose headers, column widths and the rows to stack so that no line exceeds ``width``
     and no word is broken: every column is at least as wide as its longest word.
 
@@ -291,7 +291,7 @@ def fit_table(table: Table, records: Sequence[LoadedRecord], width: int) -> Layo
                                                                       strict=True))]
     key = [_shorten_words(line, width) for line in key]
     rows = [r for r in rows if r.label != "file"]
-    stacked: list[Row] = []
+    stacked: list[CompareRow] = []
     while rows:
         min_w = _min_widths(rows, letters)
         if _table_width(min_w) <= width:
@@ -314,12 +314,12 @@ def _letter(i: int) -> str:
     return chr(ord("A") + i) if i < 26 else f"R{i + 1}"
 
 
-def _row_style(row: Row) -> str:
+def _row_style(row: CompareRow) -> str:
     return "bold yellow" if row.mark in ("≠", "n/c") else ("dim" if row.mark in ("~", "≈")
                                                              else "")
 
 
-def _print_stacked(rows: Sequence[Row], headers: Sequence[str], console: Console) -> None:
+def _print_stacked(rows: Sequence[CompareRow], headers: Sequence[str], console: Console) -> None:
     indent = 4 + max(cell_len(h) for h in headers) + 2
     for row in rows:
         console.print(Text(f"{row.mark or ' ':<3} {row.label}", style=_row_style(row)))
@@ -328,16 +328,16 @@ def _print_stacked(rows: Sequence[Row], headers: Sequence[str], console: Console
             console.print(Text(f"    {h:<{indent - 6}}  {text}"), overflow="fold")
 
 
-def render_rich(report: CompareReport, table: Table, console: Console) -> None:
+def render_rich(report: CompareReport, table: CompareTable, console: Console) -> None:
     """Print the report to a terminal (or a pipe) with rich, within ``console.width``.
 
-    Lines wrap at spaces; the side-by-side table is fitted by :func:`fit_table`.
+    Lines wrap at spaces; the side-by-side table is fitted by :func:`fit_compare_layout`.
     """
     for line in _header_lines(report):
         console.print(line, style="bold red" if line.startswith("INVALID") else None,
                       markup=False)
     if report.records:
-        layout = fit_table(table, report.records, console.width)
+        layout = fit_compare_layout(table, report.records, console.width)
         for line in layout.key:
             console.print(line, markup=False)
         if layout.rows:
@@ -363,7 +363,7 @@ def render_rich(report: CompareReport, table: Table, console: Console) -> None:
         console.print(line, markup=False)
 
 
-def render_markdown(report: CompareReport, table: Table) -> str:
+def render_markdown(report: CompareReport, table: CompareTable) -> str:
     """The report as GitHub Markdown."""
     out = [f"- {line}" for line in _header_lines(report)]
     if report.records:
@@ -408,7 +408,7 @@ def _alignment_json(pair: PairComparison) -> dict[str, Any] | None:
             "other_rate_hz": al.other_rate_hz, "description": al.describe()}
 
 
-def report_json(report: CompareReport, table: Table) -> dict[str, Any]:
+def report_json(report: CompareReport, table: CompareTable) -> dict[str, Any]:
     """The report as a JSON-ready dict (strict: an infinite relative error is null + a flag)."""
     ids = [r.record_id for r in report.records]
     return {
@@ -441,6 +441,6 @@ def report_json(report: CompareReport, table: Table) -> dict[str, Any]:
     }
 
 
-def render_json(report: CompareReport, table: Table) -> str:
+def render_json(report: CompareReport, table: CompareTable) -> str:
     """The report as strict JSON text."""
     return json.dumps(report_json(report, table), indent=2, allow_nan=False) + "\n"

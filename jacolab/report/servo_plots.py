@@ -4,8 +4,8 @@ Per record: commanded vs achieved tool speed; joint speeds against their limits 
 ticks hatched; sigma_min with the margin and the event ticks; distance from the line with the
 deviation at the safety stop and at rest marked; velocity ellipse beside force ellipse at a
 healthy and a near-singular tick, on one scale per column. Across records (one per controller):
-:func:`plot_overlay`, one panel per quantity. Nothing is recomputed from the simulator: tool speeds
-are norms of the recorded twists, marker positions are the record's own values.
+:func:`plot_servo_overlay`, one panel per quantity. Nothing is recomputed from the simulator:
+tool speeds are norms of the recorded twists, marker positions are the record's own values.
 
 Every ``draw_*`` function returns the :class:`~matplotlib.figure.Figure` (tests read its axes);
 ``plot_*`` saves it. The figures must read in grayscale and at 100 dpi: lines differ by line style
@@ -378,7 +378,9 @@ def _overlay_style(record: EvidenceRecord, i: int, labelled: bool) -> dict[str, 
             "marker": JOINT_MARKERS[i % len(JOINT_MARKERS)]}
 
 
-def draw_overlay(records: Sequence[EvidenceRecord], labels: Sequence[str] | None = None) -> Figure:
+def draw_servo_overlay(
+    records: Sequence[EvidenceRecord], labels: Sequence[str] | None = None
+) -> Figure:
     """One figure, one panel per quantity (tool speed, largest joint speed / limit, sigma_min,
     distance from the line), one line per record; a safety stop is an X on the record's line,
     the tick it came to rest a filled square."""
@@ -496,12 +498,12 @@ def plot_stop_comparison(records: Sequence[EvidenceRecord], path: Path) -> Path:
     return path
 
 
-def plot_overlay(
+def plot_servo_overlay(
     records: Sequence[EvidenceRecord], path: Path, labels: Sequence[str] | None = None
 ) -> Path:
-    """Save :func:`draw_overlay` to ``path`` at 100 dpi (lines labelled by controller, or by
+    """Save :func:`draw_servo_overlay` to ``path`` at 100 dpi (lines labelled by controller, or by
     ``labels``; styled by controller unless labels are given)."""
-    fig = draw_overlay(records, labels)
+    fig = draw_servo_overlay(records, labels)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
     return path

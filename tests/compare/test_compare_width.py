@@ -12,7 +12,7 @@ from rich.console import Console
 from jacolab.compare.pair import Tolerance, build_report
 from jacolab.compare.table import build_table
 from jacolab.record.io import LoadedRecord, load_one
-from jacolab.report.compare_render import fit_table, render_rich, verdict_lines
+from jacolab.report.compare_render import fit_compare_layout, render_rich, verdict_lines
 
 BOX = re.compile(r"[│┃┏┓┗┛┡┩└┘┳┻╇╈┼━─┠┨┯┷]")
 
@@ -62,9 +62,9 @@ def test_every_line_fits_and_no_word_is_broken(records: list[LoadedRecord], widt
 def test_the_table_stays_side_by_side_where_it_fits(records: list[LoadedRecord]) -> None:
     report = build_report(records[:2], [], Tolerance())
     table = build_table(report)
-    wide = fit_table(table, report.records, 400)
+    wide = fit_compare_layout(table, report.records, 400)
     assert wide.headers == table.headers and not wide.stacked and not wide.key
-    narrow = fit_table(table, report.records, 80)
+    narrow = fit_compare_layout(table, report.records, 80)
     assert narrow.headers == ["A", "B"] and narrow.key[0].startswith("A (reference): ")
     assert narrow.rows and len(narrow.rows) >= len(table.rows) // 2
     assert sum(narrow.widths) + 3 * len(narrow.widths) + 1 <= 80

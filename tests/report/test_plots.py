@@ -21,7 +21,7 @@ from jacolab.kinematics.noise_floor import (
 )
 from jacolab.record.io import LoadedRecord
 from jacolab.record.models import EvidenceRecord
-from jacolab.report.compare_plot import draw_overlay
+from jacolab.report.compare_plot import draw_compare_overlay
 from jacolab.report.ellipse_plot import draw_ellipses
 from jacolab.report.kappa_plot import draw_kappa
 from jacolab.report.kinds_overlay_plot import draw_kinds_overlay
@@ -202,7 +202,7 @@ def test_compare_overlay_runs_the_elbow_axis_in_the_first_records_direction(
     for first, second in ((ur5_record, planar_up), (planar_up, ur5_record)):
         loaded = [LoadedRecord(path=tmp_path / f"{i}.json", record=r)
                   for i, r in enumerate((first, second))]
-        fig = draw_overlay(loaded)
+        fig = draw_compare_overlay(loaded)
         e0, e1 = first.traces.elbow_deg[0], first.traces.elbow_deg[-1]
         both = first.traces.elbow_deg + second.traces.elbow_deg
         for ax in fig.axes:
@@ -250,7 +250,7 @@ def test_compare_overlay_takes_its_direction_from_a_one_way_elbow_and_keeps_labe
         "q_rad": tr.q_rad + tr.q_rad[::-1]})
     loaded = [LoadedRecord(path=tmp_path / "a.json", record=there_and_back),
               LoadedRecord(path=tmp_path / "b.json", record=ur5_record)]
-    fig = draw_overlay(loaded)
+    fig = draw_compare_overlay(loaded)
     FigureCanvasAgg(fig).draw()
     ax = fig.axes[0]
     left, right = ax.get_xlim()

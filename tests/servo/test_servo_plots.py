@@ -140,7 +140,7 @@ def test_dual_ellipses_share_one_scale_per_column(pinv: EvidenceRecord) -> None:
 def test_overlay_marks_each_stop_on_its_line(pinv: EvidenceRecord,
                                               adaptive: EvidenceRecord) -> None:
     s, stop = _servo(pinv)
-    fig = sp.draw_overlay([pinv, adaptive])
+    fig = sp.draw_servo_overlay([pinv, adaptive])
     t = np.array(pinv.traces.t_s)
     dev = np.array(s.trace.line_deviation_m) * 1e3
     assert _point(fig, "stop:0:3") == pytest.approx((t[stop.tick], dev[stop.tick]))
