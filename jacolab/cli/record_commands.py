@@ -131,10 +131,10 @@ def reproduce_command(
 
     Exit 0 / 1 / 2.
     """
-    from jacolab.compare.reproduce import reproduce
     from jacolab.record.golden import is_golden_reference
     from jacolab.report.compare_render import print_pair
     from jacolab.report.plots import write_plots
+    from jacolab.rerun.reproduce import reproduce
 
     console = _console()
     command = shlex.join(["jacolab", *sys.argv[1:]])
@@ -169,9 +169,9 @@ def _reproduce_golden(
     console: Console, as_json: bool = False,
 ) -> None:
     """``jacolab reproduce GOLDEN.json``: the golden check; the rerun is saved unless --no-save."""
-    from jacolab.compare.golden import check_golden
-    from jacolab.compare.reproduce import default_out
     from jacolab.report.plots import write_plots
+    from jacolab.rerun.golden import check_golden
+    from jacolab.rerun.reproduce import default_out
 
     target = (out or default_out(path)) if save else None
     check = check_golden(path, tol, out=target, write_artifacts=write_plots if save else None,
@@ -220,81 +220,39 @@ def validate_command(
     here. Stale staging folders left by a killed run are
     reported (exit 2) or, with --clean, removed.
     """
-    from jacolab.record.staging import remove_staging
-    from jacolab.record.validate import stale_staging, validate_paths
+    from jacolab.record.validate import (
+        clean_staging,
+        stale_staging,
+        validate_paths,
+        validation_exit_code,
+    )
 
-    if not paths:
-        paths = [Path("records")]
-        if not paths[0].exists():
-            from jacolab.errors import SpecError
-
-            raise SpecError("No records/ folder here (the default of `jacolab validate` with no "
-                            "argument): give the record files or folders to check, e.g. "
-                            "`jacolab validate path/to/records`.")
-    console = _console()
+    paths = paths or [_records_here()]
     results = validate_paths(paths)
+    stale = stale_staging(paths)
+    kept = clean_staging(stale) if clean else {}  # listed as removed only when gone
     if as_json:
         from jacolab.report.json_summary import validate_summary
 
-        stale = stale_staging(paths)
-        kept: list[Path] = []
-        if clean:  # listed as removed only when gone
-            kept = [f for f in stale if remove_staging(f) is not None]
-            stale = [f for f in stale if f not in kept]
-        print_json(validate_summary(results, stale, clean))
-        raise typer.Exit(2 if any(not r.ok for r in results) or (stale and not clean) or kept
-                         else 0)
-    for r in results:
-        if r.ok and r.golden is not None:
-            g = r.golden
-            console.print(f"OK       {r.path} (golden reference of {g.lab}, {len(g.ticks)} of "
-                          f"{g.n_ticks} ticks stored, record schema v{g.record_schema_version}; "
-                          "`jacolab golden` checks it against a rerun)", soft_wrap=True,
-                          markup=False)
-        elif r.ok and r.atlas is not None:
-            a = r.atlas
-            console.print(f"OK       {r.path} (atlas of {a.robot}, {a.axis_a.joint} x "
-                          f"{a.axis_b.joint}, {a.axis_a.n} x {a.axis_b.n} points, arrays and "
-                          f"{len(a.artifacts)} figure(s) intact)", soft_wrap=True, markup=False)
-        elif r.ok and r.sweep is not None:
-            s = r.sweep
-            counts = ", ".join(f"{n} {k}" for k, n in s.counts.items())
-            console.print(f"OK       {r.path} (sweep of {s.lab}, {len(s.runs)} runs: {counts}; "
-                          "every listed record present)", soft_wrap=True, markup=False)
-        elif r.ok and r.loaded is not None:
-            rec = r.loaded.record
-            migrated = f", migrated from v{r.loaded.source_version}" if r.loaded.migrations else ""
-            console.print(f"OK       {r.path} ({rec.lab}, {rec.record_id}, schema "
-                          f"v{rec.schema_version}{migrated}, {len(rec.artifacts)} artifacts "
-                          "intact)", soft_wrap=True, markup=False)
-        else:
-            for problem in r.problems:
-                text = problem if str(r.path) in problem else f"{r.path}: {problem}"
-                console.print(f"INVALID  {text}", style="red", soft_wrap=True, markup=False)
-    stale = stale_staging(paths)
-    failed = 0
-    for folder in stale:
-        if clean:
-            why = remove_staging(folder)
-            if why is None:
-                console.print(f"REMOVED  {folder} (stale staging folder of a killed run, with "
-                              "jacolab's marker inside)", soft_wrap=True, markup=False)
-            else:
-                failed += 1
-                console.print(f"KEPT     {folder}: {why}.", style="red", soft_wrap=True,
-                              markup=False)
-        else:
-            console.print(f"STALE    {folder}: staging folder of a killed run (its process is "
-                          "gone); remove it with `jacolab validate --clean`.", style="red",
-                          soft_wrap=True, markup=False)
-    bad = sum(not r.ok for r in results)
-    left = 0 if clean else len(stale)
-    tail = f", {left} stale staging folders" if left else ""
-    tail += (f", {len(stale) - failed} stale staging folders removed" if clean and stale
-             else "")
-    tail += f", {failed} could not be removed" if failed else ""
-    console.print(f"{len(results) - bad} valid, {bad} invalid{tail}.")
-    raise typer.Exit(2 if bad or left or failed else 0)
+        print_json(validate_summary(results, [f for f in stale if f not in kept], clean))
+    else:
+        from jacolab.report.validation_lines import print_validation
+
+        print_validation(_console(), results, stale, clean, kept)
+    raise typer.Exit(validation_exit_code(results, stale, clean, kept))
+
+
+def _records_here() -> Path:
+    """``records/`` in the current directory, the default of ``jacolab validate``; a SpecError
+    (exit 2) saying what to give when there is none."""
+    folder = Path("records")
+    if not folder.exists():
+        from jacolab.errors import SpecError
+
+        raise SpecError("No records/ folder here (the default of `jacolab validate` with no "
+                        "argument): give the record files or folders to check, e.g. "
+                        "`jacolab validate path/to/records`.")
+    return folder
 
 
 @app.command("golden")
@@ -320,8 +278,8 @@ def golden_command(
     The check uses the tolerance each golden states unless --rtol or --atol is given. --update
     writes only to --dir, or to records/golden/ of the jacolab checkout in the current directory.
     """
-    from jacolab.compare.golden import check_goldens, update_goldens
-    from jacolab.compare.golden_target import update_command, update_folder
+    from jacolab.rerun.golden import check_goldens, update_goldens
+    from jacolab.rerun.golden_target import update_command, update_folder
 
     console = _console()
     if update:

@@ -171,14 +171,15 @@ def _monotone(e: np.ndarray) -> int:
 
 def is_sweep(record: EvidenceRecord) -> bool:
     """A scripted sweep (not a recorded motion, not a closed loop)."""
-    return record.config.mode == "sweep" and record.motion is None and record.servo is None
+    return record.kind == "sweep"
 
 
 def run_kind(record: EvidenceRecord) -> Literal["sweep", "servo", "motion"]:
-    """What produced the record's ticks: a scripted sweep, a closed loop or a monitored motion."""
-    if record.servo is not None:
-        return "servo"
-    return "motion" if record.motion is not None else "sweep"
+    """What produced the record's ticks: a scripted sweep, a closed loop or a monitored motion
+    (its ``kind``; a kind registered later aligns as a sweep)."""
+    if record.kind in ("servo", "motion"):
+        return "servo" if record.kind == "servo" else "motion"
+    return "sweep"
 
 
 def trace_alignment(ref: EvidenceRecord, other: EvidenceRecord) -> Alignment | None:
@@ -346,7 +347,7 @@ def is_crossing_angle(path: str) -> bool:
     return section(path) in ("events", "outcomes") and leaf_key(path) in CROSSING_ANGLE_COLUMNS
 
 
-def crossing_ticks(flat: Mapping[str, Any], path: str) -> int | None:
+def crossing_column_tick(flat: Mapping[str, Any], path: str) -> int | None:
     """The target record's tick of a crossing-angle column (events[..].tick, first_down_tick)."""
     head = path.rsplit(".", 1)[0]
     tick = flat.get(f"{head}.tick", flat.get(f"{head}.first_down_tick"))

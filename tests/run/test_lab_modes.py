@@ -145,3 +145,19 @@ def test_a_record_whose_kind_disagrees_with_its_sections_is_refused(
         path.write_text(json.dumps({**data, "kind": kind}))
         with pytest.raises(RecordError, match=words):
             load_record(path)
+
+
+def test_at_most_three_modules_read_a_record_kind_off_its_optional_sections() -> None:
+    """A record's kind is its ``kind`` field (or its model): code branches on that, not on
+    whether ``servo`` or ``motion`` happens to be present."""
+    import re
+
+    import jacolab
+
+    pattern = re.compile(r"(?<!config)(?<!spec)(?<!samples)\.(servo|motion) is (not )?None"
+                         r"|get\(\"(servo|motion)\"\) is (not )?None")
+    root = Path(jacolab.__file__).parent
+    hits = sorted(str(p.relative_to(root)) for p in root.rglob("*.py")
+                  if pattern.search(p.read_text(encoding="utf-8")))
+    assert len(hits) <= 3, hits
+    assert "record/migrations.py" in hits  # the v3 -> v4 step, the one place that must look
