@@ -107,6 +107,21 @@ def run_motion(
         return _run_motion(motion, out=out, write_artifacts=writer, **options)
 
 
+def run_plan(robot: str | None = None, *, out: str | Path | None = DEFAULT_OUT,
+             plots: bool = True, **options: Any) -> EvidenceRecord:
+    """Plan plain and manipulability-aware paths as ``jacolab plan`` (needs ``jacolab[plan]``).
+
+    ``options`` are those of :func:`jacolab.plan.mode.run_plan` (``start=``, ``goal=`` in rad,
+    ``seed=``, ``planner=``, ``budget_s=``, ``weight=``, ``urdf=``, ``tool_link=``,
+    ``elbow_joint=``, LabSpec fields). ``plots`` writes the PNG figures (``plan_paths.png``
+    among them) into the record folder.
+    """
+    from jacolab.plan.mode import run_plan as _run_plan
+
+    writer = _artifact_writer(plots and out is not None, False, None)
+    return _run_plan(robot, out=out, write_artifacts=writer, **options)
+
+
 def _check_animate(animate: bool, out: str | Path | None) -> None:
     """Refuse ``animate`` without a saved record (``--animate --no-save``, ``out=None``)."""
     if animate and out is None:

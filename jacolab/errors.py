@@ -95,3 +95,20 @@ class ControllerError(SpecError):
 
 class PerturbationError(SpecError):
     """A ``--perturb KEY=VALUE`` item with bad syntax, an unknown key or a bad value."""
+
+
+class MissingExtraError(JacolabError):
+    """An optional part of jacolab whose packages are not installed; names the install line."""
+
+    def __init__(self, package: str, extra: str, needed_for: str) -> None:
+        self.package = package
+        self.extra = extra
+        super().__init__(
+            f"{needed_for} needs the Python package {package!r}, which is not installed: "
+            f"pip install 'jacolab[{extra}]'"
+        )
+
+
+class PlanError(SpecError):
+    """A planning request that cannot be run: a start or goal outside the joint limits, of the
+    wrong length or in the wrong unit, an unknown planner, a bad budget or weight."""

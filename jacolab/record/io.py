@@ -39,6 +39,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
+import jacolab.record.plan  # noqa: F401  (registers the plan record kind)
 from jacolab.base import item_words
 from jacolab.errors import OutputError, RecordError
 from jacolab.files import SAFE_NAME_RULE, is_inside, unsafe_name_reason

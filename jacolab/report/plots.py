@@ -17,9 +17,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 from jacolab.record.models import Artifact, EvidenceRecord, ServoRecord
+from jacolab.record.plan import PlanRecord
 from jacolab.report.ellipse_plot import plot_ellipses
 from jacolab.report.kappa_plot import plot_kappa
 from jacolab.report.kinds_overlay_plot import plot_kinds_overlay
+from jacolab.report.plan_plot import plot_plan
 from jacolab.report.servo_plots import write_servo_plots
 from jacolab.report.sigma_w_plot import plot_sigma_w
 
@@ -29,6 +31,13 @@ PlotJob = Callable[[EvidenceRecord, Path], list[Artifact]]
 
 def _one(plot: Callable[[EvidenceRecord, Path], Artifact]) -> PlotJob:
     return lambda record, folder: [plot(record, folder)]
+
+
+KIND_FIGURES: list[tuple[type[EvidenceRecord], PlotJob, float]] = [
+    (ServoRecord, write_servo_plots, 12.0),
+    (PlanRecord, _one(plot_plan), 3.0),
+]
+"""The figures a record kind adds to every record's: (record model, writer, drawing cost)."""
 
 
 def plot_jobs(record: EvidenceRecord) -> list[tuple[PlotJob, float]]:
@@ -41,8 +50,9 @@ def plot_jobs(record: EvidenceRecord) -> list[tuple[PlotJob, float]]:
         jobs.append((_one(plot_kinds_overlay), 1.5))
     if record.ellipses:
         jobs.append((_one(plot_ellipses), 4.5))
-    if isinstance(record, ServoRecord):
-        jobs.append((write_servo_plots, 12.0))
+    for kind, job, cost in KIND_FIGURES:
+        if isinstance(record, kind):
+            jobs.append((job, cost))
     return jobs
 
 

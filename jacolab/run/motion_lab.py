@@ -32,7 +32,7 @@ from jacolab.run.assemble import (
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
 from jacolab.run.modes import LabSession, Measured, execute, register_mode
-from jacolab.run.monitor import LOOP_NOTE, Progress, run_sweep
+from jacolab.run.monitor import LOOP_NOTE, FloatArray, Progress, run_sweep
 from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
     DEFAULT_TOPIC,
@@ -61,12 +61,21 @@ def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> Re
     last sample; ``rate_hz`` is 1 / median step and ``duration_s`` the motion's length, so the
     record's config states the motion's timing (the samples themselves are in ``traces``).
     """
+    src = motion.source
+    return timed_motion_spec(spec, arm, motion.q_rad, rate_hz=src.rate_hz,
+                             duration_s=src.duration_s, step_s=src.median_step_s)
+
+
+def timed_motion_spec(spec: LabSpec, arm: KinematicArm, q_rad: FloatArray, *, rate_hz: float,
+                      duration_s: float, step_s: float) -> ResolvedSpec:
+    """The resolved spec of any timed motion ``q_rad`` (ticks x joints) on ``arm`` (a recorded
+    one, a planned path), as :func:`_motion_spec` states it; the latency budget defaults to
+    ``step_s``."""
     preset = get_preset(spec.robot) if spec.robot else None
     elbow = spec.elbow_joint or (preset.elbow_joint if preset else None)
     e = arm.joint_index(str(elbow))
     check_elbow_joint(arm, str(elbow))
-    q0, q1 = motion.q_rad[0], motion.q_rad[-1]
-    src = motion.source
+    q0, q1 = q_rad[0], q_rad[-1]
     straight = spec.straight_elbow_deg
     if preset is not None and "straight_elbow_deg" not in spec.model_fields_set:
         straight = math.degrees(preset.straight_elbow_rad)
@@ -76,8 +85,8 @@ def _motion_spec(spec: LabSpec, arm: KinematicArm, motion: RecordedMotion) -> Re
         urdf=urdf, tool_link=tool, elbow_joint=elbow,
         posture_rad={n: float(q0[i]) for i, n in enumerate(arm.joint_names) if i != e},
         elbow_from_deg=math.degrees(q0[e]), elbow_to_deg=math.degrees(q1[e]),
-        straight_elbow_deg=straight, rate_hz=src.rate_hz, duration_s=src.duration_s,
-        latency_budget_s=spec.latency_budget_s or src.median_step_s,
+        straight_elbow_deg=straight, rate_hz=rate_hz, duration_s=duration_s,
+        latency_budget_s=spec.latency_budget_s or step_s,
     )
     return ResolvedSpec.model_validate(data)
 

@@ -98,8 +98,8 @@ def test_a_toy_mode_registers_runs_saves_and_validates_without_touching_the_pack
 
 
 def test_an_unknown_mode_names_the_modes() -> None:
-    with pytest.raises(SpecError, match="motion, servo, sweep"):
-        get_mode("plan")
+    with pytest.raises(SpecError, match=r"motion, .*servo, sweep"):
+        get_mode("bogus")
 
 
 @pytest.fixture(scope="module")
@@ -140,7 +140,7 @@ def test_a_record_whose_kind_disagrees_with_its_sections_is_refused(
     from jacolab.errors import RecordError
 
     data = json.loads(saved["lab-ur5"].model_dump_json())
-    for kind, words in (("servo", "servo"), ("plan", "unknown record kind 'plan'")):
+    for kind, words in (("servo", "servo"), ("bogus", "unknown record kind 'bogus'")):
         path = tmp_path / f"{kind}.json"
         path.write_text(json.dumps({**data, "kind": kind}))
         with pytest.raises(RecordError, match=words):
