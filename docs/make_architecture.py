@@ -64,6 +64,9 @@ def _registered(module: str, table: str) -> list[str]:
     when their modules load; the tolerance classes are an enum)."""
     import importlib
 
+    import jacolab.plan.mode  # noqa: F401  (the plan mode and record kind, above run)
+    import jacolab.record.plan  # noqa: F401
+
     if module == "jacolab.run.modes":
         from jacolab.run.modes import MODES, _register_shipped
 

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import jacolab.record.plan  # noqa: F401  (registers the plan kind, as loading a record does)
 from jacolab.record.models import SCHEMA_VERSION, EvidenceRecord
 
 ROOT = Path(__file__).resolve().parent.parent
