@@ -3,7 +3,8 @@
 Run from the repository root::
 
     python benchmarks/run.py                 # everything, about 3 minutes on 2 cores
-    python benchmarks/run.py --only tick     # one section (tick, process, scaling, sweep, atlas)
+    python benchmarks/run.py --only tick     # one section (tick, process, scaling, sweep, atlas,
+                                             # plan)
     python benchmarks/run.py --tiny          # seconds: the smoke mode the test suite runs
 
 It prints one table per section, then every ratio with its target, and writes the figures to a
@@ -57,7 +58,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # run from a checkout: this tree's jacolab, not an installed one
     sys.path.insert(0, str(ROOT))
 
-SECTIONS = ("tick", "process", "animation", "scaling", "sweep", "atlas")
+SECTIONS = ("tick", "process", "animation", "scaling", "sweep", "atlas", "plan")
 ANIMATION_LIMIT_S = 10.0
 """Issue 12: the default animation of a default lab renders headless in under 10 s."""
 
@@ -522,6 +523,45 @@ def section_atlas(args: argparse.Namespace) -> dict[str, Any]:
     return out
 
 
+def section_plan(args: argparse.Namespace) -> dict[str, Any]:
+    """``jacolab plan ur5`` (BIT*, the docs' UR5 start and goal): planning time and states
+    checked per second of each path, against the planner's own evaluator timed alone in the
+    same run (w of a batch of postures, the per-state work of the manipulability cost)."""
+    from jacolab.api import run_plan
+    from jacolab.plan.evaluator import SingularityEvaluator
+    from jacolab.robot.sources import get_preset, resolve_urdf
+
+    budget = 0.2 if args.tiny else 1.0
+    start, goal = [-1.0, -1.5, 1.2, -1.2, 0.12, 0.0], [1.0, -1.0, 1.8, -1.5, 0.12, 0.5]
+    preset = get_preset("ur5")
+    evaluator = SingularityEvaluator(resolve_urdf(preset.urdf), preset.tool_link)
+    postures = np.random.default_rng(0).uniform(-3.0, 3.0, (4096, evaluator.dof))
+    evaluator.w(postures[:64])  # warm-up
+    t0 = time.perf_counter()
+    evaluator.w(postures)
+    raw_states_s = len(postures) / (time.perf_counter() - t0)
+    record = run_plan("ur5", out=None, plots=False, start=start, goal=goal, seed=3,
+                      budget_s=budget)
+    paths = record.plan.paths  # type: ignore[attr-defined]
+    out: dict[str, Any] = {"budget_s": budget, "evaluator_states_per_s": raw_states_s,
+                           "paths": {}}
+    for p in paths:
+        rate = p.states_checked / p.planning_time_s if p.planning_time_s > 0 else 0.0
+        out["paths"][p.name] = {"planning_time_s": p.planning_time_s,
+                                "states_checked": p.states_checked,
+                                "cost_evaluations": p.cost_evaluations,
+                                "states_per_s": rate, "length_rad": p.length_rad}
+    manip = out["paths"].get("manipulability", {})
+    out["ratios"] = [
+        _ratio("plan: manipulability planning time / budget",
+               manip.get("planning_time_s", 0.0) / budget, 1.5),
+        _ratio("plan: edge cost evaluations per second / evaluator postures per second",
+               manip.get("cost_evaluations", 0) / max(manip.get("planning_time_s", 1e-9), 1e-9)
+               / raw_states_s, None),
+    ]
+    return out
+
+
 # ---------------------------------------------------------------- report
 
 
@@ -553,7 +593,7 @@ def _print_section(name: str, result: dict[str, Any]) -> None:
             print(f"marginal cost {span} ticks: {value:7.1f} us/tick")
         print(f"peak traced memory {result['peak_traced_bytes'] / 1e6:.1f} MB = "
               f"{result['peak_bytes_per_tick']:.0f} B/tick")
-    for key in ("engines", "grids"):
+    for key in ("engines", "grids", "paths"):
         for what, row in result.get(key, {}).items():
             print(f"{what:<36} " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()
                                              if isinstance(v, int | float)))
@@ -578,7 +618,7 @@ def main(argv: list[str] | None = None) -> int:
         only = [s for s in only if s not in ("process", "animation")]  # seconds each
     runners = {"tick": section_tick, "process": section_process,
                "animation": section_animation, "scaling": section_scaling,
-               "sweep": section_sweep, "atlas": section_atlas}
+               "sweep": section_sweep, "atlas": section_atlas, "plan": section_plan}
     results: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "platform": platform.platform(),
                     "cpus": os.cpu_count(), "numpy": np.__version__},

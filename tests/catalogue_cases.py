@@ -970,3 +970,6 @@ def case_ids() -> list[str]:
 from tests.catalogue_hostile import HOSTILE  # noqa: E402  (its cases build on the helpers above)
 
 CASES += HOSTILE
+from tests.catalogue_plan import PLAN_CASES  # noqa: E402  (same reason)
+
+CASES += PLAN_CASES

@@ -171,3 +171,20 @@ def test_plan_json_on_the_cli() -> None:
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     assert [p["name"] for p in data["paths"]] == ["plain", "manipulability"]
+
+
+def test_a_missing_plan_extra_is_one_line_naming_the_pip_install() -> None:
+    """With OMPL not importable (``sys.modules['ompl'] = None``, as when it is not installed),
+    ``jacolab plan`` exits 2 with the install command, and no traceback."""
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['ompl'] = None; sys.modules['ompl.base'] = None; "
+            "sys.argv = ['jacolab', 'plan', 'ur5', '--start', '0,-1,1,-1,0.12,0', '--goal', "
+            "'0.5,-1,1,-1,0.12,0', '--no-save']; "
+            "from jacolab.__main__ import main; main()")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=False)
+    text = done.stdout + done.stderr
+    assert done.returncode == 2, text
+    assert "pip install 'jacolab[plan]'" in text and "Traceback" not in text, text
