@@ -59,8 +59,11 @@ INFORMATIONAL_COLUMNS = frozenset({"config.description", "config.latency_budget_
 """Prose, the budget that only the (timing) latency failure label depends on, and where a
 motion file was read from (relative to the folder the command ran in; its ``motion.sha256``
 decides)."""
-INFORMATIONAL_LEAVES = frozenset({"evaluations"})
-"""Fields that count work, not results: the refined minimum's model evaluations (its sigma_min,
+INFORMATIONAL_LEAVES = frozenset({"evaluations", "planning_time_s", "cost_evaluations",
+                                  "states_checked"})
+"""Fields that count work or wall-clock time, not results: a planned path's planning time and
+the states and edges its planner evaluated (its waypoints, length and profile decide), and the
+refined minimum's model evaluations (its sigma_min,
 angle and q decide, at the default tolerance: two searches that end in the same bracket agree to
 far better than rtol 1e-9 / atol 1e-12, even where the last steps compare values at the SVD's
 rounding floor)."""
