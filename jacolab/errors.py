@@ -95,3 +95,8 @@ class ControllerError(SpecError):
 
 class PerturbationError(SpecError):
     """A ``--perturb KEY=VALUE`` item with bad syntax, an unknown key or a bad value."""
+
+
+class ExtraNotInstalledError(JacolabError, ImportError):
+    """An optional dependency (MuJoCo, Zenoh) that is not installed; the message names the
+    ``pip install 'jacolab[...]'`` that brings it."""

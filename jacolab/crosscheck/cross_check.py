@@ -16,6 +16,9 @@ Methods (all at the **tool link frame origin, world-aligned axes, rows [v; omega
   float32 ulp ``eps32 |x|`` (``eps32 = 2^-23``), which a difference divides by ``h``;
 * ``pinocchio``: :class:`jacolab.robot.pinocchio_model.PinocchioJacobian`, ``LOCAL_WORLD_ALIGNED``,
   on the very same URDF file, joints and tool frame matched by name;
+* ``mujoco`` (servo labs in MuJoCo physics): ``mj_jacSite`` at a site on the tool link origin
+  (:class:`jacolab.robot.mujoco_model.MujocoArm`), what such a lab's controller sees; compared
+  with Pinocchio at ``EXACT_TOL`` (both double precision; 1.7e-15 measured);
 * ``analytic``: the closed form of :mod:`jacolab.kinematics.closed_forms` where one exists (the
   planar arm's whole Jacobian; the UR5's determinant).
 
@@ -47,7 +50,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -68,7 +71,7 @@ from jacolab.record.crosscheck import (
     PanelPosture,
 )
 from jacolab.record.models import CrossingEvent, FailureLabel, finite_or_none
-from jacolab.robot.engines import open_frame_jacobian
+from jacolab.robot.engines import KinematicModel, open_frame_jacobian
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.pinocchio_model import PinocchioJacobian, Reference
 from jacolab.robot.planar import (
@@ -90,6 +93,12 @@ TRANSFORM_SLACK = 1e-5
 N_RANDOM = 24
 N_TRAJECTORY = 8
 MAX_CROSSING = 16
+
+ENGINE_METHODS: dict[str, str] = {
+    "mujoco": "MuJoCo mj_kinematics + mj_comPos + mj_jacSite at a site on the tool link origin "
+              "(the URDF compiled through MjSpec; what a MuJoCo servo lab's controller sees)",
+}
+"""Engines a lab may add to the cross-check (``extra``), each compared with Pinocchio."""
 
 POINT_NOTE = ("tool link frame origin (URDF frame, not the centre of mass), world-aligned axes, "
               "rows [v_x, v_y, v_z, omega_x, omega_y, omega_z], columns in joint_names order")
@@ -192,10 +201,12 @@ def evaluate_panel(
     closed_form: ClosedForm | None,
     h: float,
     pybullet_point: Point,
+    extra: Mapping[str, KinematicModel] | None = None,
 ) -> PanelValues:
-    """Evaluate every method at every panel posture."""
+    """Evaluate every method (``extra``: more engines by name) at every panel posture."""
     n_post, dof = q_panel.shape
-    names = ["pybullet", "finite_difference", "pinocchio"]
+    extra = extra or {}
+    names = ["pybullet", "finite_difference", "pinocchio", *extra]
     if closed_form is not None and closed_form.jacobian is not None:
         names.append("analytic")
     jac = {m: np.empty((n_post, 6, dof)) for m in names}
@@ -215,6 +226,9 @@ def evaluate_panel(
         offset = float(np.linalg.norm(local))
         jac["finite_difference"][k] = fd_jacobian(arm, q, h)
         jac["pinocchio"][k] = pin_jac.jacobian(q)
+        for name, model in extra.items():
+            model.set_q(q)
+            jac[name][k] = model.jacobian()
         if closed_form is not None and det is not None:
             det[k] = closed_form.det(q)
             if closed_form.jacobian is not None:
@@ -284,6 +298,8 @@ def compare_methods(
         _jacobian_pair("pybullet", "finite_difference", values, (fd_lin, fd_ang), fd_why),
         _jacobian_pair("pinocchio", "finite_difference", values, (fd_lin, fd_ang), fd_why),
     ]
+    pairs += [_jacobian_pair(m, "pinocchio", values, (EXACT_TOL, EXACT_TOL), exact_why)
+              for m in values.jacobians if m in ENGINE_METHODS]
     if "analytic" in values.jacobians:
         pairs += [
             _jacobian_pair("analytic", "pybullet", values, (EXACT_TOL, EXACT_TOL), exact_why),
@@ -363,6 +379,7 @@ def cross_check(
     pinocchio_reference: Reference = "LOCAL_WORLD_ALIGNED",
     pybullet_point: Point = "origin",
     worked: tuple[float, float, float] | None = None,
+    extra: Mapping[str, KinematicModel] | None = None,
 ) -> CrossCheckSection:
     """Compare every method on ``panel`` and return the record's crosscheck section.
 
@@ -376,7 +393,7 @@ def cross_check(
     pin_jac = open_frame_jacobian(arm.urdf_path, arm.tool_link, arm.joint_names,
                                   pinocchio_reference)
     q_panel = np.array([p.q_rad for p in panel], dtype=np.float64).reshape(len(panel), arm.dof)
-    values = evaluate_panel(arm, pin_jac, q_panel, closed_form, h, pybullet_point)
+    values = evaluate_panel(arm, pin_jac, q_panel, closed_form, h, pybullet_point, extra)
     pairs = compare_methods(values, closed_form, h)
     diagnoses = diagnose(pairs, values)
     example = None
@@ -384,7 +401,10 @@ def cross_check(
         tol_lin = fd_tolerances(values, h)[0]
         example = worked_example(arm, closed_form, worked[0], worked[1], worked[2], tol_lin, h)
     agree = all(p.agree for p in pairs)
-    methods = _methods(closed_form, pinocchio_reference, pybullet_point, h)
+    methods = _methods(closed_form, pinocchio_reference, pybullet_point, h) + [
+        CheckMethod(name=m, description=ENGINE_METHODS[m],
+                    convention="tool link frame origin, world axes, rows [v; omega]")
+        for m in (extra or {})]
     counts = {s: sum(1 for p in panel if p.source == s)
               for s in ("random", "trajectory", "crossing")}
     worst = ", ".join(f"{p.pair} {_worst(p)}" for p in pairs)
@@ -475,6 +495,7 @@ def crosscheck_for_lab(
     task_speed_mps: float,
     rank_rtol: float,
     elbow_joint: str,
+    extra: Mapping[str, KinematicModel] | None = None,
 ) -> tuple[CrossCheckSection, list[FailureLabel]]:
     """What ``run_lab`` calls: label the events' singularity kinds, cross-check the lab's panel.
 
@@ -490,5 +511,5 @@ def crosscheck_for_lab(
     if closed_form is not None and closed_form.name == "planar-2link":
         other = next(i for i, n in enumerate(arm.joint_names) if n != elbow_joint)
         worked = (float(q_sweep[0, other]), task_speed_mps, rank_rtol)
-    section = cross_check(arm, panel, seed=seed, worked=worked)
+    section = cross_check(arm, panel, seed=seed, worked=worked, extra=extra)
     return section, crosscheck_failures(section)

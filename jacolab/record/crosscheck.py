@@ -16,7 +16,7 @@ from pydantic import Field
 from jacolab.base import StrictModel
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
-MethodName = Literal["pybullet", "finite_difference", "pinocchio", "analytic"]
+MethodName = Literal["pybullet", "finite_difference", "pinocchio", "analytic", "mujoco"]
 
 
 class CheckMethod(StrictModel):

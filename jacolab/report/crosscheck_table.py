@@ -14,7 +14,7 @@ from jacolab.record.crosscheck import CrossCheckSection, PairCheck
 from jacolab.report.fit import fits, print_fitted
 
 METHOD_LABEL = {"pybullet": "PyBullet", "finite_difference": "FD", "pinocchio": "Pinocchio",
-                "analytic": "analytic"}
+                "analytic": "analytic", "mujoco": "MuJoCo"}
 
 
 def _e(x: float | None) -> str:

@@ -4,11 +4,13 @@
 joints on the chain from the base to ``tool_link`` (chain order), their URDF limits, and the
 6 x dof Jacobian at the **origin of the tool link's URDF frame, world-aligned axes**, rows
 ``[v_x, v_y, v_z, w_x, w_y, w_z]`` (m/s and rad/s per rad/s of joint speed). Every engine gives
-that same convention (PyBullet and Pinocchio agree to ~1e-16, see ``jacolab check``).
+that same convention (PyBullet and Pinocchio agree to ~1e-16, see ``jacolab check``; MuJoCo
+and Pinocchio to ~2e-15).
 
-The engines live in :data:`ENGINES`, one entry per engine name: adding one (MuJoCo next) is one
-module with a class that satisfies :class:`KinematicModel` plus one entry here. Engine modules are
-imported only when their engine is opened, so a PyBullet run never imports Pinocchio.
+The engines live in :data:`ENGINES`, one entry per engine name (MuJoCo's ``mj_jacSite``, from the
+``live`` extra, is the third): adding one is one module with a class that satisfies
+:class:`KinematicModel` plus one entry here. Engine modules are imported only when their engine is
+opened, so a PyBullet run never imports Pinocchio.
 
 :func:`open_frame_jacobian` is the cross-check's Pinocchio frame Jacobian in a chosen reference
 frame (``LOCAL`` and ``WORLD`` exist to show the cross-check catching a convention mistake).
@@ -101,6 +103,8 @@ ENGINES: dict[str, Engine] = {
     "pybullet": Engine("jacolab.robot.kinematic:KinematicArm", "calculateJacobian"),
     "pinocchio": Engine("jacolab.robot.pinocchio_model:PinocchioArm",
                         "Pinocchio computeFrameJacobian (--engine pinocchio)"),
+    "mujoco": Engine("jacolab.robot.mujoco_model:MujocoArm",
+                     "MuJoCo mj_jacSite (engine mujoco)"),
 }
 """The kinematic engines by name (``engine = ...`` in a lab, ``--engine`` on the command line)."""
 

@@ -11,8 +11,8 @@ A :class:`Plant` is stepped at a fixed period ``time_step_s`` (s). Per control t
 3. calls :meth:`Plant.step`, which advances the plant by ``time_step_s``.
 
 Joint order is the arm's chain order (``joint_names`` of its kinematic model). PyBullet's
-:class:`~jacolab.robot.physics.PhysicsArm` is one plant; a MuJoCo plant is one new module with a
-class of these members. The protocol lives in ``robot`` (the bottom layer that knows arms) so that
+:class:`~jacolab.robot.physics.PhysicsArm` is one plant, :class:`~jacolab.robot.mujoco_plant.
+MujocoPlant` the second. The protocol lives in ``robot`` (the bottom layer that knows arms) so that
 ``servo`` (above it) can depend on it alone.
 """
 
@@ -65,10 +65,13 @@ class Plant(Protocol):
         ...
 
 
-PLANTS: dict[str, str] = {"pybullet": "jacolab.robot.physics:PhysicsArm"}
+PLANTS: dict[str, str] = {
+    "pybullet": "jacolab.robot.physics:PhysicsArm",
+    "mujoco": "jacolab.robot.mujoco_plant:MujocoPlant",  # the live extra
+}
 """Every plant by name: ``module:class`` of a class taking ``(urdf_path, tool_link, *,
 time_step_s, gravity_mps2)`` (imported on first use, so a simulator loads only when asked for).
-A MuJoCo plant is one new module and one entry here."""
+MuJoCo's plant (:mod:`jacolab.robot.mujoco_plant`) is the second."""
 
 
 def open_plant(

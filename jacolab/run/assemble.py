@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -68,6 +68,8 @@ class RunContext:
     """The model the monitor loop evaluated, when it is not ``arm`` (``engine = "pinocchio"``);
     the refined minimum searches on it."""
     model_name: str = "PyBullet calculateJacobian"
+    crosscheck_models: Mapping[str, KinematicModel] = field(default_factory=dict)
+    """Other engines' models the cross-check compares with Pinocchio (``{"mujoco": ...}``)."""
 
     def elbow_deg(self, q_rad: FloatArray) -> FloatArray:
         """Elbow angle (deg) per tick of ``q_rad`` (ticks x joints)."""
@@ -305,7 +307,7 @@ def assemble_record(
                      ctx.arm.joint_index(spec.elbow_joint), spec)
     crosscheck, check_failures = crosscheck_for_lab(
         ctx.arm, q_rad, events, seed=spec.seed, task_speed_mps=spec.task_speed_mps,
-        rank_rtol=spec.rank_rtol, elbow_joint=spec.elbow_joint,
+        rank_rtol=spec.rank_rtol, elbow_joint=spec.elbow_joint, extra=ctx.crosscheck_models,
     )
     failures = [*failures, *between_ticks_failures(summary), *latency_failures(latency),
                 *check_failures]

@@ -96,6 +96,9 @@ class Measured:
     model: KinematicModel | None = None
     """The model the monitor loop evaluated when it is not the session's arm."""
     model_name: str = "PyBullet calculateJacobian"
+    crosscheck_models: Mapping[str, KinematicModel] = field(default_factory=dict)
+    """More engines' models of the same URDF (``{"mujoco": ...}``) the cross-check compares
+    against Pinocchio on its panel, as it compares PyBullet's."""
 
 
 class LabMode(Protocol):
@@ -176,7 +179,8 @@ def execute(
                              command, started)
         measured = mode.measure(session)
         ctx = RunContext(measured.spec, arm, urdf_source, urdf_path, started, command,
-                         model=measured.model, model_name=measured.model_name)
+                         model=measured.model, model_name=measured.model_name,
+                         crosscheck_models=measured.crosscheck_models)
         record = assemble_record(
             ctx, kind=mode.record_kind, t_s=measured.t_s, q_rad=measured.q_rad,
             metrics=measured.metrics, crossings=measured.crossings, latency=measured.latency,

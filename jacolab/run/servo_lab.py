@@ -15,14 +15,15 @@ and ``servo`` the closed-loop trace, controller events, force duals and measured
 
 from __future__ import annotations
 
+import contextlib
 import importlib.metadata
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from jacolab.errors import SpecError
+from jacolab.errors import RobotModelError, SpecError
 from jacolab.record.models import (
     FailureLabel,
     MetricDefinition,
@@ -30,7 +31,7 @@ from jacolab.record.models import (
     finite_or_none,
 )
 from jacolab.record.servo import ServoSection
-from jacolab.robot.physics import PhysicsArm
+from jacolab.robot.engines import engine, open_model
 from jacolab.robot.plant import open_plant
 from jacolab.run.assemble import (
     latency_summary,
@@ -58,9 +59,24 @@ PHYSICS_NOTE = (
     "limit as maximum motor force, target = the clamped command; URDF joint position limits "
     "enforced by the simulator."
 )
+MUJOCO_PHYSICS_NOTE = (
+    "MuJoCo {version} (URDF compiled through MjSpec: collision meshes, visual meshes discarded, "
+    "every link its own body), mj_step with the implicitfast integrator, fixed time step {dt:g} s "
+    "(one step per control tick), gravity {g:g} m/s^2 along -z with gravity compensation on every "
+    "body (gravcomp = 1), URDF inertias plus armature {armature:g} kg m^2 per joint (rotor "
+    "inertia, mujoco_menagerie's Panda value; the URDF states none); one velocity actuator per "
+    "joint, force kv (target - qd) "
+    "with kv = {kv:g} N m s/rad clipped to the URDF effort limit, target = the clamped command; "
+    "finger joints held (target 0); URDF joint position limits enforced by the simulator."
+)
+MODEL_NOTES = {
+    "pybullet": "a kinematic model of the same URDF (a second PyBullet client)",
+    "mujoco": "MuJoCo's kinematic model of the same URDF (mj_jacSite at a site on the tool "
+              "link origin, a second MjData)",
+}
 CONVENTION_NOTE = (
     "Jacobian at the tool link origin, world-aligned axes, rows [v; omega]; the controller uses "
-    "a kinematic model of the same URDF (a second PyBullet client) at the state it sees. scale "
+    "{model} at the state it sees. scale "
     "follows MoveIt Servo's law with the leaving threshold lower + multiplier (hard - lower) as "
     "both the slope and the halt limit when moving away (MoveIt 2 main halts at hard_stop in "
     "both directions)."
@@ -74,7 +90,7 @@ def servo_lab_names() -> list[str]:
     return [n for n in lab_names() if load_lab(n).mode == "servo"]
 
 
-def _resolve_direction(servo: ServoSpec, physics: PhysicsArm) -> np.ndarray:
+def _resolve_direction(servo: ServoSpec, physics: Any) -> np.ndarray:
     """Unit direction: the spec's vector, or shoulder pivot -> tool at the start state."""
     if isinstance(servo.direction, list):
         d = np.array(servo.direction, dtype=np.float64)
@@ -95,16 +111,20 @@ class ServoMode:
         "servo_joint_speeds", "servo_sigma", "servo_path", "servo_dual_ellipses")
 
     def check(self, spec: LabSpec, options: Mapping[str, Any]) -> None:
-        """Servo options apply to servo labs only; PyBullet physics only; no length scale."""
+        """Servo options apply to servo labs only; the engine is the physics'; no length
+        scale."""
         if spec.mode != "servo":
             raise SpecError(
                 f"--controller, --damping, --margin, --damping-max, --stop and --perturb apply "
                 f"to servo labs only, and {spec.name!r} is a sweep lab. Servo labs: "
                 f"{', '.join(servo_lab_names()) or '(none)'}.")
-        if spec.engine != "pybullet":
+        physics = spec.servo.physics if spec.servo is not None else "pybullet"
+        if spec.engine != physics:
             raise SpecError(
-                f"engine = {spec.engine!r} applies to sweep labs only; {spec.name} is closed-loop "
-                "and runs in PyBullet physics. Use engine = 'pybullet' (the default) for it.")
+                f"engine = {spec.engine!r} does not fit {spec.name}: a servo lab's controller "
+                f"sees its physics' own Jacobian, and it runs in {physics} physics "
+                f"([servo] physics = {physics!r}). Use engine = {physics!r}, or set both "
+                "engine and [servo] physics to 'mujoco' (or both to 'pybullet').")
         if spec.characteristic_length_m is not None:
             raise SpecError(
                 f"--length-scale (characteristic_length_m = {spec.characteristic_length_m:g} m) "
@@ -112,12 +132,13 @@ class ServoMode:
 
     def measure(self, session: LabSession) -> Measured:
         """Run the closed loop on the plant, the controller seeing the session's arm model."""
-        spec, model = session.spec, session.arm
+        spec = session.spec
         overrides = session.options.get("servo") or {}
         servo = merge_servo(spec.servo, overrides, spec.origin("servo"), FLAG_NAMES)
         dt = 1.0 / spec.rate_hz
-        with open_plant("pybullet", session.urdf_path, model.tool_link, time_step_s=dt,
-                        gravity_mps2=servo.gravity_mps2) as phys:
+        with open_plant(servo.physics, session.urdf_path, session.arm.tool_link, time_step_s=dt,
+                        gravity_mps2=servo.gravity_mps2) as phys, \
+                _controller_model(servo.physics, session) as model:
             resolved = resolve_spec(spec, phys.joint_names, phys.limits.lower_rad.tolist(),
                                     phys.limits.upper_rad.tolist(), session.posture)
             use_lab_velocity_limits(resolved, phys, model)
@@ -156,7 +177,35 @@ class ServoMode:
                                velocity_limits_rad_s=limits, rank_rtol=cfg.rank_rtol,
                                progress=session.progress)
             run = loop.result(measured.jacobians, measured.kinds, measured.latency_ns)
-        return _measured(session, resolved, servo, cfg, run)
+            out = _measured(session, resolved, servo, cfg, run, phys)
+            if servo.physics != "pybullet":
+                out.model, out.model_name = model, engine(servo.physics).jacobian_call
+                out.crosscheck_models = {servo.physics: model}
+        return out
+
+
+@contextlib.contextmanager
+def _controller_model(physics: str, session: LabSession) -> Iterator[Any]:
+    """The kinematic model the controller sees: the session's PyBullet arm, or the physics
+    engine's own model of the same URDF (its joints must be PyBullet's)."""
+    if physics == "pybullet":
+        yield session.arm
+        return
+    arm = session.arm
+    with open_model(physics, session.urdf_path, arm.tool_link) as model:
+        if model.joint_names != arm.joint_names:
+            raise RobotModelError(
+                f"{physics} and PyBullet find different arm joints in {session.urdf_path}: "
+                f"{model.joint_names} vs {arm.joint_names}.")
+        yield model
+
+
+def _physics_note(servo: ServoSpec, dt: float, phys: Any) -> str:
+    if servo.physics == "mujoco":
+        return MUJOCO_PHYSICS_NOTE.format(version=phys.version, dt=dt, g=servo.gravity_mps2,
+                                          kv=phys.kv, armature=phys.armature)
+    return PHYSICS_NOTE.format(version=importlib.metadata.version("pybullet"), dt=dt,
+                               g=servo.gravity_mps2)
 
 
 def _servo_definitions() -> list[MetricDefinition]:
@@ -223,7 +272,8 @@ def _failures(run: ServoRun, cfg: LoopConfig, names: Sequence[str], elbow_deg: n
 
 
 def _measured(
-    session: LabSession, spec: ResolvedSpec, servo: ServoSpec, cfg: LoopConfig, run: ServoRun
+    session: LabSession, spec: ResolvedSpec, servo: ServoSpec, cfg: LoopConfig, run: ServoRun,
+    phys: Any,
 ) -> Measured:
     """The closed loop's measurements and its ``servo`` section, ready to assemble."""
     names = list(session.arm.joint_names)
@@ -244,15 +294,14 @@ def _measured(
         direction=cfg.direction.tolist(), line_origin_m=run.tool_pos_m[0].tolist(),
         speed_mps=cfg.speed_mps, dt_s=cfg.dt_s, velocity_limit_rad_s=cfg.velocity_limits.tolist(),
         window_ticks=cfg.window_ticks,
-        physics=PHYSICS_NOTE.format(version=importlib.metadata.version("pybullet"), dt=cfg.dt_s,
-                                    g=servo.gravity_mps2),
+        physics=_physics_note(servo, cfg.dt_s, phys),
         measurement=(
             "Joint positions and velocities as integrated by the physics at the start of each "
             f"tick; encoder noise std {servo.perturb.encoder_noise_rad:g} rad on positions "
             f"(seed {spec.seed}); the controller sees tick k - {servo.perturb.latency_ticks}; "
             f"velocity limits x {servo.perturb.velocity_limit_scale:g}. traces.q_rad holds the "
             "measured (noisy) positions; tool_pos_m the physics truth."),
-        convention_note=CONVENTION_NOTE,
+        convention_note=CONVENTION_NOTE.format(model=MODEL_NOTES[servo.physics]),
         trace=servo_trace(run, cfg.direction), events=c_events, events_omitted=omitted,
         force_duals=force_duals(run, events, cfg.control_kind), ellipses=duals,
         outcome=servo_outcome(run, cfg, names, elbow_deg, servo.stop_speed_ratio),

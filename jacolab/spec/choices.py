@@ -13,7 +13,10 @@ JacobianKind = Literal["full", "position", "both"]
 Profile = Literal["cosine", "linear", "ease-out"]
 LimitName = Literal["upper_limit", "lower_limit"]
 Mode = Literal["sweep", "servo"]
-EngineName = Literal["pybullet", "pinocchio"]
+EngineName = Literal["pybullet", "pinocchio", "mujoco"]
+PhysicsName = Literal["pybullet", "mujoco"]
+PHYSICS_NAMES: tuple[str, ...] = ("pybullet", "mujoco")
+"""The plants a servo lab can run in (``[servo] physics``; :data:`jacolab.robot.plant.PLANTS`)."""
 RowName = Literal["vx", "vy", "vz", "wx", "wy", "wz"]
 ROW_KEYS: tuple[str, ...] = ("vx", "vy", "vz", "wx", "wy", "wz")
 """Task rows of ``[J_v; J_omega]`` by name (``--rows``), in row order."""

@@ -138,7 +138,9 @@ class SpecBase(FrozenModel):
     )
     engine: EngineName = Field(
         "pybullet", description="Kinematics library the monitor loop calls every tick: PyBullet "
-        "calculateJacobian or Pinocchio computeFrameJacobian (same point and axes). Sweep labs."
+        "calculateJacobian, Pinocchio computeFrameJacobian or MuJoCo mj_jacSite (same point and "
+        "axes). Sweep labs; a servo lab's engine is its physics' (pybullet, or mujoco with "
+        "physics = mujoco)."
     )
     mode: Mode = Field(
         "sweep", description="sweep: scripted elbow replay; servo: closed-loop Cartesian "

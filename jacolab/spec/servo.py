@@ -18,7 +18,13 @@ from pydantic import Field, ValidationError, model_validator
 
 from jacolab.base import FrozenModel, error_words, item_words
 from jacolab.errors import ControllerError, PerturbationError, SpecError
-from jacolab.spec.choices import CONTROLLER_NAMES, STOP_MODES, ControllerName, StopMode
+from jacolab.spec.choices import (
+    CONTROLLER_NAMES,
+    STOP_MODES,
+    ControllerName,
+    PhysicsName,
+    StopMode,
+)
 
 __all__ = [
     "CONTROLLER_NAMES", "PERTURB_KEYS", "ControllerName", "Perturbations", "ServoSpec",
@@ -63,6 +69,10 @@ class ServoSpec(FrozenModel):
     """Closed-loop task, controller, safety monitor and perturbations. Unknown keys are errors."""
 
 
+    physics: PhysicsName = Field(
+        "pybullet", description="The plant: pybullet (PyBullet DIRECT) or mujoco (MuJoCo, "
+        "implicitfast, gravity compensated; the live extra). With mujoco the lab's engine must be "
+        "mujoco too: the controller sees MuJoCo's own mj_jacSite Jacobian.")
     controller: ControllerName = Field(
         "dls-adaptive", description="pinv, dls, dls-adaptive or scale (see jacolab.servo.control).")
     damping: NonNegFinite = Field(
