@@ -109,6 +109,32 @@ def stop_tally(records: list[EvidenceRecord]) -> str:
     return text + (f" (not in: {', '.join(worse)})" if worse else "")
 
 
+def mujoco_values(panda: list[EvidenceRecord]) -> dict[str, object]:
+    """The MuJoCo Panda lab: its runs, the engine's Jacobian agreement, the PyBullet twin."""
+    mj = runs("lab-panda-mujoco-servo")
+    mj_perturbed = [run_lab("lab-panda-mujoco-servo", out=None,
+                            servo={"controller": c, "perturb": p})
+                    for p in PERTURBATIONS for c in ("pinv", "dls-adaptive")]
+    pair = next(p for p in mj[2].crosscheck.pairs if p.pair == "mujoco vs pinocchio")
+    by = {r.config.servo.controller: r.servo.outcome for r in mj}  # type: ignore[union-attr]
+    pb = {r.config.servo.controller: r.servo.outcome for r in panda}  # type: ignore[union-attr]
+    return {
+        "mj_physics": mj[0].servo.physics,  # type: ignore[union-attr]
+        "mj_table": servo_outcome_markdown(mj),
+        "mj_perturbed_table": servo_outcome_markdown(mj_perturbed),
+        "mj_jac_lin": pair.max_abs_linear, "mj_jac_ang": pair.max_abs_angular,
+        "mj_panel": mj[2].crosscheck.panel_size,
+        "mj_fault": by["pinv"].fault_tick, "pb_fault": pb["pinv"].fault_tick,
+        "mj_fault_deg": by["pinv"].fault_elbow_deg, "pb_fault_deg": pb["pinv"].fault_elbow_deg,
+        "mj_fallback": by["dls-adaptive"].fallback_tick,
+        "pb_fallback": pb["dls-adaptive"].fallback_tick,
+        "mj_min_sigma": by["dls-adaptive"].min_sigma_min,
+        "pb_min_sigma": pb["dls-adaptive"].min_sigma_min,
+        "mj_margin": mj[2].config.servo.margin,  # type: ignore[union-attr]
+        "mj_peak": by["dls-adaptive"].peak_command_ratio,
+    }
+
+
 def main() -> None:
     ur5, panda = runs("lab-ur5-servo"), runs("lab-panda-servo")
     wrist = runs("lab-ur5-wrist-servo")
@@ -160,6 +186,7 @@ def main() -> None:
         "leading": LEADING_FRACTION, "min_lead": MIN_LEAD, "lead_gain": LEAD_GAIN,
         **story,
     }
+    values.update(mujoco_values(panda))
     text = TEMPLATE.format(**values)
     PAGE.write_text(HEADER + text, encoding="utf-8")
     print(text)
@@ -300,6 +327,53 @@ that is decided by the controller and the safety window before the stop.
 
 Physics in DIRECT mode is deterministic: two identical runs give bit-identical joint and tool
 traces (tolerance 0, asserted in `tests/servo/test_loop.py`).
+
+## A second engine: the Panda in MuJoCo (`lab-panda-mujoco-servo`)
+
+`lab-panda-mujoco-servo` is `lab-panda-servo`'s task (same start, line, speed, thresholds and
+controllers) on an independent physics engine, with `engine = "mujoco"` and
+`[servo] physics = "mujoco"` in its TOML; it needs the optional extra
+(`pip install 'jacolab[live]'`; without it the run stops with that line, exit 2). The URDF is
+example-robot-data's Panda compiled through `MjSpec` (`jacolab/robot/mujoco_model.py`), and the
+controller sees MuJoCo's own Jacobian (`mj_jacSite` at a site on the `panda_hand_tcp` origin):
+
+```bash
+jacolab run lab-panda-mujoco-servo --controller pinv
+jacolab run lab-panda-mujoco-servo --controller dls-adaptive --perturb latency=3
+```
+
+The record's `servo.physics`: "{mj_physics}"
+
+Every record cross-checks that Jacobian against Pinocchio on the same URDF (the
+`mujoco vs pinocchio` pair of `crosscheck`): on the {mj_panel} panel postures of the dls-adaptive
+run they differ by at most {mj_jac_lin:.2g} (linear) and {mj_jac_ang:.2g} (angular), at a
+tolerance of 1e-9; `tests/robot/test_mujoco.py` checks 200 random postures of the Panda, UR5 and
+iiwa to 1e-12.
+
+{mj_table}
+
+Perturbed (`--perturb`, as for the PyBullet labs):
+
+{mj_perturbed_table}
+
+Two engines, one outcome: pinv faults at tick {mj_fault} (joint 4 at {mj_fault_deg:.2f} deg) in
+MuJoCo and at tick {pb_fault} ({pb_fault_deg:.2f} deg) in PyBullet; dls-adaptive engages its
+damping at tick {mj_fallback} (PyBullet: {pb_fallback}), passes below its margin
+{mj_margin:g} to a minimum sigma_min of {mj_min_sigma:.3g} (PyBullet: {pb_min_sigma:.3g}) and
+never commands more than {mj_peak:.3g} x a limit. `tests/run/test_mujoco_servo.py` asserts
+both, and recomputes sigma_min with Pinocchio from the record's joint trace (the joint angles
+MuJoCo reached): it agrees with the record to 1e-12 of sigma_max. The engines differ in what
+the lab states in `servo.physics`: MuJoCo's arm is gravity compensated and its drives carry a
+0.1 kg m^2 rotor inertia (without it, a 12 N m wrist drive on link 7's 0.007 kg m^2 limit-cycles
+at 1 ms: 1.4 rad/s off a 0.7 rad/s target, measured), so the per-tick traces differ while the
+outcomes agree. With the limits halved (`velocity-limit-scale=0.5`) dls-adaptive trips the
+safety monitor at the same tick as pinv: sigma_min is still above the margin there, so the two
+are the same undamped law, and halved limits are exceeded before the singularity is near.
+
+Across OpenBLAS kernels the MuJoCo golden holds under Haswell (bit-identical), Sandybridge and
+Nehalem (samples within 2.2e-5 of their allowance); its one kernel-dependent integer, the
+panel index of the largest rounding-level residual of the `mujoco vs pinocchio` pair (9 vs 31),
+is classed as a label, not compared ([reproducibility](reproducibility.md)).
 """
 
 
