@@ -39,6 +39,7 @@ nav:
   - Compare, reproduce, validate, golden: compare.md
   - Reproducibility across machines: reproducibility.md
   - Servo labs: servo.md
+  - Live node: node.md
   - Recorded motions and custom arms: monitor.md
   - Failure catalogue: failure-catalogue.md
   - Architecture: architecture.md

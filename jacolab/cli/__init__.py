@@ -16,6 +16,7 @@ from jacolab.cli import (  # noqa: F401  (registers the commands)
     data_commands,
     lab_commands,
     monitor_commands,
+    node_commands,
     record_commands,
     scale_commands,
 )

@@ -1,0 +1,66 @@
+"""``jacolab node``: the live node on the MuJoCo Panda over Zenoh (loopback), or its client
+(``--drive line``). Thin wrapper of :mod:`jacolab.live.node`."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from jacolab.cli.app import app, stdout_console, user_errors
+from jacolab.errors import SpecError
+
+DEFAULT_PORT = 7447  # repeated (not imported) so `jacolab --help` does not import zenoh
+
+
+@app.command("node")
+@user_errors
+def node_command(
+    sim: Annotated[str, typer.Option(help="The simulated arm (MuJoCo): panda.")] = "panda",
+    duration: Annotated[float, typer.Option(help="Run time (s), wall clock.")] = 10.0,
+    bag: Annotated[
+        Path | None, typer.Option(help="ROS 2 bag (MCAP) folder to write; must not exist.")
+    ] = None,
+    controller: Annotated[
+        str, typer.Option(help="pinv, dls, dls-adaptive or scale.")] = "dls-adaptive",
+    rate: Annotated[float, typer.Option(help="Control rate (Hz).")] = 500.0,
+    port: Annotated[int, typer.Option(help="Zenoh TCP port on 127.0.0.1.")] = DEFAULT_PORT,
+    drive: Annotated[
+        str | None, typer.Option(help="Be the client instead: 'line' publishes cmd_vel along "
+                                 "the outward line for --duration s.")] = None,
+    speed: Annotated[float, typer.Option(help="--drive line: tool speed (m/s).")] = 0.1,
+    record: Annotated[
+        Path | None, typer.Option(help="Also save jacolab monitor's record of the bag into this "
+                                  "records folder.")] = None,
+) -> None:
+    """Run the singularity-aware Cartesian controller on a MuJoCo Panda behind Zenoh.
+
+    Subscribes to cmd_vel (geometry_msgs/msg/Twist, CDR), publishes joint_states,
+    joint_commands and singularity_status, writes them all to --bag; loopback only, scouting
+    off. Prints one JSON summary. Exit 0; 2 on bad input (an existing bag, a taken port, a
+    missing live extra); Ctrl-C closes the bag and reports interrupted.
+    """
+    from jacolab.live.node import drive_line, run_node
+    from jacolab.report.json_summary import dumps
+
+    if drive is not None:
+        if drive != "line":
+            raise SpecError(f"--drive {drive!r}: the client drives: line.")
+        if not (math.isfinite(speed) and 0 < speed <= 1.0):
+            raise SpecError(f"--speed {speed!r} m/s must be in (0, 1].")
+        sent = drive_line(port=port, duration_s=duration, speed_mps=speed)
+        stdout_console().print(f"sent {sent} twists on cmd_vel to tcp/127.0.0.1:{port}")
+        return
+    if bag is None:
+        raise SpecError("jacolab node needs --bag PATH (a new folder for the ROS 2 bag).")
+    result = run_node(sim=sim, duration_s=duration, bag=bag, controller=controller,
+                      rate_hz=rate, port=port)
+    if record is not None:
+        from jacolab.api import run_motion
+
+        rec = run_motion(bag, robot="panda", out=record, name="node-panda", plots=False)
+        result = dataclasses.replace(result, record=str(record / rec.lab / rec.record_id))
+    typer.echo(dumps(dataclasses.asdict(result)), nl=False)

@@ -1,0 +1,401 @@
+"""``jacolab node``: a singularity-aware Cartesian controller on the MuJoCo Panda, over Zenoh.
+
+Loopback only: one Zenoh peer session listening on ``tcp/127.0.0.1:PORT`` with multicast and
+gossip scouting **off** (:func:`zenoh_config`), no DDS, no rclpy. ROS 2-style key names, CDR
+payloads of standard ROS 2 message types (``rosbags`` serializes them; byte-identical to rclpy's):
+
+========================  ==================================  =========================
+key                       type                                direction
+========================  ==================================  =========================
+``cmd_vel``               ``geometry_msgs/msg/Twist``         in: the tool twist (m/s, rad/s, world)
+``joint_states``          ``sensor_msgs/msg/JointState``      out: measured q (rad), qd (rad/s)
+``joint_commands``        ``std_msgs/msg/Float64MultiArray``  out: the clamped qd command (rad/s)
+``singularity_status``    ``diagnostic_msgs/msg/DiagnosticStatus``  out: sigma_min, w, kappa,
+                                                              mode, margin, rejected twists
+========================  ==================================  =========================
+
+Per tick at ``rate_hz`` (500 Hz default) against :class:`~jacolab.robot.mujoco_plant.
+MujocoPlant`: measure, ``mj_jacSite`` Jacobian, the controller (:func:`jacolab.servo.control.
+control`) on the latest accepted twist, a clip to each joint's velocity limit, send, step,
+publish, and write every message (the received twists too) to a ROS 2 bag (MCAP), streamed to
+disk. A twist that is not finite or whose linear part exceeds :data:`MAX_LINEAR_MPS` or angular
+part :data:`MAX_ANGULAR_RAD_S` is **rejected and counted**; the node keeps its last accepted
+command and says so in the status. ``duration_s`` bounds the run; Ctrl-C ends it early (the bag
+is closed either way, and the summary says ``interrupted``). The record is
+``jacolab monitor``'s record of the bag's ``/joint_states`` (the joint trace MuJoCo reached).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import json
+import math
+import socket
+import threading
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jacolab.errors import ExtraNotInstalledError, SpecError
+
+LIVE_EXTRA = "pip install 'jacolab[live]'"
+DEFAULT_PORT = 7447
+DEFAULT_RATE_HZ = 500.0
+MAX_LINEAR_MPS = 2.0
+"""Largest accepted |v| of a twist (m/s): twice the Panda's rated Cartesian speed (1.7 m/s)."""
+MAX_ANGULAR_RAD_S = 5.0
+"""Largest accepted |omega| of a twist (rad/s): above the Panda's 2.5 rad/s rated rotation."""
+CONNECT_WAIT_S = 0.3
+"""The client waits this long (s) after opening before it publishes: what is put before Zenoh
+has learnt of the node's subscriber is dropped (measured: 6 of the first 85 twists lost)."""
+KEYS = {"cmd_vel": "cmd_vel", "joint_states": "joint_states",
+        "joint_commands": "joint_commands", "status": "singularity_status"}
+TYPES = {"cmd_vel": "geometry_msgs/msg/Twist", "joint_states": "sensor_msgs/msg/JointState",
+         "joint_commands": "std_msgs/msg/Float64MultiArray",
+         "status": "diagnostic_msgs/msg/DiagnosticStatus"}
+
+
+def import_zenoh() -> Any:
+    """The ``zenoh`` module, or an error naming the ``live`` extra."""
+    try:
+        import zenoh
+    except ImportError as exc:
+        raise ExtraNotInstalledError(
+            f"jacolab node needs Zenoh (eclipse-zenoh), which is not installed ({exc}); it is "
+            f"in the optional extra: {LIVE_EXTRA}.") from None
+    return zenoh
+
+
+def zenoh_config(*, listen_port: int | None = None, connect_port: int | None = None) -> Any:
+    """A peer config on loopback only: listen and/or connect on ``tcp/127.0.0.1:PORT``,
+    multicast and gossip scouting off (no traffic beyond 127.0.0.1)."""
+    zenoh = import_zenoh()
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    conf.insert_json5("scouting/gossip/enabled", "false")
+    listen = [f"tcp/127.0.0.1:{listen_port}"] if listen_port is not None else []
+    connect = [f"tcp/127.0.0.1:{connect_port}"] if connect_port is not None else []
+    conf.insert_json5("listen/endpoints", json.dumps(listen))
+    conf.insert_json5("connect/endpoints", json.dumps(connect))
+    return conf
+
+
+def check_port_free(port: int) -> None:
+    """A SpecError (exit 2) naming ``port`` when 127.0.0.1:port cannot be bound."""
+    if not 1 <= port <= 65535:
+        raise SpecError(f"--port {port} is not a TCP port (1..65535).")
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        # as Zenoh binds: a port in TIME_WAIT after a finished node is free, a listener is not
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError as exc:
+            raise SpecError(
+                f"Port {port} on 127.0.0.1 is taken ({exc.strerror}): another node or program "
+                f"listens there. Stop it or give another --port.") from None
+
+
+def typestore() -> Any:
+    """rosbags' ROS 2 Humble type store (the standard message definitions)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_HUMBLE)
+
+
+def twist_bytes(ts: Any, linear: Any, angular: Any) -> bytes:
+    """CDR bytes of a ``geometry_msgs/msg/Twist``."""
+    vec, twist = ts.types["geometry_msgs/msg/Vector3"], ts.types["geometry_msgs/msg/Twist"]
+    msg = twist(linear=vec(*map(float, linear)), angular=vec(*map(float, angular)))
+    return bytes(ts.serialize_cdr(msg, TYPES["cmd_vel"]))
+
+
+def check_twist(v: np.ndarray) -> str | None:
+    """Why the twist ``[v; omega]`` is refused, or None when it is accepted."""
+    if not np.all(np.isfinite(v)):
+        return "not finite"
+    if np.linalg.norm(v[:3]) > MAX_LINEAR_MPS:
+        return f"|v| {np.linalg.norm(v[:3]):.3g} m/s > {MAX_LINEAR_MPS:g} m/s"
+    if np.linalg.norm(v[3:]) > MAX_ANGULAR_RAD_S:
+        return f"|omega| {np.linalg.norm(v[3:]):.3g} rad/s > {MAX_ANGULAR_RAD_S:g} rad/s"
+    return None
+
+
+@dataclass
+class _Inbox:
+    """The latest accepted twist and the counts, shared with Zenoh's callback thread."""
+
+    ts: Any
+    twist: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    received: int = 0
+    rejected: int = 0
+    last_reason: str | None = None
+    raw: list[tuple[int, bytes]] = field(default_factory=list)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def on_sample(self, sample: Any) -> None:
+        data = bytes(sample.payload.to_bytes())
+        stamp = time.time_ns()
+        try:
+            msg = self.ts.deserialize_cdr(data, TYPES["cmd_vel"])
+            v = np.array([msg.linear.x, msg.linear.y, msg.linear.z,
+                          msg.angular.x, msg.angular.y, msg.angular.z], dtype=np.float64)
+            reason = check_twist(v)
+        except Exception:  # a payload that is no Twist
+            reason, v = "not a CDR geometry_msgs/msg/Twist", np.zeros(6)
+        with self.lock:
+            self.received += 1
+            self.raw.append((stamp, data))
+            if reason is None:
+                self.twist = v
+            else:
+                self.rejected += 1
+                self.last_reason = reason
+
+
+@dataclass(frozen=True)
+class NodeResult:
+    """What a node run did (printed by the CLI as one JSON object)."""
+
+    bag: str
+    ticks: int
+    rate_hz: float
+    late_ticks: int
+    tick_p50_us: float
+    tick_p99_us: float
+    twists_received: int
+    twists_rejected: int
+    interrupted: bool
+    controller: str
+    min_sigma_min: float
+    record: str | None = None
+
+
+@contextlib.contextmanager
+def _session(port: int) -> Iterator[Any]:
+    zenoh = import_zenoh()
+    try:
+        session = zenoh.open(zenoh_config(listen_port=port))
+    except zenoh.ZError as exc:
+        raise SpecError(f"Port {port} on 127.0.0.1: Zenoh cannot listen there ({exc}).") from None
+    try:
+        yield session
+    finally:
+        session.close()
+
+
+def run_node(
+    *, sim: str = "panda", duration_s: float, bag: Path, controller: str = "dls-adaptive",
+    rate_hz: float = DEFAULT_RATE_HZ, port: int = DEFAULT_PORT,
+    stop: threading.Event | None = None,
+) -> NodeResult:
+    """Run the node (module docstring) for ``duration_s`` (s) of wall time at ``rate_hz``.
+
+    ``stop`` (set from another thread) ends it early like Ctrl-C. Refuses an existing ``bag``
+    path, a taken port and an unknown sim or controller (SpecError, exit 2).
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    from jacolab.robot.engines import open_model
+    from jacolab.robot.plant import open_plant
+    from jacolab.robot.sources import PRESETS, resolve_urdf
+    from jacolab.servo.control import ControlParams, control
+    from jacolab.spec.lab import load_lab
+    from jacolab.spec.servo import check_controller
+
+    if sim != "panda":
+        raise SpecError(f"--sim {sim!r} is not simulated; the node simulates: panda (MuJoCo).")
+    check_controller(controller)
+    if not (math.isfinite(duration_s) and 0 < duration_s <= 3600):
+        raise SpecError(f"--duration {duration_s!r} s must be in (0, 3600].")
+    if not (math.isfinite(rate_hz) and 1 <= rate_hz <= 2000):
+        raise SpecError(f"--rate {rate_hz!r} Hz must be in [1, 2000].")
+    bag = Path(bag)
+    if bag.exists() or bag.is_symlink():
+        raise SpecError(f"The bag path {bag} exists; jacolab node never overwrites a bag. Give a "
+                        "new path (the bag is a folder rosbags creates).")
+    check_port_free(port)
+    preset = PRESETS["panda"]
+    urdf = resolve_urdf(preset.urdf)
+    lab = load_lab("lab-panda-mujoco-servo")
+    assert lab.servo is not None
+    params = ControlParams(damping=lab.servo.damping, margin=lab.servo.margin,
+                           damping_max=lab.servo.damping_max, lower_kappa=lab.servo.lower_kappa,
+                           hard_stop_kappa=lab.servo.hard_stop_kappa,
+                           leaving_multiplier=lab.servo.leaving_multiplier, rcond=lab.servo.rcond)
+    dt = 1.0 / rate_hz
+    ts = typestore()
+    inbox = _Inbox(ts)
+    js_t, hdr_t, stamp_t = (ts.types[n] for n in ("sensor_msgs/msg/JointState",
+                                                  "std_msgs/msg/Header",
+                                                  "builtin_interfaces/msg/Time"))
+    arr_t, layout_t = (ts.types[n] for n in ("std_msgs/msg/Float64MultiArray",
+                                             "std_msgs/msg/MultiArrayLayout"))
+    status_t, kv_t = (ts.types[n] for n in ("diagnostic_msgs/msg/DiagnosticStatus",
+                                            "diagnostic_msgs/msg/KeyValue"))
+    with _session(port) as session, \
+            open_plant("mujoco", urdf, preset.tool_link, time_step_s=dt,
+                       gravity_mps2=lab.servo.gravity_mps2) as plant, \
+            open_model("mujoco", urdf, preset.tool_link) as model, \
+            Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        names = plant.joint_names
+        plant.reset(start_posture(names))
+        limits = plant.limits.velocity_rad_s
+        conns = {k: writer.add_connection("/" + KEYS[k], TYPES[k], typestore=ts) for k in KEYS}
+        pubs = {k: session.declare_publisher(KEYS[k]) for k in ("joint_states",
+                                                                "joint_commands", "status")}
+        sub = session.declare_subscriber(KEYS["cmd_vel"], inbox.on_sample)
+        n_ticks = max(1, round(duration_s * rate_hz))
+        t0_ns = time.time_ns()
+        start = time.perf_counter()
+        work_ns = np.zeros(n_ticks, dtype=np.int64)
+        late = 0
+        interrupted = False
+        min_sigma = math.inf
+        empty = np.zeros(0)
+        k = 0
+
+        def jac_at(q: np.ndarray) -> np.ndarray:
+            model.set_q(q)
+            return model.jacobian()
+
+        try:
+            for k in range(n_ticks):
+                if stop is not None and stop.is_set():
+                    interrupted = True
+                    break
+                t_begin = time.perf_counter_ns()
+                q, qd = plant.measure()
+                with inbox.lock:
+                    twist = inbox.twist.copy()
+                    rejected, reason = inbox.rejected, inbox.last_reason
+                    raw, inbox.raw = inbox.raw, []
+                jac = jac_at(q)
+                out = control(controller, jac, twist, params,
+                              next_jacobian=functools.partial(_shifted, jac_at, q))
+                qd_cmd = np.nan_to_num(out.qd_rad_s, nan=0.0, posinf=0.0, neginf=0.0)
+                sent = np.clip(qd_cmd, -limits, limits)
+                plant.command_velocity(sent)
+                plant.step()
+                work_ns[k] = time.perf_counter_ns() - t_begin
+                sigma = np.linalg.svd(jac, compute_uv=False)
+                min_sigma = min(min_sigma, float(sigma[-1]))
+                w = float(np.prod(sigma))
+                kappa = float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else math.inf
+                stamp_ns = t0_ns + round(k * dt * 1e9)
+                header = hdr_t(stamp=stamp_t(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9),
+                               frame_id="panda_link0")
+                msgs = {
+                    "joint_states": js_t(header=header, name=names, position=q,
+                                         velocity=qd, effort=empty),
+                    "joint_commands": arr_t(layout=layout_t(dim=[], data_offset=0), data=sent),
+                    "status": status_t(
+                        level=0 if out.status == "pinv" else 1, name="jacolab/singularity",
+                        message=f"{out.status}; rejected twists: {rejected}"
+                        + (f" (last: {reason}; keeping the last accepted command)"
+                           if reason else ""),
+                        hardware_id="mujoco-panda",
+                        values=[kv_t(key="sigma_min", value=f"{sigma[-1]:.6g}"),
+                                kv_t(key="w", value=f"{w:.6g}"),
+                                kv_t(key="kappa", value=f"{kappa:.6g}"),
+                                kv_t(key="mode", value=str(out.status)),
+                                kv_t(key="margin", value=f"{params.margin:g}"),
+                                kv_t(key="rejected", value=str(rejected))]),
+                }
+                for key, msg in msgs.items():
+                    data = bytes(ts.serialize_cdr(msg, TYPES[key]))
+                    pubs[key].put(data)
+                    writer.write(conns[key], stamp_ns, data)
+                for stamp, data in raw:
+                    writer.write(conns["cmd_vel"], stamp, data)
+                deadline = start + (k + 1) * dt
+                now = time.perf_counter()
+                if now > deadline:
+                    late += 1
+                else:
+                    time.sleep(deadline - now)
+            else:
+                k = n_ticks
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            sub.undeclare()
+        ticks = k
+    samples = work_ns[:max(ticks, 1)] / 1e3
+    with inbox.lock:
+        received, rejected = inbox.received, inbox.rejected
+    return NodeResult(
+        bag=str(bag), ticks=ticks, rate_hz=rate_hz, late_ticks=late,
+        tick_p50_us=float(np.percentile(samples, 50)),
+        tick_p99_us=float(np.percentile(samples, 99)),
+        twists_received=received, twists_rejected=rejected, interrupted=interrupted,
+        controller=controller, min_sigma_min=min_sigma)
+
+
+def drive_line(
+    *, port: int = DEFAULT_PORT, duration_s: float = 2.0, speed_mps: float = 0.1,
+    direction: tuple[float, float, float] | None = None, rate_hz: float = 100.0,
+    extra: list[bytes] | None = None,
+) -> int:
+    """The client: publish a constant ``cmd_vel`` twist along a line for ``duration_s`` (s).
+
+    ``direction`` (world, normalised) defaults to the node's outward line: from the Panda's
+    shoulder pivot to its tool at the node's start posture, which straightens the elbow.
+    ``extra`` payloads are published first (the tests send a NaN twist). Returns the number of
+    twists sent. Connects to ``tcp/127.0.0.1:port``, scouting off.
+    """
+    zenoh = import_zenoh()
+    d = np.array(direction if direction is not None else outward_direction(), dtype=np.float64)
+    d /= np.linalg.norm(d)
+    ts = typestore()
+    payload = twist_bytes(ts, d * speed_mps, (0.0, 0.0, 0.0))
+    session = zenoh.open(zenoh_config(connect_port=port))
+    sent = 0
+    try:
+        pub = session.declare_publisher(KEYS["cmd_vel"])
+        time.sleep(CONNECT_WAIT_S)  # the route to the node's subscriber forms after the open
+        for data in extra or []:
+            pub.put(data)
+            sent += 1
+        end = time.perf_counter() + duration_s
+        while time.perf_counter() < end:
+            pub.put(payload)
+            sent += 1
+            time.sleep(1.0 / rate_hz)
+        pub.put(twist_bytes(ts, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))  # stop
+        sent += 1
+    finally:
+        session.close()
+    return sent
+
+
+def _shifted(jac_at: Any, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    return np.asarray(jac_at(q + dq))
+
+
+def start_posture(names: list[str]) -> np.ndarray:
+    """The node's start: lab-panda-mujoco-servo's posture, joint 4 at its elbow_from_deg."""
+    from jacolab.spec.lab import load_lab
+
+    lab = load_lab("lab-panda-mujoco-servo")
+    posture = lab.posture_rad if isinstance(lab.posture_rad, dict) else {}
+    return np.array([math.radians(lab.elbow_from_deg or 0.0) if n == "panda_joint4"
+                     else float(posture.get(n, 0.0)) for n in names])
+
+
+def outward_direction() -> tuple[float, float, float]:
+    """Shoulder pivot (panda_link2's origin) -> tool at the node's start posture (world)."""
+    from jacolab.robot.plant import open_plant
+    from jacolab.robot.sources import PRESETS, resolve_urdf
+
+    preset = PRESETS["panda"]
+    with open_plant("mujoco", resolve_urdf(preset.urdf), preset.tool_link, time_step_s=0.002,
+                    gravity_mps2=9.81) as plant:
+        plant.reset(start_posture(plant.joint_names))
+        d = plant.tool_pose()[0] - plant.joint_link_origin(1)
+    return (float(d[0]), float(d[1]), float(d[2]))

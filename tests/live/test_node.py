@@ -1,0 +1,109 @@
+"""jacolab node over real Zenoh sessions on 127.0.0.1 (scouting off): no mocks of the transport."""
+
+from __future__ import annotations
+
+import json
+import math
+import socket
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from jacolab.cli.app import app
+from jacolab.errors import ExtraNotInstalledError, SpecError
+from jacolab.live.node import (
+    NodeResult,
+    drive_line,
+    run_node,
+    twist_bytes,
+    typestore,
+    zenoh_config,
+)
+from jacolab.run.motion_lab import run_motion
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_the_config_is_loopback_only_with_scouting_off() -> None:
+    text = str(zenoh_config(listen_port=7447))
+    for fragment in ('"tcp/127.0.0.1:7447"',):
+        assert fragment in text.replace(" ", "")
+    conf = json.loads(zenoh_config(connect_port=9).get_json("scouting"))
+    assert conf["multicast"]["enabled"] is False and conf["gossip"]["enabled"] is False
+
+
+@pytest.fixture(scope="module")
+def node_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[NodeResult, Path, int]:
+    bag = tmp_path_factory.mktemp("node") / "bag"
+    port = free_port()
+    ts = typestore()
+    bad = [twist_bytes(ts, (math.nan, 0.0, 0.0), (0.0, 0.0, 0.0)),
+           twist_bytes(ts, (50.0, 0.0, 0.0), (0.0, 0.0, 0.0)), b"not a twist"]
+    out: dict[str, NodeResult] = {}
+    node = threading.Thread(target=lambda: out.setdefault(
+        "r", run_node(duration_s=1.5, bag=bag, port=port)))
+    node.start()
+    time.sleep(0.4)
+    sent = drive_line(port=port, duration_s=0.8, extra=bad)
+    node.join(timeout=30)
+    return out["r"], bag, sent
+
+
+def test_the_node_runs_rejects_bad_twists_and_writes_a_bag(
+        node_run: tuple[NodeResult, Path, int]) -> None:
+    result, bag, sent = node_run
+    assert result.ticks == 750 and not result.interrupted
+    assert result.twists_rejected == 3  # NaN, 50 m/s, garbage
+    assert 0 < result.twists_received <= sent
+    assert (bag / "metadata.yaml").is_file()
+
+
+def test_jacolab_monitor_reads_the_nodes_bag(node_run: tuple[NodeResult, Path, int]) -> None:
+    _, bag, _ = node_run
+    record = run_motion(bag, robot="panda", out=None)
+    q = np.array(record.traces.q_rad)
+    assert q.shape == (750, 7)
+    elbow = np.array(record.traces.elbow_deg)
+    assert elbow[-1] > elbow[0] + 1.0  # the line command straightened the elbow
+
+
+def test_an_existing_bag_path_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "bag").mkdir()
+    with pytest.raises(SpecError, match="exists"):
+        run_node(duration_s=0.1, bag=tmp_path / "bag", port=free_port())
+
+
+def test_a_taken_port_exits_2_naming_it(tmp_path: Path) -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        result = CliRunner().invoke(app, ["node", "--duration", "0.1", "--bag",
+                                          str(tmp_path / "b"), "--port", str(port)])
+    assert result.exit_code == 2, result.output
+    assert f"Port {port}" in result.output
+    assert not (tmp_path / "b").exists()
+
+
+def test_a_stop_closes_the_bag_and_says_interrupted(tmp_path: Path) -> None:
+    stop = threading.Event()
+    threading.Timer(0.3, stop.set).start()
+    result = run_node(duration_s=30.0, bag=tmp_path / "bag", port=free_port(), stop=stop)
+    assert result.interrupted and 0 < result.ticks < 15000
+    assert (tmp_path / "bag" / "metadata.yaml").is_file()
+
+
+def test_without_zenoh_the_message_names_the_live_extra(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    monkeypatch.setitem(sys.modules, "zenoh", None)
+    with pytest.raises(ExtraNotInstalledError, match=r"pip install 'jacolab\[live\]'"):
+        run_node(duration_s=0.1, bag=tmp_path / "bag", port=free_port())
