@@ -121,10 +121,11 @@ class ServoMode:
         physics = spec.servo.physics if spec.servo is not None else "pybullet"
         if spec.engine != physics:
             raise SpecError(
-                f"engine = {spec.engine!r} does not fit {spec.name}: a servo lab's controller "
-                f"sees its physics' own Jacobian, and it runs in {physics} physics "
-                f"([servo] physics = {physics!r}). Use engine = {physics!r}, or set both "
-                "engine and [servo] physics to 'mujoco' (or both to 'pybullet').")
+                f"engine = {spec.engine!r} applies to sweep labs only, or to a servo lab whose "
+                f"physics it is: a servo lab's controller sees its physics' own Jacobian, and "
+                f"{spec.name} runs in {physics} physics ([servo] physics = {physics!r}). Use "
+                f"engine = {physics!r}, or set both engine and [servo] physics to 'mujoco' (or "
+                "both to 'pybullet').")
         if spec.characteristic_length_m is not None:
             raise SpecError(
                 f"--length-scale (characteristic_length_m = {spec.characteristic_length_m:g} m) "
