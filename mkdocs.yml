@@ -40,6 +40,7 @@ nav:
   - Reproducibility across machines: reproducibility.md
   - Servo labs: servo.md
   - Planning and a Gym env: plan.md
+  - Live node: node.md
   - Recorded motions and custom arms: monitor.md
   - Failure catalogue: failure-catalogue.md
   - Architecture: architecture.md

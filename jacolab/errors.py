@@ -112,3 +112,8 @@ class MissingExtraError(JacolabError):
 class PlanError(SpecError):
     """A planning request that cannot be run: a start or goal outside the joint limits, of the
     wrong length or in the wrong unit, an unknown planner, a bad budget or weight."""
+
+
+class ExtraNotInstalledError(JacolabError, ImportError):
+    """An optional dependency (MuJoCo, Zenoh) that is not installed; the message names the
+    ``pip install 'jacolab[...]'`` that brings it."""
