@@ -4,7 +4,7 @@ Run from the repository root::
 
     python benchmarks/run.py                 # everything, about 3 minutes on 2 cores
     python benchmarks/run.py --only tick     # one section (tick, process, scaling, sweep, atlas,
-                                             # plan)
+                                             # plan, node)
     python benchmarks/run.py --tiny          # seconds: the smoke mode the test suite runs
 
 It prints one table per section, then every ratio with its target, and writes the figures to a
@@ -58,7 +58,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # run from a checkout: this tree's jacolab, not an installed one
     sys.path.insert(0, str(ROOT))
 
-SECTIONS = ("tick", "process", "animation", "scaling", "sweep", "atlas", "plan")
+SECTIONS = ("tick", "process", "animation", "scaling", "sweep", "atlas", "plan", "node")
 ANIMATION_LIMIT_S = 10.0
 """Issue 12: the default animation of a default lab renders headless in under 10 s."""
 
@@ -562,6 +562,76 @@ def section_plan(args: argparse.Namespace) -> dict[str, Any]:
     return out
 
 
+def _rss_bytes() -> int:
+    """This process's resident set size (Linux /proc/self/statm; 0 elsewhere)."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+    except (OSError, ValueError, IndexError):
+        return 0
+    return pages * os.sysconf("SC_PAGE_SIZE")
+
+
+def section_node(args: argparse.Namespace) -> dict[str, Any]:
+    """The live node's controller tick on the MuJoCo Panda (Jacobian, SVD, command, step), p50
+    and p99 against the issue's 200 us, beside the raw ``mj_jacSite`` + SVD the tick contains
+    (timed alone in the same run); then ``jacolab node`` at 500 Hz driven by its own client:
+    late ticks, and resident memory sampled every second over the run (flat when streaming)."""
+    import threading
+
+    from jacolab.live.node import drive_line, run_node
+    from jacolab.robot.engines import open_model
+    from jacolab.robot.sources import get_preset, resolve_urdf
+
+    preset = get_preset("panda")
+    urdf = resolve_urdf(preset.urdf)
+    with open_model("mujoco", urdf, preset.tool_link) as model:
+        q = np.zeros(model.dof)
+        raw = []
+        for _ in range(200 if args.tiny else 5000):
+            t0 = time.perf_counter_ns()
+            model.set_q(q)
+            np.linalg.svd(model.jacobian(), compute_uv=False)
+            raw.append((time.perf_counter_ns() - t0) / 1e3)
+    seconds = 1.0 if args.tiny else args.node_seconds
+    rss: list[tuple[float, int]] = []
+    done = threading.Event()
+
+    def sample() -> None:
+        start = time.perf_counter()
+        while not done.wait(1.0):
+            rss.append((time.perf_counter() - start, _rss_bytes()))
+
+    with tempfile.TemporaryDirectory() as tmp:
+        port = 7600 + os.getpid() % 300  # loopback only (the node listens on 127.0.0.1)
+        sampler = threading.Thread(target=sample, daemon=True)
+        driver = threading.Thread(target=drive_line, kwargs={
+            "port": port, "duration_s": max(0.2, seconds - 1.0)}, daemon=True)
+        sampler.start()
+        driver.start()
+        result = run_node(duration_s=seconds, bag=Path(tmp) / "bag", port=port)
+        done.set()
+        driver.join(timeout=30)
+    late = result.late_ticks / max(result.ticks, 1)
+    rss_mb = [b / 1e6 for _, b in rss]
+    growth = (rss_mb[-1] - rss_mb[len(rss_mb) // 4]) if len(rss_mb) >= 4 else 0.0
+    out: dict[str, Any] = {
+        "raw_jacsite_svd_us": {"p50": _p(raw, 50), "p99": _p(raw, 99)},
+        "node": {"seconds": seconds, "rate_hz": result.rate_hz, "ticks": result.ticks,
+                 "late_ticks": result.late_ticks, "tick_p50_us": result.tick_p50_us,
+                 "tick_p99_us": result.tick_p99_us, "twists": result.twists_received,
+                 "rss_mb_first_quarter": rss_mb[len(rss_mb) // 4] if rss_mb else None,
+                 "rss_mb_last": rss_mb[-1] if rss_mb else None},
+    }
+    out["ratios"] = [
+        _ratio("node: controller tick p99 / 200 us", result.tick_p99_us / 200.0, 1.0),
+        _ratio("node: late ticks at 500 Hz (fraction)", late, 0.01),
+        _ratio("node: tick p50 / raw mj_jacSite + SVD p50", result.tick_p50_us / _p(raw, 50),
+               None),
+        _ratio("node: resident memory growth after the first quarter (MB)", growth, 5.0),
+    ]
+    return out
+
+
 # ---------------------------------------------------------------- report
 
 
@@ -593,6 +663,9 @@ def _print_section(name: str, result: dict[str, Any]) -> None:
             print(f"marginal cost {span} ticks: {value:7.1f} us/tick")
         print(f"peak traced memory {result['peak_traced_bytes'] / 1e6:.1f} MB = "
               f"{result['peak_bytes_per_tick']:.0f} B/tick")
+    if "node" in result and isinstance(result["node"], dict):
+        print("node " + ", ".join(f"{k} {v:.4g}" for k, v in result["node"].items()
+                                  if isinstance(v, int | float)))
     for key in ("engines", "grids", "paths"):
         for what, row in result.get(key, {}).items():
             print(f"{what:<36} " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()
@@ -607,6 +680,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=7, help="interleaved rounds (tick section)")
     ap.add_argument("--reps", type=int, default=5, help="repetitions (process, scaling)")
     ap.add_argument("--tiny", action="store_true", help="smoke mode: tiny sizes, 1 round")
+    ap.add_argument("--node-seconds", type=float, default=10.0,
+                    help="how long the node section runs the node (s; 600 for the memory check)")
     ap.add_argument("--json", type=Path, default=ROOT / "benchmarks" / "results.json")
     args = ap.parse_args(argv)
     only = [s.strip() for s in args.only.split(",") if s.strip()]
@@ -618,7 +693,8 @@ def main(argv: list[str] | None = None) -> int:
         only = [s for s in only if s not in ("process", "animation")]  # seconds each
     runners = {"tick": section_tick, "process": section_process,
                "animation": section_animation, "scaling": section_scaling,
-               "sweep": section_sweep, "atlas": section_atlas, "plan": section_plan}
+               "sweep": section_sweep, "atlas": section_atlas, "plan": section_plan,
+               "node": section_node}
     results: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "platform": platform.platform(),
                     "cpus": os.cpu_count(), "numpy": np.__version__},

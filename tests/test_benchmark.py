@@ -23,7 +23,7 @@ def test_harness_tiny_mode_writes_every_ratio_as_json(tmp_path: Path) -> None:
     print(done.stdout, done.stderr)
     assert done.returncode == 0
     result = json.loads(out.read_text(encoding="utf-8"))
-    assert set(result["sections"]) == {"tick", "scaling", "sweep", "atlas", "plan"}
+    assert set(result["sections"]) == {"tick", "scaling", "sweep", "atlas", "plan", "node"}
     loops = result["sections"]["tick"]["loops"]
     assert "raw PyBullet, SVD with U,V" in loops and "jacolab run_sweep (PyBullet)" in loops
     assert result["ratios"], "the harness reports ratios"
