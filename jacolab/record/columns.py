@@ -168,10 +168,11 @@ RULES: tuple[Rule, ...] = (
     Rule(r"crosscheck\.pairs\[[^\]]*finite_difference[^\]]*\]\.(max_abs|per_posture)_"
          r"(linear|angular|det)", ToleranceClass.NOISE_FLOOR, "fd_residual",
          "a finite difference of single-precision poses: rounding of 2 FLOAT32_EPS |p| / h"),
-    Rule(r"crosscheck\.pairs\[mujoco vs pinocchio\]\.worst_posture", ToleranceClass.LABEL, "text",
-         "the panel index of the largest rounding-level residual (~1e-16): the argmax of "
-         "noise, which moves with the last bits of the closed-loop panel postures (measured: "
-         "9 vs 31 under Nehalem); the pair's residuals and agree flag decide"),
+    Rule(r"crosscheck\.pairs\[.*\]\.worst_posture", ToleranceClass.LABEL, "text",
+         "the panel index of a pair's largest residual: the argmax of values at their rounding "
+         "floor (~1e-16 between analytic Jacobians, float32 rounding for finite differences), "
+         "which moves with the last bits (measured: 9 vs 31 under Nehalem for mujoco vs "
+         "pinocchio); the pair's residuals and agree flag decide"),
     Rule(r"crosscheck\.pairs\[.*\]\.(max_abs|per_posture)_(linear|angular|det)",
          ToleranceClass.NOISE_FLOOR, "crosscheck_residual",
          "the largest difference between two Jacobians that agree: rounding, absolute"),
