@@ -973,3 +973,6 @@ CASES += HOSTILE
 from tests.catalogue_plan import PLAN_CASES  # noqa: E402  (same reason)
 
 CASES += PLAN_CASES
+from tests.catalogue_node import NODE_CASES  # noqa: E402  (same reason)
+
+CASES += NODE_CASES
