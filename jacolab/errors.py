@@ -7,7 +7,9 @@ no traceback is shown for a :class:`JacolabError`.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Iterable
+from typing import Any
 
 
 def _choices(values: Iterable[str], limit: int = 40) -> str:
@@ -97,23 +99,30 @@ class PerturbationError(SpecError):
     """A ``--perturb KEY=VALUE`` item with bad syntax, an unknown key or a bad value."""
 
 
-class MissingExtraError(JacolabError):
-    """An optional part of jacolab whose packages are not installed; names the install line."""
+class MissingExtraError(JacolabError, ImportError):
+    """An optional part of jacolab whose packages are not installed: one line naming the package
+    and the ``pip install 'jacolab[extra]'`` that brings it (exit 2). The one error of every
+    extra (data, plan, live ...); raise it through :func:`require_extra`."""
 
-    def __init__(self, package: str, extra: str, needed_for: str) -> None:
+    def __init__(self, package: str, extra: str, needed_for: str, hint: str = "") -> None:
         self.package = package
         self.extra = extra
         super().__init__(
             f"{needed_for} needs the Python package {package!r}, which is not installed: "
-            f"pip install 'jacolab[{extra}]'"
+            f"pip install 'jacolab[{extra}]'" + (f" ({hint})" if hint else "")
         )
+
+
+def require_extra(module: str, extra: str, needed_for: str, hint: str = "") -> Any:
+    """Import ``module`` (``"pandas"``, ``"ompl"``, ``"mujoco"``, ``"zenoh"`` ...), or raise
+    :class:`MissingExtraError` naming the ``extra`` that installs it."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtraError(module.split(".")[0], extra, needed_for, hint) from None
 
 
 class PlanError(SpecError):
     """A planning request that cannot be run: a start or goal outside the joint limits, of the
     wrong length or in the wrong unit, an unknown planner, a bad budget or weight."""
 
-
-class ExtraNotInstalledError(JacolabError, ImportError):
-    """An optional dependency (MuJoCo, Zenoh) that is not installed; the message names the
-    ``pip install 'jacolab[...]'`` that brings it."""

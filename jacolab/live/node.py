@@ -41,9 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from jacolab.errors import ExtraNotInstalledError, SpecError
+from jacolab.errors import SpecError, require_extra
 
-LIVE_EXTRA = "pip install 'jacolab[live]'"
 DEFAULT_PORT = 7447
 DEFAULT_RATE_HZ = 500.0
 MAX_LINEAR_MPS = 2.0
@@ -62,13 +61,7 @@ TYPES = {"cmd_vel": "geometry_msgs/msg/Twist", "joint_states": "sensor_msgs/msg/
 
 def import_zenoh() -> Any:
     """The ``zenoh`` module, or an error naming the ``live`` extra."""
-    try:
-        import zenoh
-    except ImportError as exc:
-        raise ExtraNotInstalledError(
-            f"jacolab node needs Zenoh (eclipse-zenoh), which is not installed ({exc}); it is "
-            f"in the optional extra: {LIVE_EXTRA}.") from None
-    return zenoh
+    return require_extra("zenoh", "live", "jacolab node", "Zenoh, PyPI's eclipse-zenoh")
 
 
 def zenoh_config(*, listen_port: int | None = None, connect_port: int | None = None) -> Any:

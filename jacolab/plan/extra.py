@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import importlib
 from types import ModuleType
+from typing import cast
 
-from jacolab.errors import MissingExtraError
+from jacolab.errors import require_extra
 
 
 def require(module: str, needed_for: str, extra: str = "plan") -> ModuleType:
-    """Import ``module`` (``"ompl"``, ``"gymnasium"``); a :class:`MissingExtraError` naming
+    """Import ``module`` (``"ompl"``, ``"gymnasium"``); a
+    :class:`~jacolab.errors.MissingExtraError` naming
     ``pip install 'jacolab[extra]'`` when it is not installed."""
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        raise MissingExtraError(module.split(".")[0], extra, needed_for) from None
+    return cast(ModuleType, require_extra(module, extra, needed_for))

@@ -29,7 +29,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from jacolab.errors import JacolabError, OutputError, RecordError, SpecError
+from jacolab.errors import OutputError, RecordError, SpecError, require_extra
 from jacolab.files import atomic_write
 
 if TYPE_CHECKING:
@@ -37,24 +37,13 @@ if TYPE_CHECKING:
 
     from jacolab.record.models import EvidenceRecord
 
-DATA_EXTRA = "pip install 'jacolab[data]'"
 TWIST_ROWS = ("v_x", "v_y", "v_z", "omega_x", "omega_y", "omega_z")
 TWIST_UNITS = ("mps", "mps", "mps", "rad_s", "rad_s", "rad_s")
 
 
-class MissingExtraError(JacolabError, ImportError):
-    """An optional dependency (pandas, pyarrow) that is not installed; says how to get it."""
-
-
 def import_pandas() -> Any:
     """Import pandas, or raise :class:`MissingExtraError` naming the ``jacolab[data]`` extra."""
-    try:
-        import pandas
-    except ImportError as exc:
-        raise MissingExtraError(
-            f"Records as data frames need pandas, which is not installed ({exc}). Install the "
-            f"optional extra: {DATA_EXTRA} (pandas and pyarrow).") from None
-    return pandas
+    return require_extra("pandas", "data", "Records as data frames")
 
 
 def kind_names(record: EvidenceRecord) -> list[str]:
@@ -184,13 +173,7 @@ def export(record: EvidenceRecord, fmt: str, *, kind: str | None = None,
         if not path.parent.is_dir():
             raise OutputError(f"Cannot write {path}: the folder {path.parent} does not exist.")
     if fmt == "parquet":
-        try:
-            import pyarrow  # noqa: F401
-        except ImportError as exc:
-            raise MissingExtraError(
-                f"Parquet export needs pyarrow, which is not installed ({exc}). Install the "
-                f"optional extra: {DATA_EXTRA} (pandas and pyarrow), or use --format csv."
-            ) from None
+        require_extra("pyarrow", "data", "Parquet export", "or use --format csv")
     written = []
     for k, path in targets.items():
         frame = to_dataframe(record, k)

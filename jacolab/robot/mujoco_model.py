@@ -41,10 +41,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jacolab.errors import (
-    ExtraNotInstalledError,
     RobotModelError,
     UnknownNameError,
     arm_joint_index,
+    require_extra,
 )
 from jacolab.robot.kinematic import JointLimits
 from jacolab.robot.urdf_check import check_urdf
@@ -60,19 +60,12 @@ DEFAULT_ARMATURE = 0.1
 mujoco_menagerie's Panda gives every joint. Without it a 12 N m wrist drive accelerates the
 0.007 kg m^2 of link 7 by 1.8 rad/s in one 1 ms step, and a force-limited velocity actuator
 limit-cycles (clipped steps are explicit; measured: 1.4 rad/s off a 0.7 rad/s target)."""
-LIVE_EXTRA = "pip install 'jacolab[live]'"
 
 
 def import_mujoco() -> Any:
-    """Return the ``mujoco`` module, or :class:`~jacolab.errors.ExtraNotInstalledError` naming the
+    """Return the ``mujoco`` module, or :class:`~jacolab.errors.MissingExtraError` naming the
     ``live`` extra."""
-    try:
-        import mujoco
-    except ImportError as exc:
-        raise ExtraNotInstalledError(
-            f"MuJoCo is not installed ({exc}); it is in the optional extra: {LIVE_EXTRA}."
-        ) from None
-    return mujoco
+    return require_extra("mujoco", "live", "MuJoCo physics (engine or plant 'mujoco')")
 
 
 def mujoco_version() -> str:

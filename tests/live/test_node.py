@@ -15,7 +15,7 @@ import pytest
 from typer.testing import CliRunner
 
 from jacolab.cli.app import app
-from jacolab.errors import ExtraNotInstalledError, SpecError
+from jacolab.errors import MissingExtraError, SpecError
 from jacolab.live.node import (
     NodeResult,
     drive_line,
@@ -105,5 +105,5 @@ def test_a_stop_closes_the_bag_and_says_interrupted(tmp_path: Path) -> None:
 def test_without_zenoh_the_message_names_the_live_extra(
         monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setitem(sys.modules, "zenoh", None)
-    with pytest.raises(ExtraNotInstalledError, match=r"pip install 'jacolab\[live\]'"):
+    with pytest.raises(MissingExtraError, match=r"pip install 'jacolab\[live\]'"):
         run_node(duration_s=0.1, bag=tmp_path / "bag", port=free_port())

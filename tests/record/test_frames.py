@@ -11,8 +11,8 @@ from typer.testing import CliRunner
 
 import jacolab
 from jacolab.cli.app import app
-from jacolab.errors import OutputError, RecordError
-from jacolab.record.frames import MissingExtraError, export
+from jacolab.errors import MissingExtraError, OutputError, RecordError
+from jacolab.record.frames import export
 from jacolab.record.models import EvidenceRecord
 
 pd = pytest.importorskip("pandas")

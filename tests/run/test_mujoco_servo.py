@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from jacolab.errors import ExtraNotInstalledError, SpecError
+from jacolab.errors import MissingExtraError, SpecError
 from jacolab.record.models import EvidenceRecord
 from jacolab.robot.engines import open_model
 from jacolab.robot.mujoco_model import mujoco_version
@@ -105,7 +105,7 @@ def test_an_engine_that_is_not_the_physics_is_refused() -> None:
 def test_without_mujoco_the_message_names_the_live_extra(
         monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ImportError
-    with pytest.raises(ExtraNotInstalledError) as caught:
+    with pytest.raises(MissingExtraError) as caught:
         run_lab(LAB, out=None, duration_s=0.01)
     message = str(caught.value)
     assert "pip install 'jacolab[live]'" in message and "\n" not in message
