@@ -185,6 +185,10 @@ HOSTILE: list[Case] = [
          "has elbow_joint = 1e+300, which is not a physical joint position",
          monitor_file("m.csv", lambda p: p.write_text(
              "t,shoulder_joint,elbow_joint\n0,0,0\n0.01,0,1e300\n0.02,0,0\n"))),
+    Case(MONITOR, "monitor-degrees", "a CSV in degrees (shoulder 90, elbow 150) without "
+         "--degrees", 2, "looks like it holds degrees, not radians",
+         monitor_file("m.csv", lambda p: p.write_text(
+             "t,shoulder_joint,elbow_joint\n0,0,0\n0.01,45,100\n0.02,90,150\n"))),
     Case(MONITOR, "monitor-times-collapse", "times near 1e16 s (2 s apart in a double)", 2,
          "resolves only 2 s", monitor_file("m.csv", lambda p: p.write_text(
              "t,shoulder_joint,elbow_joint\n1e16,0,0\n10000000000000002,0,0\n10000000000000004,0,0\n"))),

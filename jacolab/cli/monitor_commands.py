@@ -55,6 +55,11 @@ def monitor_command(
         int, typer.Option(help="Refuse a motion of more samples than this (about "
                           f"{BYTES_PER_TICK['sweep'] // 1000} kB of memory each).")
     ] = DEFAULT_MAX_TICKS,
+    degrees: Annotated[
+        bool, typer.Option("--degrees", help="The file's revolute joint positions are in "
+                           "degrees [deg]: convert them to radians (without it a motion "
+                           "that looks like degrees is refused).")
+    ] = False,
     out: Annotated[Path, typer.Option(help="Folder that records go under.")] = Path("records"),
     plots: PlotsOption = True,
     animate: AnimateOption = False,
@@ -85,7 +90,8 @@ def monitor_command(
     with tick_progress(motion.name, quiet=quiet or as_json) as progress:
         record = run_motion(
             motion, out=target, plots=plots, robot=robot, name=name, topic=topic, rate_hz=rate,
-            max_gap_factor=max_gap_factor, max_ticks=max_ticks, progress=progress,
+            max_gap_factor=max_gap_factor, max_ticks=max_ticks, degrees=degrees,
+            progress=progress,
             animate=animate,
             animation_progress=progress.stage("drawing", "frames") if animate else None,
             command=shlex.join(["jacolab", *sys.argv[1:]]), **overrides)

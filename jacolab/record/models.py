@@ -335,6 +335,9 @@ class MotionSource(StrictModel):
     rate_hz: Finite = Field(description="1 / median_step_s.")
     max_gap_factor: Finite | None = Field(
         None, description="A step longer than this x median_step_s is a sample_gap label.")
+    angle_unit: Literal["rad", "deg"] = Field(
+        "rad", description="Unit of the file's revolute joint positions: rad, or deg "
+        "(--degrees: converted to rad on reading; the traces are rad either way).")
 
 
 class StraightElbowInfo(StrictModel):

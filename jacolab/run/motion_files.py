@@ -448,6 +448,38 @@ def _check_values(path: Path, t: FloatArray, q: FloatArray, joint_names: Sequenc
                           f"increase ({back.size} such step(s) in the file).")
 
 
+def looks_like_degrees(q_rad: FloatArray, lower: FloatArray, upper: FloatArray,
+                       revolute: Sequence[bool] | None = None) -> bool:
+    """True when ``q_rad`` (ticks x joints, read as radians) looks like degrees: some limited
+    revolute joint goes beyond one turn (|q| > 2 pi, more than a radian file of a limited arm
+    holds) and the whole motion read as degrees (each revolute value x pi/180) lies inside
+    every limit. ``revolute`` marks the columns that are angles (default: all)."""
+    angle = np.ones(q_rad.shape[1], dtype=bool) if revolute is None else np.asarray(revolute)
+    limited = (lower < upper) & angle
+    if not limited.any() or not (np.abs(q_rad[:, limited]) > 2.0 * math.pi).any():
+        return False
+    as_degrees = np.where(angle, np.radians(q_rad), q_rad)
+    return not (((as_degrees < lower) | (as_degrees > upper)) & (lower < upper)).any()
+
+
+def degrees_refusal(path: str | Path, q_rad: FloatArray, joint_names: Sequence[str],
+                    lower: FloatArray, upper: FloatArray) -> MotionError:
+    """The MotionError for a motion that :func:`looks_like_degrees`: names the joint furthest
+    outside its limits, its value, what it is in degrees, and ``--degrees``."""
+    limited = lower < upper
+    excess = np.where(limited, np.maximum(q_rad - upper, lower - q_rad), -np.inf)
+    k, j = (int(x) for x in np.unravel_index(int(np.argmax(excess)), excess.shape))
+    value = float(q_rad[k, j])
+    return MotionError(
+        f"The motion {path} looks like it holds degrees, not radians: {joint_names[j]} is "
+        f"{value:.6g} at sample {k}, far outside its URDF limits [{lower[j]:.6g}, "
+        f"{upper[j]:.6g}] rad, and read as degrees ({value:.6g} deg = "
+        f"{math.radians(value):.6g} rad) every joint of the motion is inside its limits. "
+        "jacolab reads radians (metres for a prismatic joint): pass --degrees (degrees=True in "
+        "Python) to convert the revolute joints from degrees, or convert the file (radians = "
+        "degrees x pi/180).")
+
+
 def limit_labels(
     q_rad: FloatArray, joint_names: Sequence[str], lower: FloatArray, upper: FloatArray,
     t_s: FloatArray,
@@ -464,10 +496,7 @@ def limit_labels(
     labels = []
     limited = lower < upper
     outside = ((q_rad < lower) | (q_rad > upper)) & limited
-    as_degrees = np.radians(q_rad)
-    beyond_a_turn = bool((np.abs(q_rad[:, limited]) > 2.0 * math.pi).any())
-    degrees = beyond_a_turn and not (((as_degrees < lower) | (as_degrees > upper))
-                                     & limited).any()
+    degrees = looks_like_degrees(q_rad, lower, upper)
     hint = (" Read as degrees, every joint of the motion would be inside its limits: the file "
             "probably holds degrees, and jacolab reads radians (metres for a prismatic joint); "
             "convert it (radians = degrees x pi/180)." if degrees else "")

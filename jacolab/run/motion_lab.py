@@ -13,10 +13,13 @@ The record adds a ``motion`` section (file, format, sha256, rate statistics) so 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from jacolab.errors import MotionError, SpecError
 from jacolab.record.io import ArtifactWriter
@@ -37,8 +40,10 @@ from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
     DEFAULT_TOPIC,
     RecordedMotion,
+    degrees_refusal,
     gap_labels,
     limit_labels,
+    looks_like_degrees,
     motion_sha256,
     read_motion,
 )
@@ -95,6 +100,7 @@ def run_motion(
     max_gap_factor: float = DEFAULT_MAX_GAP_FACTOR,
     expect_sha256: str | None = None,
     max_ticks: int = DEFAULT_MAX_TICKS,
+    degrees: bool = False,
     out: str | Path | None = DEFAULT_OUT,
     write_artifacts: ArtifactWriter | None = None,
     progress: Progress | None = None,
@@ -108,7 +114,8 @@ def run_motion(
     :data:`MONITOR_FIELDS`. ``max_gap_factor``: a step longer than that x the median step is a
     ``sample_gap`` label. ``expect_sha256`` (reproduce): refuse a file whose hash differs.
     ``max_ticks``: refuse a motion of more samples than that (each costs about
-    ``BYTES_PER_TICK["sweep"]`` of memory).
+    ``BYTES_PER_TICK["sweep"]`` of memory). ``degrees``: the file's revolute joint positions
+    are degrees (converted to radians); without it a motion that looks like degrees is refused.
     """
     unknown = sorted(set(overrides) - set(MONITOR_FIELDS))
     if unknown:
@@ -132,7 +139,8 @@ def run_motion(
     return execute(
         "motion", spec,
         options={"path": path, "topic": topic, "rate_hz": rate_hz,
-                 "max_gap_factor": max_gap_factor, "max_ticks": max_ticks},
+                 "max_gap_factor": max_gap_factor, "max_ticks": max_ticks,
+                 "degrees": bool(degrees)},
         out=out, write_artifacts=write_artifacts, progress=progress,
         command=command or f"jacolab.run_motion({str(motion)!r}, robot={robot!r})")
 
@@ -167,6 +175,7 @@ class MotionMode:
                 f"about {per // 1000} kB per tick it would need about {n * per / 1e9:.3g} GB. "
                 "Monitor a shorter stretch, or raise the cap with --max-ticks (max_ticks= in "
                 f"Python) to at least {n:,} if the machine has that memory.")
+        recorded = _in_radians(recorded, arm, path, bool(opts.get("degrees", False)))
         source = recorded.source.model_copy(update={"max_gap_factor": max_gap_factor})
         spec, straight = straight_elbow_setup(session.spec, arm)
         resolved = _motion_spec(spec, arm, recorded)
@@ -200,6 +209,22 @@ class MotionMode:
 
 
 register_mode(MotionMode())
+
+
+def _in_radians(recorded: RecordedMotion, arm: KinematicArm, path: Path,
+                degrees: bool) -> RecordedMotion:
+    """``recorded`` with its revolute columns converted from degrees when ``degrees``; without
+    it, a MotionError naming ``--degrees`` when the motion looks like degrees."""
+    revolute = [t != "prismatic" for t in arm.joint_types]
+    lower, upper = arm.limits.lower_rad, arm.limits.upper_rad
+    if not degrees:
+        if looks_like_degrees(recorded.q_rad, lower, upper, revolute):
+            raise degrees_refusal(recorded.source.path, recorded.q_rad, arm.joint_names,
+                                  lower, upper)
+        return recorded
+    q = np.where(np.asarray(revolute), np.radians(recorded.q_rad), recorded.q_rad)
+    source = recorded.source.model_copy(update={"angle_unit": "deg"})
+    return dataclasses.replace(recorded, q_rad=np.ascontiguousarray(q), source=source)
 
 
 def motion_file_for_rerun(record: EvidenceRecord, record_file: Path | None = None) -> Path:
@@ -254,6 +279,7 @@ def rerun_motion(
         elbow_joint=None if cfg.robot else cfg.elbow_joint, name=cfg.name,
         topic=source.topic or DEFAULT_TOPIC, rate_hz=source.rate_hz_given,
         max_gap_factor=source.max_gap_factor or DEFAULT_MAX_GAP_FACTOR,
-        expect_sha256=source.sha256, out=out, write_artifacts=write_artifacts, command=command,
+        expect_sha256=source.sha256, degrees=source.angle_unit == "deg", out=out,
+        write_artifacts=write_artifacts, command=command,
         **kept,
     )

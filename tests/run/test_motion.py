@@ -379,3 +379,30 @@ def test_a_motion_above_the_tick_cap_is_refused_before_the_loop(tmp_path: Path) 
                                       "--no-save"])
     assert result.exit_code == 2 and "--max-ticks" in result.output, result.output
     assert run_motion(path, robot="ur5", max_ticks=40, out=None).traces.t_s[-1] == 0.039
+
+
+def test_a_motion_in_degrees_is_refused_and_degrees_converts(lab: EvidenceRecord,
+                                                             tmp_path: Path,
+                                                             monkeypatch: pytest.MonkeyPatch
+                                                             ) -> None:
+    """Issue 18 item 7: a file in degrees is refused (exit 2) naming --degrees; --degrees reads
+    it as the radian file it stands for, and the record says so and reproduces."""
+    monkeypatch.chdir(tmp_path)
+    t, q, names = _tq(lab)
+    write_csv(Path("deg.csv"), t, np.degrees(q), names)
+    result = _invoke("monitor", "deg.csv", "--robot", "ur5", "--no-save")
+    assert result.exit_code == 2
+    text = prose(result.output)
+    assert "looks like it holds degrees" in text and "--degrees" in text
+    assert "Traceback" not in result.output
+    result = _invoke("monitor", "deg.csv", "--robot", "ur5", "--degrees", "--no-plots",
+                     "--out", "records")
+    assert result.exit_code == 0
+    [saved] = Path("records").rglob(RECORD_FILE)
+    stored = load_record(saved)
+    assert stored.motion is not None and stored.motion.angle_unit == "deg"
+    _assert_same_traces(lab, stored, tol=1e-9)
+    again = reproduce(saved, save=False)
+    assert again.exit_code == 0
+    rad = run_motion(write_csv(Path("rad.csv"), t, q, names), robot="ur5", out=None)
+    assert rad.motion is not None and rad.motion.angle_unit == "rad"
