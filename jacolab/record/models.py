@@ -354,6 +354,9 @@ class StraightElbowInfo(StrictModel):
     margin_deg: Finite = Field(
         description="A crossing within this of angle_deg is named an elbow singularity; "
         "farther, 'unclassified' (no closed form for a custom arm says more).")
+    model_angle_deg: Finite | None = Field(
+        None, description="source given: the full extension the model's geometry gives (deg), "
+        "to compare with the given angle_deg; null when found (then it is angle_deg).")
 
 
 class EvidenceRecord(StrictModel):

@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 from jacolab.errors import OutputError, SpecError
 from jacolab.formatting import number
 from jacolab.record.models import EvidenceRecord
-from jacolab.report.figure_style import KIND_STYLE
+from jacolab.report.figure_style import KIND_STYLE, kind_label
 from jacolab.report.sweep_axes import SweepAxis, sweep_axis
 from jacolab.run.replay import ArmReplay
 
@@ -348,7 +348,7 @@ def _draw_sigma_panel(ax: Axes, record: EvidenceRecord, floor: float,
                       markeredgecolor="k", markeredgewidth=0.6, animated=True)[0]
         for kind in record.traces.kinds}
     handles = [Line2D([], [], color=KIND_STYLE[k]["color"], linewidth=1.6,
-                      label=f"sigma_min, {KIND_STYLE[k]['label']}") for k in record.traces.kinds]
+                      label=f"sigma_min, {kind_label(record, k)}") for k in record.traces.kinds]
     handles += [Line2D([], [], **UNLIT, label="threshold"),
                 Line2D([], [], **LIT, label="threshold, sigma_min below it"),
                 Line2D([], [], marker="v", linestyle="", color="0.4", markeredgecolor="k",

@@ -9,10 +9,36 @@ from rich.console import Console
 from rich.table import Table
 
 from jacolab.formatting import number
-from jacolab.record.models import EvidenceRecord, ServoRecord
+from jacolab.record.models import EvidenceRecord, Kind, ServoRecord
 from jacolab.report.fit import print_fitted
 
 SHORT_KIND = {"full": "6xN", "position": "3xN"}
+
+
+def short_kind(record: EvidenceRecord, kind: Kind) -> str:
+    """A kind's name in a table's J column: ``6xN``, ``3xN``, or the rows monitored with
+    ``--rows`` (``vx,vy,vz``)."""
+    names = record.metrics.row_order.get(kind, [])
+    if kind == "full" and record.traces.kinds[kind].rows != 6 and names:
+        return ",".join(names)
+    return SHORT_KIND[kind]
+
+
+def kinds_legend(record: EvidenceRecord) -> str:
+    """The line above the tables that says what each J name means."""
+    parts = []
+    for kind in record.traces.kinds:
+        name = short_kind(record, kind)
+        if kind == "full" and name != SHORT_KIND[kind]:
+            parts.append(f"{name} = rows {name} of the full Jacobian \\[v; omega] (--rows)")
+        elif kind == "full":
+            parts.append("6xN = full Jacobian \\[v; omega]")
+        else:
+            parts.append("3xN = position rows only")
+    if not parts:
+        parts = ["6xN = full Jacobian \\[v; omega]", "3xN = position rows only"]
+    return ("J: " + ", ".join(parts) + "; units in `jacolab schema` and the record's metrics "
+            "section.")
 
 
 def _table(title: str) -> Table:
@@ -35,7 +61,7 @@ def crossings_table(record: EvidenceRecord) -> Table:
         tick = o.first_down_tick
         ev = None if tick is None else first_down.get((o.kind, o.threshold, tick))
         notes = []
-        cells = [SHORT_KIND[o.kind], f"{o.threshold:g}"]
+        cells = [short_kind(record, o.kind), f"{o.threshold:g}"]
         if ev is None:
             cells += ["-"] * 6
             notes.append(o.outcome.replace("_", " "))
@@ -65,7 +91,7 @@ def extremes_table(record: EvidenceRecord) -> Table:
     for s in record.summary:
         rows = record.traces.kinds[s.kind].rows
         table.add_row(
-            SHORT_KIND[s.kind], number(s.min_sigma_min, 4, "e"),
+            short_kind(record, s.kind), number(s.min_sigma_min, 4, "e"),
             number(elbow[s.min_sigma_min_tick], 3, "f"),
             number(s.min_w, 4, "e"), number(s.max_kappa, 4, none="unbounded"),
             f"{s.min_rank} of {min(rows, len(record.robot.joint_names))}",
@@ -88,7 +114,8 @@ def refined_table(record: EvidenceRecord) -> Table | None:
         assert r is not None
         full = min(record.traces.kinds[s.kind].rows, len(record.robot.joint_names))
         note = "exact rank loss between ticks" if r.rank < s.min_rank else ""
-        table.add_row(SHORT_KIND[s.kind], number(r.sigma_min, 4, "e"), number(r.elbow_deg, 4, "f"),
+        table.add_row(short_kind(record, s.kind), number(r.sigma_min, 4, "e"),
+                      number(r.elbow_deg, 4, "f"),
                       f"{r.rank} of {full}", f"{r.from_tick}-{r.to_tick}", str(r.evaluations),
                       note)
     return table
@@ -102,10 +129,49 @@ def _prismatic(record: EvidenceRecord) -> list[str]:
     return note.split("Prismatic arm joint(s) ", 1)[1].split(":", 1)[0].split(", ")
 
 
+STRAIGHT_AGREES_DEG = 0.05
+"""A full-Jacobian rank loss within this of the straight elbow is "at" it; farther, it is named."""
+
+
+def straight_elbow_lines(record: EvidenceRecord) -> list[str]:
+    """The straight elbow the run used and where it came from (the model's geometry, a given
+    angle, or a preset), a warning when a given angle is far from the geometry, and where the
+    full Jacobian's rank loss in the run's own posture lies when that is elsewhere."""
+    cfg, info = record.config, record.straight_elbow
+    elbow = cfg.elbow_joint
+    angle = cfg.straight_elbow_deg if info is None else info.angle_deg
+    if info is None:
+        where = (f"the {cfg.robot} preset's stated angle" if cfg.robot
+                 else "the lab's straight_elbow_deg")
+    elif info.source == "found":
+        where = ("found from the model's geometry (full extension: shoulder, elbow and wrist "
+                 "centre in line"
+                 + ("" if info.distance_m is None else f", {info.distance_m:.4g} m apart") + ")")
+    else:
+        where = "given by --straight-elbow / straight_elbow_deg"
+        if info.model_angle_deg is not None:
+            where += f"; the model's geometry gives {info.model_angle_deg:.4f} deg"
+    lines = [f"Straight elbow: {angle:.4f} deg ({elbow}), {where}."]
+    if info is not None and any(f.code == "straight_elbow_off_geometry" for f in record.failures):
+        assert info.model_angle_deg is not None
+        lines.append(f"Warning: the given straight elbow is {abs(angle - info.model_angle_deg):.4g}"
+                     f" deg from the model's geometry ({info.model_angle_deg:.4f} deg).")
+    for s in record.summary:
+        if s.kind != "full" or s.refined is None:
+            continue
+        full = min(record.traces.kinds[s.kind].rows, len(record.robot.joint_names))
+        r = s.refined
+        if r.rank < full and abs(r.elbow_deg - angle) > STRAIGHT_AGREES_DEG:
+            lines.append(f"In this run's posture the full {short_kind(record, s.kind)} Jacobian "
+                         "loses rank "
+                         f"at elbow {r.elbow_deg:.4f} deg (refined minimum {r.sigma_min:.3g}), "
+                         f"{abs(r.elbow_deg - angle):.3g} deg from the straight elbow.")
+    return lines
+
+
 def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | None) -> None:
     """Print the crossing and extremes tables, failure labels, latency, and where files went."""
-    console.print("J: 6xN = full Jacobian \\[v; omega], 3xN = position rows only; units in "
-                  "`jacolab schema` and the record's metrics section.")
+    console.print(kinds_legend(record))
     print_fitted(console, crossings_table(record), drop=("t s", "w"))
     print_fitted(console, extremes_table(record))
     refined = refined_table(record)
@@ -113,6 +179,8 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
         print_fitted(console, refined, drop=("evals",))
     console.print("Crossing elbow deg: interpolated between the two ticks around the crossing "
                   "(tick values in the record's events).", highlight=False)
+    for line in straight_elbow_lines(record):
+        console.print(line, highlight=False, markup=False)
     if isinstance(record, ServoRecord):
         from jacolab.report.servo_table import servo_outcome_table
 

@@ -307,7 +307,7 @@ def assemble_record(
         ctx.arm, q_rad, events, seed=spec.seed, task_speed_mps=spec.task_speed_mps,
         rank_rtol=spec.rank_rtol, elbow_joint=spec.elbow_joint,
     )
-    failures = [*failures, *between_ticks_failures(summary), *latency_failures(latency),
+    failures = [*failures, *between_ticks_failures(summary, spec.rows), *latency_failures(latency),
                 *check_failures]
     info = metrics_info(spec, ctx.arm.joint_names)
     info.units_note += prismatic_note(ctx.arm.joint_names, ctx.arm.joint_types)

@@ -26,6 +26,9 @@ def prismatic_note(joint_names: Sequence[str], joint_types: Sequence[str]) -> st
             "slide); v_min and joint speeds mix rad/s and m/s accordingly.")
 
 
+FAR_FROM_GEOMETRY_DEG = 1.0
+"""A given straight elbow farther than this from the model's geometry gets a warning label."""
+
 ELBOW_MARGIN_DEG = 10.0
 """A crossing whose elbow angle is within this of the straight angle is named ``elbow``."""
 
@@ -55,7 +58,7 @@ def straight_elbow_setup(
             angle_deg=spec.straight_elbow_deg, source="given", method="given by "
             f"--straight-elbow / straight_elbow_deg (the model's own: {straight:.6g} deg, "
             f"{found.method})", shoulder_frame=None, wrist_frame=None, distance_m=None,
-            margin_deg=ELBOW_MARGIN_DEG)
+            margin_deg=ELBOW_MARGIN_DEG, model_angle_deg=straight)
         return spec, info
     update: dict[str, object] = {"straight_elbow_deg": straight}
     e = arm.joint_index(elbow)
@@ -90,19 +93,40 @@ def straight_elbow_findings(
     for ev in events:
         near = abs(ev.elbow_deg - info.angle_deg) <= info.margin_deg
         ev.singularity_kind = "elbow" if near else UNCLASSIFIED
+    labels = off_geometry_labels(info, spec)
     if swept_deg is None:
-        return []
+        return labels
     start, end = swept_deg
     if min(start, end) - 1e-9 <= info.angle_deg <= max(start, end) + 1e-9:
-        return []
+        return labels
     if limits_deg is not None and limits_deg[0] < limits_deg[1] and not (
             limits_deg[0] <= info.angle_deg <= limits_deg[1]):
-        return []
+        return labels
     gap = abs(end - info.angle_deg)
-    return [FailureLabel(
+    return [*labels, FailureLabel(
         category="planning", code="sweep_short_of_straight", tick=None, kind=None,
         message=f"The sweep of {spec.elbow_joint} ends at {end:.4g} deg, {gap:.3g} deg short of "
         f"its straight angle {info.angle_deg:.4g} deg ({info.source}): the elbow singularity is "
         "not reached, so sigma_min at the end is not its minimum.",
+        value=finite_or_none(gap), quantity="elbow_gap_deg",
+    )]
+
+
+def off_geometry_labels(info: StraightElbowInfo, spec: SpecBase) -> list[FailureLabel]:
+    """``planning/straight_elbow_off_geometry`` when a given straight elbow lies more than
+    :data:`FAR_FROM_GEOMETRY_DEG` from the full extension the model's geometry gives."""
+    model = info.model_angle_deg
+    if info.source != "given" or model is None:
+        return []
+    gap = abs(info.angle_deg - model)
+    if gap <= FAR_FROM_GEOMETRY_DEG:
+        return []
+    return [FailureLabel(
+        category="planning", code="straight_elbow_off_geometry", tick=None, kind=None,
+        message=f"Warning: the given straight elbow {info.angle_deg:.6g} deg of "
+        f"{spec.elbow_joint} is {gap:.4g} deg from the full extension the model's geometry "
+        f"gives, {model:.6g} deg (shoulder, elbow and wrist centre in line): crossings are "
+        "named elbow singularities against the given angle, and the default sweep ends there. "
+        f"Use --straight-elbow auto (or {model:.6g}) unless the given angle is meant.",
         value=finite_or_none(gap), quantity="elbow_gap_deg",
     )]

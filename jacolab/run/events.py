@@ -109,6 +109,17 @@ def _first(flags: NDArray[np.bool_]) -> int | None:
     return int(hits[0]) if hits.size else None
 
 
+def kind_phrase(kind: str, rows: Sequence[str] | None = None) -> str:
+    """How a message names a kind's Jacobian: ``full 6xN``, ``position-only 3xN``, or the
+    rows monitored with ``--rows`` (``rows vx,vy,vz (3xN of the full)``)."""
+    if kind == "full" and rows is not None and list(rows) != list(ALL_ROWS):
+        return f"rows {','.join(rows)} ({len(rows)}xN of the full)"
+    return "full 6xN" if kind == "full" else "position-only 3xN"
+
+
+ALL_ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
+
+
 def kind_failures(
     kind: str,
     metrics: MetricColumns,
@@ -116,10 +127,12 @@ def kind_failures(
     velocity_limits: FloatArray,
     task_speed: float,
     elbow_deg: FloatArray,
+    rows: Sequence[str] | None = None,
 ) -> list[FailureLabel]:
-    """Control failures measured on one kind: a rank loss, and a demand above a joint limit."""
+    """Control failures measured on one kind: a rank loss, and a demand above a joint limit.
+    ``rows``: the full kind's rows monitored with ``--rows`` (named in the messages)."""
     labels: list[FailureLabel] = []
-    label = "full 6xN" if kind == "full" else "position-only 3xN"
+    label = kind_phrase(kind, rows)
     k_rank = _first(~metrics.full_rank)
     if k_rank is not None:
         m = metrics.at(k_rank)

@@ -192,7 +192,8 @@ class MotionMode:
                     *gap_labels(t_s, max_gap_factor)]
         for kind in resolved.kinds:
             failures += kind_failures(kind, meas.kinds[kind], arm.joint_names,
-                                      arm.limits.velocity_rad_s, resolved.task_speed_mps, elbow_deg)
+                                      arm.limits.velocity_rad_s, resolved.task_speed_mps, elbow_deg,
+                                      resolved.rows)
         latency = latency_summary(
             meas.latency_ns, resolved.latency_budget_s,
             "set arm state + calculateJacobian + singular values of "

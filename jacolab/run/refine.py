@@ -28,6 +28,7 @@ from jacolab.kinematics.refine import numerical_rank, refine_along_path
 from jacolab.kinematics.rows import ROWS
 from jacolab.record.models import FailureLabel, KindSummary, RefinedMinimum, finite_or_none
 from jacolab.robot.engines import KinematicModel
+from jacolab.run.events import kind_phrase
 from jacolab.spec.choices import ROW_KEYS
 from jacolab.spec.lab import ResolvedSpec
 
@@ -98,14 +99,16 @@ def refine_summaries(
                                     elbow_index, spec)
 
 
-def between_ticks_failures(summary: Sequence[KindSummary]) -> list[FailureLabel]:
-    """``rank_deficient_between_ticks`` for a kind whose refined rank drops and sampled does not."""
+def between_ticks_failures(summary: Sequence[KindSummary], task_rows: Sequence[str] | None = None
+                           ) -> list[FailureLabel]:
+    """``rank_deficient_between_ticks`` for a kind whose refined rank drops and sampled does not
+    (``task_rows``: the full kind's ``--rows``, named in the message)."""
     labels = []
     for s in summary:
         r = s.refined
         if r is None or r.rank >= s.min_rank:
             continue
-        rows = "full 6xN" if s.kind == "full" else "position-only 3xN"
+        rows = kind_phrase(s.kind, task_rows)
         labels.append(FailureLabel(
             category="control", code=BETWEEN_TICKS_CODE, tick=s.min_sigma_min_tick, kind=s.kind,
             message=f"Exact rank loss between ticks: the {rows} Jacobian keeps rank {s.min_rank} "

@@ -100,7 +100,7 @@ class SweepMode:
         for kind in resolved.kinds:
             failures += kind_failures(kind, sweep.kinds[kind], arm.joint_names,
                                       arm.limits.velocity_rad_s, resolved.task_speed_mps,
-                                      elbow_deg)
+                                      elbow_deg, resolved.rows)
         call = engine(spec.engine).jacobian_call
         latency = latency_summary(
             sweep.latency_ns, resolved.latency_budget_s,

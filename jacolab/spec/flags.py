@@ -63,10 +63,11 @@ def parse_elbow_to(text: str) -> float | str:
         ) from None
 
 
-def parse_straight_elbow(text: str) -> float | None:
-    """``--straight-elbow auto`` -> None (found on the model); ``DEG`` -> float; else SpecError."""
+def parse_straight_elbow(text: str) -> float | str:
+    """``--straight-elbow auto`` -> ``"auto"`` (found on the model's geometry, also over a lab
+    file's angle); ``DEG`` -> float; else SpecError."""
     if text.strip().lower() == "auto":
-        return None
+        return "auto"
     try:
         deg = float(text)
     except ValueError:

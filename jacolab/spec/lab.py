@@ -355,6 +355,30 @@ def check_ticks(spec: LabSpec, max_ticks: int = DEFAULT_MAX_TICKS) -> None:
     )
 
 
+AUTO = "auto"
+"""``straight_elbow_deg = "auto"`` (lab file, ``--straight-elbow auto``, Python): found on the
+model's geometry, as when the key is left out."""
+
+
+def _straight_auto(data: Mapping[str, Any], given: Mapping[str, Any], source: str
+                   ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``data`` and ``given`` without a ``straight_elbow_deg`` of ``"auto"`` (an override's
+    ``"auto"`` also drops the lab file's angle); another text is a SpecError naming both forms."""
+    data, given = dict(data), dict(given)
+    for where, mapping in (("the command line", given), (source, data)):
+        value = mapping.get("straight_elbow_deg")
+        if isinstance(value, str):
+            if value.strip().lower() != AUTO:
+                raise SpecError(
+                    f"straight_elbow_deg = {value!r} (from {where}) is neither \"auto\" nor an "
+                    "angle in degrees; give a number (e.g. straight_elbow_deg = -156.6) or "
+                    "\"auto\" (the full extension, found on the model's geometry).")
+            del mapping["straight_elbow_deg"]
+            if mapping is given:
+                data.pop("straight_elbow_deg", None)
+    return data, given
+
+
 def build_spec(
     data: Mapping[str, Any],
     overrides: Mapping[str, Any],
@@ -368,6 +392,7 @@ def build_spec(
     for a key the overrides give. The tick count is checked against ``max_ticks``.
     """
     given = {k: v for k, v in overrides.items() if v is not None}
+    data, given = _straight_auto(data, given, source)
     origins = _origins(data, given, source)
     try:
         spec = LabSpec.model_validate({**data, **given})

@@ -199,3 +199,97 @@ def test_bad_straight_elbow_flag() -> None:
     result = CliRunner().invoke(app, ["run", "--urdf", XARM, "--tool-link", "link6",
                                       "--elbow-joint", "joint3", "--straight-elbow", "flat"])
     assert result.exit_code == 2 and "'flat'" in result.output
+
+
+# ---------------------------------------------------------------- issue 18, items 1-4
+PANDA_URDF = "example-robot-data:panda_description/urdf/panda.urdf"
+
+
+def _cli(*args: str) -> str:
+    from typer.testing import CliRunner
+
+    from jacolab.cli.app import app
+    from tests.text import prose
+
+    result = CliRunner(env={"COLUMNS": "200"}).invoke(app, list(args))
+    print(result.output)
+    assert result.exit_code == 0
+    return prose(result.output)
+
+
+def test_the_panda_auto_straight_elbow_is_full_extension_from_its_geometry() -> None:
+    """Item 3: "auto" is the full extension, -(atan(a/d3) + atan(a/d5)) (FACTS.md), whatever
+    the other joints; before, the joint-3 frame was taken as the shoulder (0.05 deg off)."""
+    from jacolab.robot.sources import resolve_urdf
+    from jacolab.robot.straight_elbow import find_straight_elbow
+
+    a, d3, d5 = 0.0825, 0.316, 0.384
+    formula = -math.degrees(math.atan(a / d3) + math.atan(a / d5))
+    with KinematicArm(resolve_urdf(PANDA_URDF), "panda_link8") as arm:
+        found = find_straight_elbow(arm, "panda_joint4")
+        posture = np.array([0.4, -0.7, 1.1, 0.0, 0.6, 1.3, -0.5])
+        other = find_straight_elbow(arm, "panda_joint4", posture)
+    assert math.degrees(found.angle_rad) == pytest.approx(formula, abs=1e-6)
+    assert math.degrees(other.angle_rad) == pytest.approx(formula, abs=1e-6)
+    assert "full extension" in found.method and "panda_joint2" in found.method
+
+
+def test_every_custom_run_prints_its_straight_elbow_and_its_source() -> None:
+    """Item 1: the xArm6 custom run prints the angle it used and where it came from."""
+    text = _cli("run", "--urdf", XARM, "--tool-link", "link6", "--elbow-joint", "joint3",
+                "--duration", "0.1", "--no-save", "--no-plots")
+    assert "Straight elbow: -156.5999 deg (joint3), found from the model's geometry" in text
+    preset = _cli("run", "lab-ur5", "--duration", "0.05", "--no-save", "--no-plots")
+    assert "Straight elbow: 0.0000 deg (elbow_joint), the ur5 preset's stated angle" in preset
+
+
+def test_a_given_straight_elbow_far_from_the_geometry_is_a_warning() -> None:
+    """Item 2: --straight-elbow 0 on the xArm6 (full extension -156.6 deg) warns, naming it."""
+    rec = run_lab(None, out=None, plots=False, urdf=XARM, tool_link="link6",
+                  elbow_joint="joint3", straight_elbow_deg=0.0, elbow_from_deg=-90,
+                  elbow_to_deg=0.0, duration_s=0.1)
+    [label] = [f for f in rec.failures if f.code == "straight_elbow_off_geometry"]
+    assert label.category == "planning" and "-156.6 deg" in label.message
+    assert label.value == pytest.approx(156.6, abs=1e-3)
+    assert rec.straight_elbow is not None
+    assert rec.straight_elbow.model_angle_deg == pytest.approx(-156.6, abs=1e-3)
+    text = _cli("run", "--urdf", XARM, "--tool-link", "link6", "--elbow-joint", "joint3",
+                "--straight-elbow", "0", "--elbow-from", "-90", "--elbow-to", "0",
+                "--duration", "0.1", "--no-save", "--no-plots")
+    assert "Warning: the given straight elbow is 156.6 deg from the model's geometry" in text
+    near = run_lab(None, out=None, plots=False, urdf=XARM, tool_link="link6",
+                   elbow_joint="joint3", straight_elbow_deg=-156.2, elbow_from_deg=-90,
+                   elbow_to_deg=-156.2, duration_s=0.1)
+    assert not [f for f in near.failures if f.code == "straight_elbow_off_geometry"]
+
+
+def test_a_rank_loss_away_from_full_extension_is_said_separately() -> None:
+    """Item 3: in a posture whose 6xN rank loss is not at full extension, the summary says
+    where it is (the xArm6 with q4 = q5 = 0.5 rad: 0.87 deg beyond)."""
+    text = _cli("run", "--urdf", XARM, "--tool-link", "link6", "--elbow-joint", "joint3",
+                "--posture", "0,0,0,0.5,0.5,0", "--elbow-from", "-120", "--elbow-to", "-170",
+                "--duration", "1", "--no-save", "--no-plots")
+    assert "Straight elbow: -156.5999 deg" in text
+    assert ("In this run's posture the full 6xN Jacobian loses rank at elbow -157.46" in text
+            and "0.866 deg from the straight elbow" in text)
+
+
+def test_straight_elbow_auto_in_a_lab_file(tmp_path: Path) -> None:
+    """Item 4: ``straight_elbow_deg = "auto"`` in a lab .toml, as on the command line; other
+    text is refused naming both forms; --straight-elbow auto overrides a file's angle."""
+    from jacolab.errors import SpecError
+    from jacolab.spec.lab import load_lab_file
+
+    lab = tmp_path / "xarm-auto.toml"
+    body = (f'urdf = "{XARM}"\ntool_link = "link6"\nelbow_joint = "joint3"\n'
+            "duration_s = 0.1\n")
+    lab.write_text(body + 'straight_elbow_deg = "auto"\n')
+    rec = run_lab(str(lab), out=None, plots=False)
+    assert rec.straight_elbow is not None and rec.straight_elbow.source == "found"
+    assert rec.straight_elbow.angle_deg == pytest.approx(-156.6, abs=1e-3)
+    lab.write_text(body + 'straight_elbow_deg = "flat"\n')
+    with pytest.raises(SpecError, match='neither "auto" nor an angle'):
+        load_lab_file(lab)
+    lab.write_text(body + "straight_elbow_deg = -150.0\nelbow_from_deg = -60.0\n")
+    spec = load_lab_file(lab, {"straight_elbow_deg": "auto"})
+    assert "straight_elbow_deg" not in spec.model_fields_set

@@ -114,3 +114,24 @@ def test_bad_rows_are_refused(planar: Path) -> None:
                                       "--rows", "vx,vq", "--no-save"])
     print(result.output)
     assert result.exit_code == 2 and "--rows" in result.output and "'vq'" in result.output
+
+
+def test_rows_are_named_in_every_table_label_and_figure() -> None:
+    """Issue 18 item 8: a --rows run is labelled by its rows, never "6xN = full"."""
+    from jacolab.report.figure_style import kind_label
+    from tests.text import prose
+
+    result = CliRunner(env={"COLUMNS": "200"}).invoke(
+        app, ["run", "lab-planar", "--rows", "vx,vy", "--duration", "0.3", "--no-save"])
+    print(result.output)
+    assert result.exit_code == 0
+    text = prose(result.output)
+    assert "6xN" not in text and "full 6xN" not in text
+    assert "J: v_x,v_y = rows v_x,v_y of the full Jacobian" in text
+    table_rows = [line.split() for line in result.output.splitlines()
+                  if line.strip().startswith(("v_x,v_y", "6xN", "3xN"))]
+    assert table_rows and all(r[0] == "v_x,v_y" for r in table_rows)
+    rec = run_lab("lab-planar", out=None, plots=False, rows=["vx", "vy"], duration_s=0.3)
+    ranked = [f for f in rec.failures if f.kind == "full"]
+    assert ranked and all("rows vx,vy (2xN of the full)" in f.message for f in ranked)
+    assert kind_label(rec, "full") == "full rows v_x,v_y (2xN)"
