@@ -48,6 +48,17 @@ class JacolabGroup(TyperGroup):
                 command.help = escape(command.help)
             for param in command.params:
                 _plain_help_and_default(param)
+            _plain_help_option(command)
+        _plain_help_option(self)
+
+    def get_params(self, ctx: Any) -> list[Any]:
+        """The group's own options (``--version``, the completion flags added by Typer, ``-h``),
+        flags without a ``<bool>`` type column."""
+        params = super().get_params(ctx)
+        for param in params:
+            if getattr(param, "is_flag", False):
+                param.metavar = ""
+        return params
 
     def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
              complete_var: str | None = None, standalone_mode: bool = True,
@@ -98,6 +109,19 @@ def usage_message(exc: ClickException, args: list[str]) -> str:
     return f"Error: {text}{where}."
 
 
+def _plain_help_option(command: Any) -> None:
+    """``--help``/``-h`` of ``command`` without a ``<bool>`` type column (it takes no value)."""
+    make = command.get_help_option
+
+    def get_help_option(ctx: Any) -> Any:
+        option = make(ctx)
+        if option is not None:
+            option.metavar = ""
+        return option
+
+    command.get_help_option = get_help_option
+
+
 def _plain_help_and_default(param: Any) -> None:
     if param.help:
         param.help = escape(param.help)
@@ -107,6 +131,8 @@ def _plain_help_and_default(param: Any) -> None:
         param.help = f"{param.help or ''} Choices: {', '.join(choices)}.".strip()
     if getattr(param, "param_type_name", "") != "option" or param.required:
         return
+    if getattr(param, "is_flag", False):
+        param.metavar = ""  # an on/off flag takes no value: no "<bool>" type column
     if param.hidden or isinstance(param.show_default, str):
         return
     if param.is_bool_flag and not param.secondary_opts and not param.default:

@@ -103,3 +103,27 @@ def test_help_at_80_columns_cuts_no_word(command: str | None) -> None:
     assert result.exit_code == 0
     assert "…" not in result.output, result.output
     assert max(len(line) for line in result.output.splitlines()) <= 80
+
+
+def _help_tokens(text: str) -> set[str]:
+    """Every whitespace-separated token of a rich help screen, box characters removed."""
+    return set(re.sub(r"[│╭╮╰╯─]", " ", text).split())
+
+
+@pytest.mark.parametrize("command", [None, *COMMANDS])
+def test_help_has_no_bool_metavar_and_breaks_no_word_at_80_columns(command: str | None
+                                                                   ) -> None:
+    """Issue 18 item 12: flags show no ``<bool>`` type, and at 80 columns every word of every
+    option's help and type stays whole on one line (none is folded mid-word)."""
+    args = [command] if command else []
+    narrow = CliRunner(env={"COLUMNS": "80"}).invoke(app, [*args, "--help"]).output
+    assert "<bool>" not in narrow and "<bool>" not in _help(*args)
+    tokens = _help_tokens(narrow)
+    cmd = GROUP.commands[command] if command else GROUP  # type: ignore[attr-defined]
+    for param in cmd.params:
+        if getattr(param, "hidden", False):
+            continue
+        words = re.sub(r"\\(.)", r"\1", param.help or "").split()
+        metavar = param.metavar if param.metavar else None
+        for word in [*words, *([metavar] if metavar else [])]:
+            assert word in tokens, f"{command} {param.opts[0]}: {word!r} is broken: {narrow}"
