@@ -400,8 +400,9 @@ class EvidenceRecord(StrictModel):
     )
     joint_limits: JointLimitDistance | None = Field(
         None, description="Distance to the joint position limits per tick and the closest "
-        "approach; null for preset labs (not yet computed there, so their golden references are "
-        "unchanged) and for arms without position limits."
+        "approach; written for every run of an arm with position limits (presets, custom "
+        "arms, monitored motions, servo labs); null only when no arm joint has position limits "
+        "(continuous joints)."
     )
     straight_elbow: StraightElbowInfo | None = Field(
         None, description="Custom arms: the straight-elbow angle and how it was found; null "

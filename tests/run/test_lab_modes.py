@@ -161,3 +161,24 @@ def test_at_most_three_modules_read_a_record_kind_off_its_optional_sections() ->
                   if pattern.search(p.read_text(encoding="utf-8")))
     assert len(hits) <= 3, hits
     assert "record/migrations.py" in hits  # the v3 -> v4 step, the one place that must look
+
+
+def test_the_record_docs_say_what_records_hold_about_joint_limits() -> None:
+    """Issue 18 item 14: the docs (field description, docs/record.md, docs/monitor.md) must say
+    what records hold: presets write joint_limits; only an arm with no limited joint has none.
+    Fails when either the docs or the records drift."""
+    from pathlib import Path
+
+    from jacolab.api import run_lab
+    from jacolab.record.models import EvidenceRecord
+
+    root = Path(__file__).resolve().parents[2]
+    described = EvidenceRecord.model_fields["joint_limits"].description or ""
+    pages = [described, (root / "docs" / "record.md").read_text(encoding="utf-8"),
+             (root / "docs" / "monitor.md").read_text(encoding="utf-8")]
+    for text in pages:
+        assert "null for preset labs" not in text and "Preset labs do not write" not in text
+    assert "written for every run of an arm with position limits (presets" in described
+    for lab in ("lab-planar", "lab-ur5"):
+        rec = run_lab(lab, out=None, plots=False, duration_s=0.05)
+        assert rec.joint_limits is not None, f"{lab}: the docs say presets write joint_limits"
