@@ -335,6 +335,9 @@ class MotionSource(StrictModel):
     rate_hz: Finite = Field(description="1 / median_step_s.")
     max_gap_factor: Finite | None = Field(
         None, description="A step longer than this x median_step_s is a sample_gap label.")
+    angle_unit: Literal["rad", "deg"] = Field(
+        "rad", description="Unit of the file's revolute joint positions: rad, or deg "
+        "(--degrees: converted to rad on reading; the traces are rad either way).")
 
 
 class StraightElbowInfo(StrictModel):
@@ -351,6 +354,9 @@ class StraightElbowInfo(StrictModel):
     margin_deg: Finite = Field(
         description="A crossing within this of angle_deg is named an elbow singularity; "
         "farther, 'unclassified' (no closed form for a custom arm says more).")
+    model_angle_deg: Finite | None = Field(
+        None, description="source given: the full extension the model's geometry gives (deg), "
+        "to compare with the given angle_deg; null when found (then it is angle_deg).")
 
 
 class EvidenceRecord(StrictModel):
@@ -394,8 +400,9 @@ class EvidenceRecord(StrictModel):
     )
     joint_limits: JointLimitDistance | None = Field(
         None, description="Distance to the joint position limits per tick and the closest "
-        "approach; null for preset labs (not yet computed there, so their golden references are "
-        "unchanged) and for arms without position limits."
+        "approach; written for every run of an arm with position limits (presets, custom "
+        "arms, monitored motions, servo labs); null only when no arm joint has position limits "
+        "(continuous joints)."
     )
     straight_elbow: StraightElbowInfo | None = Field(
         None, description="Custom arms: the straight-elbow angle and how it was found; null "
