@@ -13,14 +13,17 @@ of lab-planar, disk-full is the kernel's ENOSPC from ``/dev/full``, signals are 
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
+import shlex
 import shutil
 import signal
 import subprocess
 import sys
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -452,6 +455,52 @@ def signal_during_save(sig: int) -> Callable[[Path], tuple[int, str]]:
     return runner
 
 
+SWEEP = ["sweep", "lab-planar", "--grid", "duration_s=0.05", "--grid", "seed=0:3",
+         "--workers", "1", "--out", "out"]
+
+
+def signal_during_sweep(sig: int) -> Callable[[Path], tuple[int, str]]:
+    """A 3-run sweep signalled while its second record's save waits in the staging folder (the
+    save's FIFO hook, :func:`_paused_save`: the first save is let through, the second held), so
+    exactly one run has finished, every time. The message must say so, where it is, and give
+    the command that resumes; that command, run again, skips the recorded run (``after``)."""
+    def runner(tmp: Path) -> tuple[int, str]:
+        proc, writer = _paused_save(SWEEP, tmp, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        second = None
+        if writer is not None:
+            writer.close()  # the first save goes on and completes
+            fifo = tmp / "pause-in-save.fifo"
+            while not list((tmp / "out").rglob("record.json")) and proc.poll() is None:
+                time.sleep(0.01)  # the first save has closed the FIFO once its record is in place
+            while second is None and proc.poll() is None:  # the second save reaches the hook
+                try:
+                    second = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+                except OSError as exc:
+                    if exc.errno != errno.ENXIO:
+                        raise
+                    time.sleep(0.01)
+            if second is not None:
+                proc.send_signal(sig)
+        so, se = proc.communicate(timeout=HANG_GUARD_S)
+        if second is not None:
+            os.close(second)
+        text = (so + se).decode(errors="replace")
+        assert second is not None, f"the sweep ended before its second save: {text}"
+        records = list((tmp / "out").rglob("record.json"))
+        assert len(records) == 1, f"{len(records)} records written, not 1: {text}"
+        assert f"Records: {Path('out') / 'lab-planar'}/" in text, text
+        assert "Summary so far: out/sweeps/lab-planar-" in text, text
+        resume = text.split("Resume with: ", 1)[1].splitlines()[0]
+        assert resume == shlex.join(["jacolab", *SWEEP]), resume
+        again = _popen(shlex.split(resume)[1:], tmp, stdout=subprocess.PIPE,
+                       stderr=subprocess.PIPE)
+        so2, se2 = again.communicate(timeout=HANG_GUARD_S)
+        text2 = (so2 + se2).decode(errors="replace")
+        assert again.returncode == 0 and "2 ran, 1 already recorded, 0 failed" in text2, text2
+        return proc.returncode, text
+    return runner
+
+
 def pause_hook_not_a_fifo(tmp: Path) -> tuple[int, str]:
     """The save's test hook set to a regular file: refused inside the staging window, which is
     then removed (``after``)."""
@@ -737,6 +786,14 @@ CASES: list[Case] = [
     Case(SIGNAL, "sigint-during-save", "SIGINT while the save waits in its staging folder "
          "(the same hook)", 130, "Interrupted: nothing was written", mode="custom",
          runner=signal_during_save(signal.SIGINT), after=no_partials),
+    Case(SIGNAL, "sigterm-mid-sweep", "SIGTERM during a 3-run `jacolab sweep`, while its "
+         "second record is being saved (the same hook)", 143,
+         "1 of 3 runs of the sweep finished", mode="custom",
+         runner=signal_during_sweep(signal.SIGTERM), after=no_partials),
+    Case(SIGNAL, "sigint-mid-sweep", "SIGINT (Ctrl-C) during a 3-run `jacolab sweep` (the same "
+         "hook); the printed command resumes it, skipping the recorded run", 130,
+         "Resume with: jacolab sweep lab-planar", mode="custom",
+         runner=signal_during_sweep(signal.SIGINT), after=no_partials),
     Case(SIGNAL, "sigkill-stale-validate", "SIGKILL while the save waits in its staging "
          "folder (the same hook), then `validate`", 2,
          "STALE", mode="custom", runner=sigkill_then("validate", "{out}")),
@@ -951,6 +1008,12 @@ CASES: list[Case] = [
     # --- records as data (jacolab export)
     Case(EXPORT, "export-format-bad", "export --format xlsx", 2, "is not one of csv, parquet",
          lambda tmp: ["export", str(copied_record(tmp)), "--format", "xlsx"]),
+    Case(EXPORT, "export-column-unknown", "export --columns t_s,sigma_max (no such column)", 2,
+         "'sigma_max' is not a column of record", lambda tmp: [
+             "export", str(copied_record(tmp)), "--columns", "t_s,sigma_max"]),
+    Case(EXPORT, "export-column-valid-listed", "export --columns nope: the valid columns are "
+         "listed", 2, "its columns are: tick, t_s, elbow_deg, q_", lambda tmp: [
+             "export", str(copied_record(tmp)), "--columns", "nope"]),
     Case(EXPORT, "export-kind-missing", "export --kind full of a position-only record", 2,
          "its kinds are: position", lambda tmp: ["export", str(copied_record(tmp)), "--kind",
                                                  "full"]),

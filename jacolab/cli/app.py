@@ -326,6 +326,8 @@ def user_errors(func: F) -> F:
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt as exc:
             raise typer.Exit(interrupt_exit(exc)) from None
+        except typer.Exit:  # a command's own exit (e.g. its own interrupt message) stands
+            raise
         except OSError as exc:
             if interrupted_by_signal():
                 raise typer.Exit(interrupt_exit(exc)) from None

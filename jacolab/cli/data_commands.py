@@ -27,6 +27,10 @@ def export_command(
         Path | None, typer.Option(help="Output file (several kinds: <stem>-<kind><suffix>); "
                                   "default: <lab>-<record_id>-<kind>.<format> here.")
     ] = None,
+    columns: Annotated[
+        str | None, typer.Option(help="Only these columns, comma-separated, in this order "
+                                 "(e.g. t_s,elbow_deg,sigma_min); default: all.")
+    ] = None,
 ) -> None:
     """Write a record's traces as a table: one row per tick, named columns with units.
 
@@ -38,5 +42,6 @@ def export_command(
     from jacolab.record.io import load_record
 
     loaded = load_record(record)
-    for path in export(loaded, fmt, kind=kind, out=out):
+    picked = None if columns is None else [c.strip() for c in columns.split(",") if c.strip()]
+    for path in export(loaded, fmt, kind=kind, out=out, columns=picked):
         typer.echo(str(path))

@@ -63,7 +63,7 @@ def sweep_command(
     """
     from jacolab.report.sweep_plot import plot_sweep
     from jacolab.scale.grid import parse_grid
-    from jacolab.scale.sweep import run_grid
+    from jacolab.scale.sweep import SweepState, run_grid
 
     parsed = parse_grid(grid, max_runs)
     if out.exists() and not out.is_dir():
@@ -87,9 +87,16 @@ def sweep_command(
             bar.console.print(f"run {entry.index} {entry.params} failed: {entry.error}",
                               markup=False, highlight=False)
 
+    state = SweepState()
     try:
         summary, path = run_grid(lab, parsed, out=out, workers=workers, scheduler=scheduler,
-                                 progress=progress, write_artifacts=writer, write_plot=plot_sweep)
+                                 progress=progress, write_artifacts=writer, write_plot=plot_sweep,
+                                 state=state)
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM through the CLI's handler
+        if task:
+            bar.stop()
+            task.clear()
+        raise typer.Exit(sweep_interrupted(exc, state)) from None
     finally:
         if task:  # never started: stopping would print a blank line
             bar.stop()
@@ -104,6 +111,43 @@ def sweep_command(
     console.print(f"Summary: {path}\nPlot: {path.with_name('sweep.png')}", markup=False)
     if counts["failed"]:
         raise typer.Exit(1)
+
+
+def sweep_interrupted(exc: KeyboardInterrupt, state: Any) -> int:
+    """Say what an interrupted sweep left (runs finished, where, the command that resumes) on
+    stderr; return the exit code (130 Ctrl-C, 143 SIGTERM)."""
+    import shlex
+    import signal
+    import sys
+
+    from jacolab.cli.app import Terminated
+
+    term = isinstance(exc, Terminated)
+    what = "Terminated (SIGTERM)" if term else "Interrupted"
+    done = len(state.runs)
+    if not state.total:
+        stderr_console().print(f"{what} before the sweep started a run: nothing was written.",
+                               soft_wrap=True, markup=False, highlight=False)
+        sys.stderr.write(f"Run again: {shlex.join(['jacolab', *sys.argv[1:]])}\n")
+        return 128 + (signal.SIGTERM if term else signal.SIGINT)
+    lines = [f"{what}: {done} of {state.total} runs of the sweep finished ("
+             f"{state.count('ran')} ran now, {state.count('skipped')} already recorded, "
+             f"{state.count('failed')} failed)" + (
+                 "; the runs in progress were not saved (no staging folder left)."
+                 if done < state.total else "; stopped before the summary plot was drawn.")]
+    if state.count("ran") or state.count("skipped"):
+        lines.append(f"Records: {state.records}/")
+    if state.summary is not None:
+        lines.append(f"Summary so far: {state.summary}")
+    left = state.total - state.count("ran") - state.count("skipped")
+    lines.append(f"Runs already recorded under --out are skipped, so only the {left} not "
+                 "recorded run again.")
+    console = stderr_console()
+    console.print("\n".join(lines), soft_wrap=True, markup=False, highlight=False)
+    # the command on one line, never wrapped, so it can be copied as it is
+    sys.stderr.write(f"Resume with: {shlex.join(['jacolab', *sys.argv[1:]])}\n")
+    sys.stderr.flush()
+    return 128 + (signal.SIGTERM if term else signal.SIGINT)
 
 
 @app.command("atlas")

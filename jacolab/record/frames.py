@@ -154,17 +154,42 @@ def export_paths(record: EvidenceRecord, fmt: str, kinds: list[str],
     return {k: out.with_name(f"{out.stem}-{k}{out.suffix or '.' + fmt}") for k in kinds}
 
 
+def check_columns(record: EvidenceRecord, kinds: list[str], wanted: list[str] | None
+                  ) -> list[str] | None:
+    """``wanted`` (or None: every column) checked against the columns of each of ``kinds``; a
+    name that is not one of them is a :class:`SpecError` that lists the valid ones."""
+    if wanted is None:
+        return None
+    if not wanted:
+        raise SpecError("--columns is empty; give column names separated by commas, e.g. "
+                        "--columns t_s,elbow_deg,sigma_min.")
+    for k in kinds:
+        valid = list(columns(record, k))
+        unknown = [c for c in wanted if c not in valid]
+        if unknown:
+            raise SpecError(
+                f"--columns: {', '.join(repr(c) for c in unknown)} "
+                f"{'is not a column' if len(unknown) == 1 else 'are not columns'} of record "
+                f"{record.record_id} (kind {k}); its columns are: {', '.join(valid)}.")
+    return list(dict.fromkeys(wanted))
+
+
 def export(record: EvidenceRecord, fmt: str, *, kind: str | None = None,
-           out: Path | None = None) -> list[Path]:
+           out: Path | None = None, columns: list[str] | None = None) -> list[Path]:
     """Write the per-tick frame of ``kind`` (default: every kind, one file each) as CSV or Parquet.
+
+    ``columns`` (default: all, in the module docstring's order) picks and orders the columns
+    written; a name the frame lacks is a :class:`SpecError` listing the valid ones.
 
     Each file is written atomically (a temporary sibling renamed into place) and never over an
     existing file (:class:`OutputError`). CSV: comma-separated, a header row, empty fields for
     nulls, floats with 17 significant digits (round-trip exact). Parquet needs pyarrow.
     """
     if fmt not in EXPORT_FORMATS:
-        raise SpecError(f"--format {fmt!r} is not one of {', '.join(EXPORT_FORMATS)}.")
+        raise SpecError(f"--format {fmt!r} is not one of {', '.join(EXPORT_FORMATS)} (the "
+                        "valid formats).")
     kinds = [check_kind(record, kind)] if kind is not None else kind_names(record)
+    picked = check_columns(record, kinds, columns)
     targets = export_paths(record, fmt, kinds, out)
     for path in targets.values():
         if path.exists() or path.is_symlink():
@@ -177,6 +202,8 @@ def export(record: EvidenceRecord, fmt: str, *, kind: str | None = None,
     written = []
     for k, path in targets.items():
         frame = to_dataframe(record, k)
+        if picked is not None:
+            frame = frame[picked]
         try:
             with atomic_write(path, overwrite=False) as tmp:
                 if fmt == "csv":

@@ -79,10 +79,20 @@ def _local(fn: Callable[[Any], Any], items: Sequence[Any],
                     exc = future.exception()
                     yield (index, None, describe_error(exc)) if exc else (
                         index, future.result(), None)
-        except BaseException:
+        except BaseException:  # an interrupt, or the caller closing the generator early
             for future in pending:
                 future.cancel()
+            _stop_workers(pool)  # the runs in progress are abandoned, not waited for
             raise
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes (SIGTERM), so leaving the ``with`` block does not
+    wait for runs whose results nobody will read."""
+    processes = getattr(pool, "_processes", None) or {}
+    for process in list(processes.values()):
+        with contextlib.suppress(Exception):
+            process.terminate()
 
 
 def dask_client(scheduler: str) -> Any:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, Literal
@@ -53,6 +54,23 @@ def summary_folder(out: Path, lab: str, grid: Mapping[str, Sequence[GridValue]],
 
 
 Status = Literal["ran", "skipped", "failed"]
+
+
+@dataclass
+class SweepState:
+    """Where a sweep stands, kept up to date by :func:`run_grid` as points finish, so a caller
+    can say exactly what an interrupted sweep left: ``runs`` (finished points, by grid index)
+    out of ``total``, their records under ``records`` and the summary so far at ``summary``
+    (written after every run; absent while no run has finished in this invocation)."""
+
+    total: int = 0
+    records: Path | None = None
+    summary: Path | None = None
+    runs: dict[int, SweepRun] = field(default_factory=dict)
+
+    def count(self, status: Status) -> int:
+        """Finished points with ``status`` (ran, skipped: already recorded, failed)."""
+        return sum(1 for r in self.runs.values() if r.status == status)
 
 
 def _run_entry(point: GridPoint, status: Status, record: EvidenceRecord | None,
@@ -107,24 +125,26 @@ def run_grid(
     progress: Progress | None = None,
     write_artifacts: ArtifactWriter | None = None,
     write_plot: Callable[[SweepSummary, Path], Path] | None = None,
+    state: SweepState | None = None,
 ) -> tuple[SweepSummary, Path]:
     """Run every point of ``grid`` on lab ``lab``; return the summary and its path.
 
     ``workers`` local processes (default: the core count) unless ``scheduler`` (a Dask address
     or ``distributed.Client``) is given. ``progress(done, total, entry)`` is called after each
     point (skipped ones first). ``write_artifacts`` writes each record's plots (on the client);
-    ``write_plot(summary, path)`` draws the summary plot.
+    ``write_plot(summary, path)`` draws the summary plot. ``state``, when given, is kept up to
+    date as points finish (what an interrupted sweep reports).
     """
     points = resolve_grid(lab, grid)  # bad input fails before any connection is made
     if isinstance(scheduler, str):  # one client for the whole sweep, so the summary can count
         client = dask_client(scheduler)  # the cluster's workers
         try:
             return _run_points(lab, grid, points, out, workers, client, progress,
-                               write_artifacts, write_plot)
+                               write_artifacts, write_plot, state)
         finally:
             client.close()
     return _run_points(lab, grid, points, out, workers, scheduler, progress, write_artifacts,
-                       write_plot)
+                       write_plot, state)
 
 
 def _run_points(
@@ -137,6 +157,7 @@ def _run_points(
     progress: Progress | None,
     write_artifacts: ArtifactWriter | None,
     write_plot: Callable[[SweepSummary, Path], Path] | None,
+    state: SweepState | None = None,
 ) -> tuple[SweepSummary, Path]:
     started = time.perf_counter()
     created = datetime.now(UTC)
@@ -144,7 +165,10 @@ def _run_points(
     folder = summary_folder(out, lab, grid, points[0].spec.name if points else None)
     path = folder / SWEEP_FILE
     have = existing_records(out, points[0].spec.name) if points else {}
-    entries: dict[int, SweepRun] = {}
+    state = state if state is not None else SweepState()
+    state.total = len(points)
+    state.records = out / points[0].spec.name if points else out
+    entries = state.runs
     todo: list[GridPoint] = []
     for point in points:
         if point.config_sha256 in have:
@@ -163,8 +187,27 @@ def _run_points(
             runs=[entries[i] for i in sorted(entries)],
         )
 
-    for i, record, error in run_tasks(record_of, [p.spec for p in todo], workers=workers,
-                                      scheduler=scheduler):
+    tasks = run_tasks(record_of, [p.spec for p in todo], workers=workers, scheduler=scheduler)
+    try:
+        _collect(tasks, todo, entries, out, path, summary, state, progress, len(points),
+                 write_artifacts)
+    finally:  # an interrupt stops the workers now, not when the generator is collected
+        close = getattr(tasks, "close", None)
+        if close is not None:
+            close()
+    final = summary()
+    save_summary(final, path)
+    if write_plot is not None:
+        write_plot(final, folder / PLOT_FILE)
+    return final, path
+
+
+def _collect(tasks: Any, todo: list[GridPoint], entries: dict[int, SweepRun], out: Path,
+             path: Path, summary: Callable[[], SweepSummary], state: SweepState,
+             progress: Progress | None, total: int,
+             write_artifacts: ArtifactWriter | None) -> None:
+    """Save each finished point's record and the summary so far, as the tasks complete."""
+    for i, record, error in tasks:
         point = todo[i]
         if error is not None or record is None:
             entries[point.index] = _run_entry(point, "failed", None, None, error)
@@ -173,10 +216,6 @@ def _run_points(
             saved = str((record_dir(out, record) / RECORD_FILE).relative_to(out))
             entries[point.index] = _run_entry(point, "ran", record, saved)
         save_summary(summary(), path)
+        state.summary = path
         if progress:
-            progress(len(entries), len(points), entries[point.index])
-    final = summary()
-    save_summary(final, path)
-    if write_plot is not None:
-        write_plot(final, folder / PLOT_FILE)
-    return final, path
+            progress(len(entries), total, entries[point.index])
