@@ -131,6 +131,42 @@ def _good_copy_rerun(tmp: Path) -> list[str]:
     return ["reproduce", str(record), "--no-save"]
 
 
+def _sweep(tmp: Path) -> tuple[Path, dict]:
+    """A one-run sweep of lab-planar under ``<tmp>/out``: its summary path and parsed JSON."""
+    from jacolab.scale.sweep import run_grid
+
+    _summary, path = run_grid("lab-planar", {"duration_s": [0.05]}, out=tmp / "out", workers=1)
+    return path, json.loads(path.read_text())
+
+
+def _sweep_record_edited(tmp: Path) -> list[str]:
+    path, data = _sweep(tmp)
+    record = tmp / "out" / data["runs"][0]["record"]
+    record.write_text(json.dumps(json.loads(record.read_text())))  # same content, new bytes
+    return ["validate", str(path)]
+
+
+def _sweep_lists_invalid(tmp: Path) -> list[str]:
+    from jacolab.files import file_sha256
+
+    path, data = _sweep(tmp)
+    record = tmp / "out" / data["runs"][0]["record"]
+    edited = json.loads(record.read_text())
+    del edited["summary"]
+    record.write_text(json.dumps(edited))
+    data["runs"][0]["record_sha256"] = file_sha256(record)  # the summary agrees: still invalid
+    path.write_text(json.dumps(data))
+    return ["validate", str(path)]
+
+
+def _sweep_without_hashes(tmp: Path) -> list[str]:
+    path, data = _sweep(tmp)
+    for run in data["runs"]:
+        del run["record_sha256"]
+    path.write_text(json.dumps(data))
+    return ["validate", str(path)]
+
+
 HOSTILE: list[Case] = [
     # escape
     Case(MONITOR, "reproduce-urdf-file-absolute",
@@ -198,6 +234,12 @@ HOSTILE: list[Case] = [
     Case(MONITOR, "monitor-parquet-as-csv", "Parquet bytes under a .csv name", 2,
          "holds a Parquet file", monitor_file("m.csv", lambda p: p.write_bytes(
              b"PAR1" + b"\0" * 40 + b"PAR1"))),
+    Case(MONITOR, "sweep-run-record-edited", "a sweep summary whose listed record.json was "
+         "rewritten after the sweep", 2, "was modified after the sweep", _sweep_record_edited),
+    Case(MONITOR, "sweep-lists-invalid-record", "a sweep summary listing an invalid record "
+         "(its hash updated to match)", 2, "is not a valid record", _sweep_lists_invalid),
+    Case(MONITOR, "sweep-summary-without-hashes", "an older sweep summary without record "
+         "hashes", 0, "no hashes recorded for 1 listed record(s)", _sweep_without_hashes),
     Case(MONITOR, "sweep-empty-grid", "sweep lab-planar --grid seed=,", 2, "lists no values",
          lambda tmp: ["sweep", "lab-planar", "--grid", "seed=,", "--out", str(tmp / "out")]),
     Case(MONITOR, "atlas-negative-chunk", "atlas planar --chunk -5", 2,

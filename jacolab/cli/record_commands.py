@@ -238,7 +238,10 @@ def validate_command(
     else:
         from jacolab.report.validation_lines import print_validation
 
-        print_validation(_console(), results, stale, clean, kept)
+        console = _console()
+        print_validation(console, results, stale, clean, kept)
+        for note in (n for r in results for n in r.notes):  # what a valid file could not prove
+            console.print(f"NOTE     {note}", soft_wrap=True, markup=False)
     raise typer.Exit(validation_exit_code(results, stale, clean, kept))
 
 

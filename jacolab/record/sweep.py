@@ -61,6 +61,9 @@ class SweepRun(StrictModel):
         description="ran: recorded now; skipped: its record already existed (resume); failed."
     )
     record: str | None = Field(description="record.json path relative to the sweep's --out.")
+    record_sha256: str | None = Field(
+        None, description="SHA-256 of that record.json's bytes when the summary was written "
+        "(`jacolab validate` recomputes it); null for a failed run and in older summaries.")
     min_sigma_min: dict[str, float] = Field(default_factory=dict,
                                             description="Minimum sigma_min over the run per kind.")
     crossings: list[FirstCrossing] = Field(default_factory=list)

@@ -13,7 +13,9 @@ repeat its stored samples and whole-run statistics exactly); whether it still re
 (``atlas.json``, :mod:`jacolab.record.atlas`) is valid when it passes its schema and its arrays
 file hashes as stated, with the names, shapes and dtypes it lists, and every figure it lists is
 beside it; a sweep summary (``sweep.json``, :mod:`jacolab.record.sweep`) when it passes its
-schema and every run it lists as recorded has its record file under the sweep's output folder.
+schema and every run it lists as recorded has its record file under the sweep's output folder,
+hashing as the summary states (an edited run record is named), and valid itself (an older
+summary without hashes gets a note in :attr:`ValidationResult.notes`, not a problem).
 
 How: each file type has a :class:`Validator`, a list of small named checks (each takes the
 :class:`ValidationResult` being filled and returns the problems it found), run in order by
@@ -36,7 +38,7 @@ from jacolab.record.golden import GoldenReference, is_golden_reference, load_gol
 from jacolab.record.golden_consistency import golden_consistency_problems
 from jacolab.record.io import LoadedRecord, load_one, stale_partials
 from jacolab.record.models import RECORD_FILE
-from jacolab.record.sweep import SWEEP_FILE, SweepSummary, load_summary
+from jacolab.record.sweep import SWEEP_FILE, SweepRun, SweepSummary, load_summary
 
 VALIDATED_FILES = frozenset({RECORD_FILE, ATLAS_FILE, SWEEP_FILE})
 """The files ``jacolab validate`` looks for in folders (and ``golden/*.json``)."""
@@ -55,6 +57,9 @@ class ValidationResult:
     golden: GoldenReference | None = None
     atlas: AtlasRecord | None = None
     sweep: SweepSummary | None = None
+    notes: list[str] = field(default_factory=list)
+    """What was not checked and why, for a file that is still valid (an older sweep summary
+    without record hashes)."""
 
     @property
     def ok(self) -> bool:
@@ -184,26 +189,76 @@ def check_sweep_loads(result: ValidationResult) -> list[str]:
     return []
 
 
+def _sweep_out(result: ValidationResult) -> Path:
+    """The sweep's output folder (``<out>/sweeps/<name>/sweep.json``): what ``record`` paths
+    are relative to."""
+    return result.path.resolve().parent.parent.parent
+
+
+def _listed_runs(result: ValidationResult) -> list[tuple[SweepRun, Path]]:
+    """Every run the summary lists with a record, and that record's path."""
+    assert result.sweep is not None
+    out = _sweep_out(result)
+    return [(run, out / run.record) for run in result.sweep.runs if run.record is not None]
+
+
+def _run_name(run: SweepRun, target: Path) -> str:
+    return f"run {run.index} ({run.status})'s record ({target})"
+
+
 def check_sweep_records(result: ValidationResult) -> list[str]:
     """The record file of every run listed as recorded (``record`` is relative to the sweep's
     output folder, ``<out>/sweeps/<name>/sweep.json``)."""
     assert result.sweep is not None
-    out = result.path.resolve().parent.parent.parent
+    out = _sweep_out(result)
     found = (_listed_file_problem(out, run.record, f"run {run.index} ({run.status})'s record",
                                   "the sweep's output folder")
              for run in result.sweep.runs if run.record is not None)
     return [problem for problem in found if problem is not None]
 
 
+def check_sweep_hashes(result: ValidationResult) -> list[str]:
+    """Every listed record.json still hashes as the summary states (an edited run is named);
+    a summary written before hashes were recorded gets a note, not a problem."""
+    problems = []
+    unhashed = 0
+    for run, target in _listed_runs(result):
+        if run.record_sha256 is None:
+            unhashed += 1
+        elif (sha := file_sha256(target)) != run.record_sha256:
+            problems.append(f"{_run_name(run, target)} was modified after the sweep: sha256 "
+                            f"{sha[:12]}..., listed {run.record_sha256[:12]}...")
+    if unhashed:
+        result.notes.append(
+            f"{result.path}: no hashes recorded for {unhashed} listed record(s) (a summary "
+            "written before sweeps hashed their records), so edits to them cannot be detected; "
+            "each was still checked to be a valid record. Rerun the sweep to record them.")
+    return problems
+
+
+def check_sweep_listed_valid(result: ValidationResult) -> list[str]:
+    """Every listed record is itself a valid record (schema, consistency, artifacts)."""
+    problems = []
+    for run, target in _listed_runs(result):
+        listed = run_checks(ValidationResult(target), RECORD_CHECKS)
+        if listed.problems:
+            problems.append(f"{_run_name(run, target)} is not a valid record: "
+                            + "; ".join(listed.problems))
+    return problems
+
+
 # ---- the driver ------------------------------------------------------------------------------
 
+RECORD_CHECKS: tuple[Check, ...] = (check_record_loads, check_record_artifacts)
+ATLAS_CHECKS: tuple[Check, ...] = (check_atlas_loads, check_atlas_figures)
+SWEEP_CHECKS: tuple[Check, ...] = (check_sweep_loads, check_sweep_records, check_sweep_hashes,
+                                   check_sweep_listed_valid)
+
 VALIDATORS: tuple[Validator, ...] = (
-    Validator("atlas", lambda path: path.name == ATLAS_FILE,
-              (check_atlas_loads, check_atlas_figures)),
-    Validator("sweep", lambda path: path.name == SWEEP_FILE,
-              (check_sweep_loads, check_sweep_records)),
+    Validator("atlas", lambda path: path.name == ATLAS_FILE, ATLAS_CHECKS),
+    Validator("sweep", lambda path: path.name == SWEEP_FILE, SWEEP_CHECKS),
     Validator("golden", is_golden_reference, (check_golden_loads, check_golden_consistent)),
-    Validator("record", lambda path: True, (check_record_loads, check_record_artifacts)),
+    Validator("record", lambda path: True, RECORD_CHECKS),
 )
 """Every file type ``jacolab validate`` knows, in the order they claim a path (record last)."""
 
@@ -229,12 +284,13 @@ def validate_file(path: Path) -> ValidationResult:
 
 def validate_atlas(path: Path) -> ValidationResult:
     """An atlas record: schema, arrays (hash, names, shapes, dtypes), listed figures present."""
-    return run_checks(ValidationResult(path), (check_atlas_loads, check_atlas_figures))
+    return run_checks(ValidationResult(path), ATLAS_CHECKS)
 
 
 def validate_sweep(path: Path) -> ValidationResult:
-    """A sweep summary: schema, and the record file of every run it lists as recorded."""
-    return run_checks(ValidationResult(path), (check_sweep_loads, check_sweep_records))
+    """A sweep summary: schema; every run it lists as recorded has its record file, hashing as
+    listed, and that record is valid."""
+    return run_checks(ValidationResult(path), SWEEP_CHECKS)
 
 
 def validate_paths(paths: Sequence[str | Path]) -> list[ValidationResult]:

@@ -16,6 +16,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, Literal
 
+from jacolab.files import file_sha256
 from jacolab.record.io import ArtifactWriter, record_dir, save_record
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
 from jacolab.record.sweep import (
@@ -56,7 +57,8 @@ Status = Literal["ran", "skipped", "failed"]
 
 
 def _run_entry(point: GridPoint, status: Status, record: EvidenceRecord | None,
-               path: str | None, error: str | None = None) -> SweepRun:
+               path: str | None, error: str | None = None,
+               record_sha256: str | None = None) -> SweepRun:
     mins: dict[str, float] = {s.kind: s.min_sigma_min for s in record.summary} if record else {}
     crossings = [FirstCrossing(kind=o.kind, threshold=o.threshold,
                                first_down_elbow_deg=o.first_down_elbow_deg,
@@ -65,7 +67,8 @@ def _run_entry(point: GridPoint, status: Status, record: EvidenceRecord | None,
                                    o.first_down_elbow_deg_interpolated))
                  for o in record.outcomes] if record else []
     return SweepRun(index=point.index, params=point.params, config_sha256=point.config_sha256,
-                    status=status, record=path, min_sigma_min=mins, crossings=crossings,
+                    status=status, record=path, record_sha256=record_sha256,
+                    min_sigma_min=mins, crossings=crossings,
                     minima=_minima(record) if record else {}, error=error)
 
 
@@ -94,7 +97,11 @@ def _skipped_entry(point: GridPoint, out: Path, path: str) -> SweepRun:
         record = load_record(Path(out) / path)
     except Exception:  # an unreadable record is listed without its outcome
         record = None
-    return _run_entry(point, "skipped", record, path)
+    try:
+        sha = file_sha256(Path(out) / path)
+    except OSError:  # listed without its hash; validate then names it as missing
+        sha = None
+    return _run_entry(point, "skipped", record, path, record_sha256=sha)
 
 
 def run_grid(
@@ -171,7 +178,8 @@ def _run_points(
         else:
             save_record(record, out, write_artifacts)
             saved = str((record_dir(out, record) / RECORD_FILE).relative_to(out))
-            entries[point.index] = _run_entry(point, "ran", record, saved)
+            entries[point.index] = _run_entry(point, "ran", record, saved,
+                                              record_sha256=file_sha256(out / saved))
         save_summary(summary(), path)
         if progress:
             progress(len(entries), len(points), entries[point.index])

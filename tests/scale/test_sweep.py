@@ -189,3 +189,26 @@ def test_sweep_figure_is_drawn_from_the_summary(local_sweep) -> None:
     legend = fig.axes[0].get_legend()
     labels = [t.get_text() for t in legend.get_texts()]
     assert [lab for lab in labels if lab.startswith("seed =")] == ["seed = 0", "seed = 1"]
+
+
+def test_the_summary_hashes_every_listed_record(local_sweep, tmp_path: Path) -> None:
+    """Ran and skipped runs alike carry their record.json's SHA-256 (issue 21 item 3)."""
+    import shutil
+
+    from jacolab.files import file_sha256
+    from jacolab.record.validate import validate_sweep
+
+    out, _summary, path = local_sweep
+    summary = load_summary(path)  # as on disk (the resume rewrote it)
+    listed = [run for run in summary.runs if run.record is not None]
+    assert listed and {run.status for run in listed} >= {"skipped"}
+    for run in listed:
+        assert run.record_sha256 == file_sha256(out / str(run.record))
+    copy = tmp_path / "records"
+    shutil.copytree(out, copy)
+    target = copy / str(listed[0].record)
+    target.write_bytes(target.read_bytes() + b"\n")
+    result = validate_sweep(copy / path.relative_to(out))
+    assert not result.ok
+    assert f"run {listed[0].index} ({listed[0].status})'s record ({target}) was modified" in (
+        result.problems[0])
