@@ -19,6 +19,8 @@ from tests.catalogue_cases import (
     Case,
     chain_urdf,
     copied_record,
+    lab_case,
+    urdf_case,
 )
 
 MONITOR = "Monitor inputs, custom records and staging folders (issue 21)"
@@ -167,6 +169,28 @@ def _sweep_without_hashes(tmp: Path) -> list[str]:
     return ["validate", str(path)]
 
 
+def _nothing_outside(tmp: Path) -> None:
+    written = [p for p in tmp.rglob("*") if p.name.startswith("x")]
+    assert not written, f"written outside --out: {written}"
+
+
+def _sweep_evil_name(tmp: Path) -> list[str]:
+    (tmp / "evil.toml").write_text('name = "../../x"\nrobot = "planar"\nduration_s = 0.05\n')
+    return ["sweep", "./evil.toml", "--grid", "seed=0:2", "--out", str(tmp / "out" / "a" / "b")]
+
+
+def _golden_copy(tmp: Path) -> list[str]:
+    golden = tmp / "golden" / "lab-planar.json"
+    golden.parent.mkdir()
+    golden.write_bytes((ROOT / "records" / "golden" / "lab-planar.json").read_bytes())
+    return ["export", str(golden), "--out", str(tmp / "x.csv")]
+
+
+DEEP_TOML = "x = " + "[" * 100_000 + "]" * 100_000 + "\n"
+MIMIC_ELBOW = chain_urdf().replace('<joint name="j2" type="revolute">',
+                                   '<joint name="j2" type="revolute"><mimic joint="j1"/>')
+
+
 HOSTILE: list[Case] = [
     # escape
     Case(MONITOR, "reproduce-urdf-file-absolute",
@@ -187,6 +211,14 @@ HOSTILE: list[Case] = [
          "reproduce a custom arm whose URDF is gone (from the record's copy; nothing left in "
          "$TMPDIR)", 0, "used the record's copy", mode="custom",
          runner=_with_private_tmpdir(_good_copy_rerun), after=_no_extracted_copy),
+    Case(MONITOR, "monitor-name-dotdot", "monitor m.csv --name ../x", 2,
+         "is not a safe folder name", lambda tmp: (
+             (tmp / "m.csv").write_text(MOTION),
+             ["monitor", str(tmp / "m.csv"), "--robot", "planar", "--name", "../x", "--out",
+              str(tmp / "out")])[1], after=_nothing_outside),
+    Case(MONITOR, "sweep-lab-name-dotdot", "sweep a lab file whose `name` is `../../x` (its "
+         "summary folder would leave --out)", 2, "sweep summaries to <out>/sweeps/",
+         _sweep_evil_name, after=_nothing_outside),
     # data lost
     Case(MONITOR, "clean-users-partial",
          "validate --clean beside a user's `.backup.partial` and a deep `.draft.<pid>.partial`",
@@ -199,6 +231,13 @@ HOSTILE: list[Case] = [
          "--max-runs 1000000", lambda tmp: ["sweep", "lab-planar", "--grid", "seed=0:1000000",
                                             "--out", str(tmp / "out")]),
     # traceback
+    Case(MONITOR, "lab-file-deep-arrays", "a lab file with an array nested 100 000 levels deep",
+         2, "nests arrays or tables too deeply", lab_case(DEEP_TOML)),
+    Case(MONITOR, "sweep-fifo-lab-file", "sweep ./lab.toml where lab.toml is a FIFO", 2,
+         "is not a regular file", lambda tmp: (os.mkfifo(tmp / "lab.toml"),
+                                               ["sweep", "./lab.toml", "--grid", "seed=0:2",
+                                                "--out", str(tmp / "out")])[1],
+         mode="subprocess"),
     Case(MONITOR, "monitor-object-npz", "an .npz whose q is an object array", 2,
          "refused", monitor_file("m.npz", _object_npz)),
     Case(MONITOR, "monitor-npz-not-zip", "an .npz that is not a zip archive", 2,
@@ -213,6 +252,8 @@ HOSTILE: list[Case] = [
          "overflows once the times are shifted", monitor_file("m.csv", lambda p: p.write_text(
              "t,shoulder_joint,elbow_joint\n-1e308,0,0\n1e308,0,0\n"))),
     # misleading
+    Case(MONITOR, "export-golden", "export a golden reference (records/golden/lab-planar.json)",
+         2, "is a golden reference, not an evidence record", _golden_copy),
     Case(MONITOR, "monitor-utf16-no-bom", "a UTF-16 CSV without a byte-order mark", 2,
          "without a byte-order mark", monitor_file("m.csv", lambda p: p.write_bytes(
              MOTION.encode("utf-16-le")))),
@@ -229,6 +270,8 @@ HOSTILE: list[Case] = [
          "resolves only 2 s", monitor_file("m.csv", lambda p: p.write_text(
              "t,shoulder_joint,elbow_joint\n1e16,0,0\n10000000000000002,0,0\n10000000000000004,0,0\n"))),
     # silent accept
+    Case(MONITOR, "mimic-elbow", "a URDF whose elbow j2 is `<mimic joint=\"j1\"/>`", 2,
+         "is a mimic joint", urdf_case(MIMIC_ELBOW)),
     Case(MONITOR, "monitor-complex-npz", "an .npz whose q holds complex numbers", 2,
          "q holds complex numbers", monitor_file("m.npz", _complex_npz)),
     Case(MONITOR, "monitor-parquet-as-csv", "Parquet bytes under a .csv name", 2,

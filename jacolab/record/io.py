@@ -485,6 +485,17 @@ def load_record(path: str | Path) -> EvidenceRecord:
     """Load and validate a record file (or a record folder holding ``record.json``).
 
     The same checks as ``jacolab validate``: strict JSON, schema migration, pydantic validation
-    and internal consistency. Raises :class:`~jacolab.errors.RecordError` naming file and field.
+    and internal consistency. Raises :class:`~jacolab.errors.RecordError` naming file and field;
+    a golden reference is refused as one (it is not a record: ``jacolab export`` of it would
+    otherwise blame a missing field).
     """
+    from jacolab.record.golden import is_golden_reference  # golden imports this module
+
+    if is_golden_reference(Path(path)):
+        stem = Path(path).stem
+        raise RecordError(
+            f"{path} is a golden reference, not an evidence record: it stores the run's results "
+            "and its traces at a few ticks only, so it cannot be loaded or exported as a record. "
+            f"Check it against a rerun with `jacolab golden {stem}`, or export a full record of "
+            f"the lab (`jacolab run {stem}` writes one).")
     return load_one(path).record

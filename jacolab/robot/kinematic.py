@@ -74,7 +74,11 @@ class KinematicArm:
     def __init__(self, urdf_path: Path, tool_link: str) -> None:
         self.geometry_note: str | None = None
         self.urdf_path = Path(urdf_path)
-        check_urdf(self.urdf_path, tool_link)  # refuse what PyBullet could crash on, first
+        summary = check_urdf(self.urdf_path, tool_link)  # refuse what PyBullet crashes on, first
+        self.mimics: dict[str, str] = {j.name: j.mimic for j in summary.joints
+                                       if j.mimic is not None}
+        """Joints written with ``<mimic joint="...">`` and the joint each follows (PyBullet
+        ignores ``<mimic>``: it moves them independently)."""
         self._p: Any = import_pybullet()
         self._client = self._p.connect(self._p.DIRECT)
         try:

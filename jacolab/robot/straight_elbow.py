@@ -1,7 +1,8 @@
 """The elbow of a custom arm: which joints may be one, and the angle at which it is straight.
 
 **Joint types.** Only a revolute or continuous joint can be the elbow (its sweep is an angle);
-:func:`check_elbow_joint` refuses a prismatic one, naming its type.
+:func:`check_elbow_joint` refuses a prismatic one, naming its type, and a mimic joint (one that
+follows another joint in the URDF), naming the joint it follows.
 
 **Straight elbow.** Define, along the arm's chain (``KinematicArm.joint_names``), for the elbow
 joint ``e``: the *shoulder* point lies on the axis of joint ``e - 1``, where it comes nearest the
@@ -39,7 +40,8 @@ so an elbow straight at 0 is found at exactly 0."""
 
 
 def check_elbow_joint(arm: KinematicArm, elbow: str) -> None:
-    """Refuse an elbow joint that is not revolute or continuous (RobotModelError, exit 2)."""
+    """Refuse an elbow joint that is not revolute or continuous, or that is a mimic joint (it
+    follows another joint in the URDF), with a RobotModelError (exit 2)."""
     kind = arm.joint_types[arm.joint_index(elbow)]
     if kind not in ELBOW_TYPES:
         revolute = [n for n, t in zip(arm.joint_names, arm.joint_types, strict=True)
@@ -48,6 +50,16 @@ def check_elbow_joint(arm: KinematicArm, elbow: str) -> None:
             f"The elbow joint {elbow!r} is {kind}, but an elbow must be revolute or continuous "
             f"(its sweep is an angle in degrees). Revolute joints of this arm: "
             f"{', '.join(revolute) or '(none)'}."
+        )
+    followed = arm.mimics.get(elbow)
+    if followed is not None:
+        free = [n for n, t in zip(arm.joint_names, arm.joint_types, strict=True)
+                if t in ELBOW_TYPES and n not in arm.mimics]
+        raise RobotModelError(
+            f"The elbow joint {elbow!r} is a mimic joint (its URDF <mimic joint={followed!r}> "
+            f"makes it follow {followed!r}), so it cannot be swept on its own: the robot cannot "
+            "make that motion, and PyBullet, which ignores <mimic>, would describe it anyway. "
+            f"Choose a joint that is not a mimic: {', '.join(free) or '(none)'}."
         )
 
 

@@ -69,13 +69,15 @@ class _Element:
 
 @dataclass(frozen=True)
 class UrdfJoint:
-    """One ``<joint>`` as written: name, type, parent and child link, line in the file."""
+    """One ``<joint>`` as written: name, type, parent and child link, line in the file, and
+    the joint it follows when it has a ``<mimic joint="...">`` (None otherwise)."""
 
     name: str
     type: str
     parent: str
     child: str
     line: int
+    mimic: str | None = None
 
 
 @dataclass(frozen=True)
@@ -279,7 +281,9 @@ def check_urdf(path: str | Path, tool_link: str | None = None) -> UrdfSummary:
             )
         parent_of[child] = name
         _check_joint(e, name, jtype, path)
-        joints.append(UrdfJoint(name, jtype, parent, child, e.line))
+        mimic_el = e.find("mimic")
+        mimic = None if mimic_el is None else mimic_el.attrib.get("joint", "")
+        joints.append(UrdfJoint(name, jtype, parent, child, e.line, mimic))
     by_name = {j.name: j for j in joints}
     roots = [name for name in links if name not in parent_of]
     if len(roots) != 1:

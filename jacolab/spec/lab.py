@@ -24,6 +24,7 @@ from pydantic import Field, PrivateAttr, ValidationError, field_validator, model
 
 from jacolab.base import FrozenModel, item_words
 from jacolab.errors import SpecError, UnknownNameError
+from jacolab.files import SAFE_NAME_RULE, unsafe_name_reason
 from jacolab.robot.sources import PRESETS, get_preset, is_file_source
 from jacolab.spec.catalog import find_lab
 from jacolab.spec.choices import (
@@ -401,8 +402,23 @@ def build_spec(
     except ValidationError as exc:
         raise SpecError(_describe(exc, origins, source)) from None
     spec._origins = origins
+    check_lab_name(spec.name, origins.get("name", source))
     check_ticks(spec, max_ticks)
     return spec
+
+
+def check_lab_name(name: str, origin: str) -> None:
+    """Refuse a lab name that is not one safe folder name (``../x``, ``/tmp/x``, ``.hidden``):
+    records go to ``<out>/<name>/`` and sweep summaries to ``<out>/sweeps/<name>-<hash>/``, so
+    the name is checked where it is taken (a lab file's ``name`` key or file name, ``--name``)
+    before anything runs or is written. ``origin`` says where it came from."""
+    reason = unsafe_name_reason(name)
+    if reason is not None:
+        raise SpecError(
+            f"The lab name {name[:120]!r} (from {origin}) is not a safe folder name ({reason}); "
+            f"allowed: {SAFE_NAME_RULE}. Records go to <out>/<name>/ and sweep summaries to "
+            "<out>/sweeps/<name>-<hash>/, so give a name of that form (the lab's `name` key, its "
+            "file name, or --name).")
 
 
 def load_lab(
@@ -418,11 +434,22 @@ def load_lab(
 def load_lab_file(
     path: Path, overrides: Mapping[str, Any] | None = None, *, max_ticks: int = DEFAULT_MAX_TICKS
 ) -> LabSpec:
-    """Load a lab TOML file at ``path`` and apply ``overrides``."""
+    """Load a lab TOML file at ``path`` and apply ``overrides``.
+
+    Refused before use, naming the file: a path that is not a regular file (a FIFO would block
+    the read forever), text that is not UTF-8 or not TOML, and TOML nested too deeply for the
+    parser (``x = [[[[...]]]]``), which is the parser's RecursionError, not a crash."""
+    if path.exists() and not path.is_file():
+        raise SpecError(f"The lab file {path} is not a regular file (a folder, FIFO or device); "
+                        "give the path of a .toml file.")
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"The lab file {path} is not valid TOML: {exc}.") from None
+    except RecursionError:
+        raise SpecError(f"The lab file {path} nests arrays or tables too deeply to be read (the "
+                        "TOML parser ran out of recursion depth); a lab file holds flat keys "
+                        "and short lists such as `posture_deg = [0, -90, 0]`.") from None
     except UnicodeDecodeError as exc:
         raise SpecError(f"The lab file {path} is not UTF-8 text ({exc.reason} at byte "
                         f"{exc.start}); TOML files are UTF-8.") from None
