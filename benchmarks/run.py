@@ -572,7 +572,7 @@ def _rss_bytes() -> int:
 
 
 def section_node(args: argparse.Namespace) -> dict[str, Any]:
-    """The live node's controller tick on the MuJoCo Panda (Jacobian, SVD, command, step), p50
+    """The live node's controller tick on the MuJoCo Panda (Jacobian, SVD, command), p50
     and p99 against the issue's 200 us, beside the raw ``mj_jacSite`` + SVD the tick contains
     (timed alone in the same run); then ``jacolab node`` at 500 Hz driven by its own client:
     late ticks, and resident memory sampled every second over the run (flat when streaming)."""

@@ -33,14 +33,18 @@ def node_command(
                                  "the outward line for --duration s.")] = None,
     speed: Annotated[float, typer.Option(help="--drive line: tool speed (m/s).")] = 0.1,
     record: Annotated[
-        Path | None, typer.Option(help="Also save jacolab monitor's record of the bag into this "
-                                  "records folder.")] = None,
+        Path, typer.Option(help="Records folder for the run's record (jacolab monitor's record "
+                           "of the bag, with the node's tick timing as its latency).")
+    ] = Path("records"),
+    no_record: Annotated[
+        bool, typer.Option("--no-record", help="Write no record (the bag only).")] = False,
 ) -> None:
     """Run the singularity-aware Cartesian controller on a MuJoCo Panda behind Zenoh.
 
     Subscribes to cmd_vel (geometry_msgs/msg/Twist, CDR), publishes joint_states,
     joint_commands and singularity_status, writes them all to --bag; loopback only, scouting
-    off. Prints one JSON summary. Exit 0; 2 on bad input (an existing bag, a taken port, a
+    off. Saves a record of the run under --record (marked interrupted after Ctrl-C) unless
+    --no-record. Prints one JSON summary. Exit 0; 2 on bad input (an existing bag, a taken port, a
     missing live extra); Ctrl-C closes the bag and reports interrupted.
     """
     from jacolab.live.node import drive_line, run_node
@@ -57,10 +61,5 @@ def node_command(
     if bag is None:
         raise SpecError("jacolab node needs --bag PATH (a new folder for the ROS 2 bag).")
     result = run_node(sim=sim, duration_s=duration, bag=bag, controller=controller,
-                      rate_hz=rate, port=port)
-    if record is not None:
-        from jacolab.api import run_motion
-
-        rec = run_motion(bag, robot="panda", out=record, name="node-panda", plots=False)
-        result = dataclasses.replace(result, record=str(record / rec.lab / rec.record_id))
+                      rate_hz=rate, port=port, record=None if no_record else record)
     typer.echo(dumps(dataclasses.asdict(result)), nl=False)

@@ -28,6 +28,7 @@ is closed either way, and the summary says ``interrupted``). The record is
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import json
 import math
@@ -42,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from jacolab.errors import SpecError, require_extra
+from jacolab.live.cdr import Float64ArrayCdr, JointStateCdr, diagnostic_status_cdr
 
 DEFAULT_PORT = 7447
 DEFAULT_RATE_HZ = 500.0
@@ -185,12 +187,13 @@ def _session(port: int) -> Iterator[Any]:
 def run_node(
     *, sim: str = "panda", duration_s: float, bag: Path, controller: str = "dls-adaptive",
     rate_hz: float = DEFAULT_RATE_HZ, port: int = DEFAULT_PORT,
-    stop: threading.Event | None = None,
+    stop: threading.Event | None = None, record: Path | None = None,
 ) -> NodeResult:
     """Run the node (module docstring) for ``duration_s`` (s) of wall time at ``rate_hz``.
 
-    ``stop`` (set from another thread) ends it early like Ctrl-C. Refuses an existing ``bag``
-    path, a taken port and an unknown sim or controller (SpecError, exit 2).
+    ``stop`` (set from another thread) ends it early like Ctrl-C. ``record``: a records folder
+    to save the run's record in (:func:`write_node_record`; None: no record). Refuses an
+    existing ``bag`` path, a taken port and an unknown sim or controller (SpecError, exit 2).
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
 
@@ -224,13 +227,6 @@ def run_node(
     dt = 1.0 / rate_hz
     ts = typestore()
     inbox = _Inbox(ts)
-    js_t, hdr_t, stamp_t = (ts.types[n] for n in ("sensor_msgs/msg/JointState",
-                                                  "std_msgs/msg/Header",
-                                                  "builtin_interfaces/msg/Time"))
-    arr_t, layout_t = (ts.types[n] for n in ("std_msgs/msg/Float64MultiArray",
-                                             "std_msgs/msg/MultiArrayLayout"))
-    status_t, kv_t = (ts.types[n] for n in ("diagnostic_msgs/msg/DiagnosticStatus",
-                                            "diagnostic_msgs/msg/KeyValue"))
     with _session(port) as session, \
             open_plant("mujoco", urdf, preset.tool_link, time_step_s=dt,
                        gravity_mps2=lab.servo.gravity_mps2) as plant, \
@@ -239,9 +235,15 @@ def run_node(
         names = plant.joint_names
         plant.reset(start_posture(names))
         limits = plant.limits.velocity_rad_s
+        neg_limits = -limits
+        js_cdr = JointStateCdr(ts, names, "panda_link0")
+        cmd_cdr = Float64ArrayCdr(ts, len(names))
+        margin_text = f"{params.margin:g}"
         conns = {k: writer.add_connection("/" + KEYS[k], TYPES[k], typestore=ts) for k in KEYS}
         pubs = {k: session.declare_publisher(KEYS[k]) for k in ("joint_states",
                                                                 "joint_commands", "status")}
+        out_keys = [(pubs[k], conns[k]) for k in ("joint_states", "joint_commands", "status")]
+        cmd_vel_conn = conns["cmd_vel"]
         sub = session.declare_subscriber(KEYS["cmd_vel"], inbox.on_sample)
         n_ticks = max(1, round(duration_s * rate_hz))
         t0_ns = time.time_ns()
@@ -250,8 +252,8 @@ def run_node(
         late = 0
         interrupted = False
         min_sigma = math.inf
-        empty = np.zeros(0)
         k = 0
+        perf_ns = time.perf_counter_ns
 
         def jac_at(q: np.ndarray) -> np.ndarray:
             model.set_q(q)
@@ -262,50 +264,44 @@ def run_node(
                 if stop is not None and stop.is_set():
                     interrupted = True
                     break
-                t_begin = time.perf_counter_ns()
+                # the controller tick (timed): measure, Jacobian, SVD + law, clip, command
+                t_begin = perf_ns()
                 q, qd = plant.measure()
                 with inbox.lock:
-                    twist = inbox.twist.copy()
+                    twist = inbox.twist
                     rejected, reason = inbox.rejected, inbox.last_reason
                     raw, inbox.raw = inbox.raw, []
                 jac = jac_at(q)
                 out = control(controller, jac, twist, params,
                               next_jacobian=functools.partial(_shifted, jac_at, q))
-                qd_cmd = np.nan_to_num(out.qd_rad_s, nan=0.0, posinf=0.0, neginf=0.0)
-                sent = np.clip(qd_cmd, -limits, limits)
+                qd_cmd = out.qd_rad_s
+                if not np.isfinite(qd_cmd).all():
+                    qd_cmd = np.nan_to_num(qd_cmd, nan=0.0, posinf=0.0, neginf=0.0)
+                sent = np.clip(qd_cmd, neg_limits, limits)
                 plant.command_velocity(sent)
+                work_ns[k] = perf_ns() - t_begin
+                # outside the tick: the plant's step, the status, publishing, the bag
                 plant.step()
-                work_ns[k] = time.perf_counter_ns() - t_begin
-                sigma = np.linalg.svd(jac, compute_uv=False)
-                min_sigma = min(min_sigma, float(sigma[-1]))
-                w = float(np.prod(sigma))
-                kappa = float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else math.inf
+                sigma = out.sigma
+                assert sigma is not None
+                s_min = float(sigma[-1])
+                min_sigma = min(min_sigma, s_min)
+                kappa = float(sigma[0] / s_min) if s_min > 0 else math.inf
                 stamp_ns = t0_ns + round(k * dt * 1e9)
-                header = hdr_t(stamp=stamp_t(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9),
-                               frame_id="panda_link0")
-                msgs = {
-                    "joint_states": js_t(header=header, name=names, position=q,
-                                         velocity=qd, effort=empty),
-                    "joint_commands": arr_t(layout=layout_t(dim=[], data_offset=0), data=sent),
-                    "status": status_t(
-                        level=0 if out.status == "pinv" else 1, name="jacolab/singularity",
-                        message=f"{out.status}; rejected twists: {rejected}"
-                        + (f" (last: {reason}; keeping the last accepted command)"
-                           if reason else ""),
-                        hardware_id="mujoco-panda",
-                        values=[kv_t(key="sigma_min", value=f"{sigma[-1]:.6g}"),
-                                kv_t(key="w", value=f"{w:.6g}"),
-                                kv_t(key="kappa", value=f"{kappa:.6g}"),
-                                kv_t(key="mode", value=str(out.status)),
-                                kv_t(key="margin", value=f"{params.margin:g}"),
-                                kv_t(key="rejected", value=str(rejected))]),
-                }
-                for key, msg in msgs.items():
-                    data = bytes(ts.serialize_cdr(msg, TYPES[key]))
-                    pubs[key].put(data)
-                    writer.write(conns[key], stamp_ns, data)
+                status = diagnostic_status_cdr(
+                    0 if out.status == "pinv" else 1, "jacolab/singularity",
+                    f"{out.status}; rejected twists: {rejected}"
+                    + (f" (last: {reason}; keeping the last accepted command)" if reason else ""),
+                    "mujoco-panda",
+                    [("sigma_min", f"{s_min:.6g}"), ("w", f"{float(np.prod(sigma)):.6g}"),
+                     ("kappa", f"{kappa:.6g}"), ("mode", str(out.status)),
+                     ("margin", margin_text), ("rejected", str(rejected))])
+                payloads = (js_cdr.encode(stamp_ns, q, qd), cmd_cdr.encode(sent), status)
+                for (pub, conn), data in zip(out_keys, payloads, strict=True):
+                    pub.put(data)
+                    writer.write(conn, stamp_ns, data)
                 for stamp, data in raw:
-                    writer.write(conns["cmd_vel"], stamp, data)
+                    writer.write(cmd_vel_conn, stamp, data)
                 deadline = start + (k + 1) * dt
                 now = time.perf_counter()
                 if now > deadline:
@@ -319,15 +315,53 @@ def run_node(
         finally:
             sub.undeclare()
         ticks = k
-    samples = work_ns[:max(ticks, 1)] / 1e3
+    samples = work_ns[:max(ticks, 1)]
     with inbox.lock:
         received, rejected = inbox.received, inbox.rejected
-    return NodeResult(
+    result = NodeResult(
         bag=str(bag), ticks=ticks, rate_hz=rate_hz, late_ticks=late,
-        tick_p50_us=float(np.percentile(samples, 50)),
-        tick_p99_us=float(np.percentile(samples, 99)),
+        tick_p50_us=float(np.percentile(samples, 50)) / 1e3,
+        tick_p99_us=float(np.percentile(samples, 99)) / 1e3,
         twists_received=received, twists_rejected=rejected, interrupted=interrupted,
         controller=controller, min_sigma_min=min_sigma)
+    if record is None or ticks < 2:
+        return result
+    saved = write_node_record(result, samples, record, requested_ticks=n_ticks)
+    return dataclasses.replace(result, record=str(saved))
+
+
+TICK_MEASURED = ("the node's controller tick: measure + mj_jacSite Jacobian + SVD and the "
+                 "controller + clip + command (perf_counter_ns); the plant's step, the status, "
+                 "publishing and the bag write are outside it")
+
+
+def write_node_record(result: NodeResult, tick_ns: np.ndarray, out: Path, *,
+                      requested_ticks: int) -> Path:
+    """Save ``jacolab monitor``'s record of the node's bag under ``out`` with the node's tick
+    timing as its ``latency`` (budget one control period) and, when Ctrl-C or the stop event
+    ended the run, an ``evaluation/interrupted`` failure label. Returns the record folder."""
+    from jacolab.record.io import save_record
+    from jacolab.record.models import FailureLabel
+    from jacolab.run.assemble import latency_failures, latency_summary
+    from jacolab.run.events import failures_note
+    from jacolab.run.motion_lab import run_motion
+
+    rec = run_motion(result.bag, robot="panda", out=None, name="node-panda",
+                     command="jacolab node")
+    latency = latency_summary(np.asarray(tick_ns, dtype=np.int64), 1.0 / result.rate_hz,
+                              TICK_MEASURED)
+    failures = [f for f in rec.failures if f.code != "latency_over_budget"]
+    failures += latency_failures(latency)
+    if result.interrupted:
+        failures.append(FailureLabel(
+            category="evaluation", code="interrupted",
+            message=f"The node was stopped (Ctrl-C or its stop event) after {result.ticks} of "
+            f"{requested_ticks} ticks ({result.ticks / result.rate_hz:.3g} of "
+            f"{requested_ticks / result.rate_hz:.3g} s); the record covers only those.",
+            value=float(result.ticks), quantity="ticks"))
+    rec = rec.model_copy(update={"latency": latency, "failures": failures,
+                                 "failures_note": failures_note(failures)})
+    return save_record(rec, Path(out)).parent
 
 
 def drive_line(

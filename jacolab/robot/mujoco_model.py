@@ -245,6 +245,8 @@ class MujocoArm:
     def __init__(self, urdf_path: Path, tool_link: str) -> None:
         self._c = compile_urdf(Path(urdf_path), tool_link)
         self._data = self._c.mujoco.MjData(self._c.model)
+        self._jacp = np.zeros((3, self._c.model.nv))  # mj_jacSite's outputs, reused each call
+        self._jacr = np.zeros((3, self._c.model.nv))
         self.urdf_path = Path(urdf_path)
         self.tool_link = tool_link
         self.joint_names: list[str] = list(self._c.joint_names)
@@ -272,8 +274,13 @@ class MujocoArm:
         self._data.qpos[self._c.qpos_adr] = q_rad
 
     def jacobian(self) -> FloatArray:
-        """The 6 x dof ``mj_jacSite`` Jacobian at the state set by :meth:`set_q`."""
-        return site_jacobian(self._c, self._data)
+        """The 6 x dof ``mj_jacSite`` Jacobian at the state set by :meth:`set_q` (a new array;
+        as :func:`site_jacobian`, with its work buffers kept between calls)."""
+        c, data = self._c, self._data
+        c.mujoco.mj_kinematics(c.model, data)
+        c.mujoco.mj_comPos(c.model, data)
+        c.mujoco.mj_jacSite(c.model, data, self._jacp, self._jacr, c.site_id)
+        return np.concatenate((self._jacp[:, c.dof_adr], self._jacr[:, c.dof_adr]))
 
     def tool_pose(self) -> tuple[FloatArray, FloatArray]:
         """The tool frame's world position (m) and 3 x 3 rotation (double precision)."""

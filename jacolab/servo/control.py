@@ -85,6 +85,8 @@ class ControlOutput:
     kappa: float | None
     towards_singularity: bool | None = None
     """scale only: True when the command approaches the singularity, None when not evaluated."""
+    sigma: FloatArray | None = None
+    """Every singular value of ``J`` (descending), from the tick's one SVD (callers reuse it)."""
 
 
 def pinv_velocity(
@@ -138,12 +140,33 @@ def singularity_scale(
     return 0.0, "halt_for_singularity"
 
 
-def _svd(jac: FloatArray, rcond: float) -> tuple[FloatArray, FloatArray, float | None]:
-    u, sigma, _ = np.linalg.svd(jac, full_matrices=False)
-    sigma = sigma + 0.0  # an exactly zero singular value as +0, never LAPACK's -0.0
+_Svd = tuple[FloatArray, FloatArray, FloatArray]
+
+
+def _svd_full(jac: FloatArray) -> _Svd:
+    u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
+    return u, sigma, vt
+
+
+def _svd_summary(svd: _Svd, rcond: float) -> tuple[FloatArray, FloatArray, float | None]:
+    u, raw, _ = svd
+    sigma = raw + 0.0  # an exactly zero singular value as +0, never LAPACK's -0.0
     s_min = float(sigma[-1])
     kappa = float(sigma[0]) / s_min if s_min > rcond * float(sigma[0]) else None
     return u, sigma, kappa
+
+
+def _svd(jac: FloatArray, rcond: float) -> tuple[FloatArray, FloatArray, float | None]:
+    return _svd_summary(_svd_full(jac), rcond)
+
+
+def _pinv_from_svd(svd: _Svd, twist: FloatArray, rcond: float) -> FloatArray:
+    """``J^+ x_dot`` from ``J``'s thin SVD: the very operations of ``np.linalg.pinv`` (same
+    cutoff, same products), so bit-identical to :func:`pinv_velocity` without a second SVD."""
+    u, s, vt = svd
+    large = s > rcond * np.max(s)
+    inv = np.divide(1.0, s, where=large, out=np.zeros_like(s))
+    return np.matmul(vt.T, inv[:, np.newaxis] * u.T) @ twist
 
 
 def moving_towards_singularity(
@@ -151,16 +174,19 @@ def moving_towards_singularity(
     twist: FloatArray,
     next_jacobian: Callable[[FloatArray], FloatArray],
     rcond: float = DEFAULT_RCOND,
+    svd: _Svd | None = None,
 ) -> bool:
     """True when ``twist`` has a positive component along the direction that raises ``kappa``.
 
     ``next_jacobian(dq)`` returns the Jacobian after the joint step ``dq`` (rad) from the current
-    state; the probe step is ``dq = J^+ (u_min / 100)`` (see the module docstring).
+    state; the probe step is ``dq = J^+ (u_min / 100)`` (see the module docstring). ``svd``:
+    ``J``'s thin SVD when the caller has it (not computed again).
     """
     jac = np.asarray(jacobian, dtype=np.float64)
-    u, _, kappa = _svd(jac, rcond)
+    full = _svd_full(jac) if svd is None else svd
+    u, _, kappa = _svd_summary(full, rcond)
     u_min = u[:, -1]
-    dq = pinv_velocity(jac, PROBE_FRACTION * u_min, rcond)
+    dq = _pinv_from_svd(full, PROBE_FRACTION * u_min, rcond)
     _, _, kappa_next = _svd(np.asarray(next_jacobian(dq), dtype=np.float64), rcond)
     k_now = math.inf if kappa is None else kappa
     k_next = math.inf if kappa_next is None else kappa_next
@@ -181,29 +207,33 @@ def control(
     """
     jac = np.asarray(jacobian, dtype=np.float64)
     x_dot = np.asarray(twist, dtype=np.float64)
-    _, sigma, kappa = _svd(jac, params.rcond)
+    full = _svd_full(jac)  # the tick's one SVD: sigma, kappa and every pinv come from it
+    _, sigma, kappa = _svd_summary(full, params.rcond)
     s_min = float(sigma[-1])
     if name == "pinv":
-        qd = pinv_velocity(jac, x_dot, params.rcond)
-        return ControlOutput(qd, x_dot, 0.0, 1.0, "pinv", s_min, kappa)
+        qd = _pinv_from_svd(full, x_dot, params.rcond)
+        return ControlOutput(qd, x_dot, 0.0, 1.0, "pinv", s_min, kappa, sigma=sigma)
     if name == "dls":
         qd = dls_velocity(jac, x_dot, params.damping)
-        return ControlOutput(qd, x_dot, params.damping, 1.0, "dls", s_min, kappa)
+        return ControlOutput(qd, x_dot, params.damping, 1.0, "dls", s_min, kappa, sigma=sigma)
     if name == "dls-adaptive":
         lam = adaptive_damping(s_min, params.margin, params.damping_max)
         if lam == 0.0:
-            qd = pinv_velocity(jac, x_dot, params.rcond)
-            return ControlOutput(qd, x_dot, 0.0, 1.0, "pinv", s_min, kappa)
+            qd = _pinv_from_svd(full, x_dot, params.rcond)
+            return ControlOutput(qd, x_dot, 0.0, 1.0, "pinv", s_min, kappa, sigma=sigma)
         qd = dls_velocity(jac, x_dot, lam)
-        return ControlOutput(qd, x_dot, lam, 1.0, "damped", s_min, kappa)
+        return ControlOutput(qd, x_dot, lam, 1.0, "damped", s_min, kappa, sigma=sigma)
     if name == "scale":
         if next_jacobian is None:
             raise ValueError("the scale controller needs next_jacobian for its direction probe")
         towards = (True if kappa is None
-                   else moving_towards_singularity(jac, x_dot, next_jacobian, params.rcond))
+                   else moving_towards_singularity(jac, x_dot, next_jacobian, params.rcond,
+                                                   svd=full))
         factor, status = singularity_scale(kappa, towards, params.lower_kappa,
                                            params.hard_stop_kappa, params.leaving_multiplier)
         scaled = factor * x_dot
-        qd = pinv_velocity(jac, scaled, params.rcond) if factor > 0.0 else np.zeros(jac.shape[1])
-        return ControlOutput(qd, scaled, 0.0, factor, status, s_min, kappa, towards)
+        qd = (_pinv_from_svd(full, scaled, params.rcond) if factor > 0.0
+              else np.zeros(jac.shape[1]))
+        return ControlOutput(qd, scaled, 0.0, factor, status, s_min, kappa, towards,
+                             sigma=sigma)
     raise ValueError(f"unknown controller {name!r}; valid: {', '.join(CONTROLLERS)}")

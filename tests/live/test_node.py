@@ -9,6 +9,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -24,6 +25,8 @@ from jacolab.live.node import (
     typestore,
     zenoh_config,
 )
+from jacolab.record.io import load_record
+from jacolab.record.validate import validate_file
 from jacolab.run.motion_lab import run_motion
 
 
@@ -107,3 +110,56 @@ def test_without_zenoh_the_message_names_the_live_extra(
     monkeypatch.setitem(sys.modules, "zenoh", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'jacolab\[live\]'"):
         run_node(duration_s=0.1, bag=tmp_path / "bag", port=free_port())
+
+
+def _check_node_record(folder: Path, result: NodeResult) -> Any:
+    checked = validate_file(folder / "record.json")
+    assert checked.ok and checked.problems == [], checked.problems
+    record = load_record(folder / "record.json")
+    lat = record.latency
+    assert lat.measured.startswith("the node's controller tick")
+    assert lat.n_samples == result.ticks and lat.budget_s == pytest.approx(1.0 / result.rate_hz)
+    assert lat.p50_s == pytest.approx(result.tick_p50_us * 1e-6)
+    assert lat.p50_s <= lat.p95_s <= lat.max_s and 0 <= lat.over_budget <= result.ticks
+    assert len(record.traces.q_rad) == result.ticks  # the joint trace MuJoCo reached
+    return record
+
+
+def test_a_driven_run_writes_a_valid_record_with_the_tick_timing(tmp_path: Path) -> None:
+    port = free_port()
+    out: dict[str, NodeResult] = {}
+    node = threading.Thread(target=lambda: out.setdefault("r", run_node(
+        duration_s=1.0, bag=tmp_path / "bag", port=port, record=tmp_path / "records")))
+    node.start()
+    time.sleep(0.3)
+    drive_line(port=port, duration_s=0.5)
+    node.join(timeout=60)
+    result = out["r"]
+    assert result.record is not None and not result.interrupted
+    record = _check_node_record(Path(result.record), result)
+    assert record.lab == "node-panda" and record.kind == "motion"
+    assert "interrupted" not in [f.code for f in record.failures]
+    assert record.motion is not None and record.motion.n_ticks == result.ticks
+
+
+def test_a_stopped_run_records_that_it_was_interrupted(tmp_path: Path) -> None:
+    stop = threading.Event()
+    threading.Timer(0.4, stop.set).start()
+    result = run_node(duration_s=30.0, bag=tmp_path / "bag", port=free_port(), stop=stop,
+                      record=tmp_path / "records")
+    assert result.interrupted and result.record is not None
+    record = _check_node_record(Path(result.record), result)
+    (label,) = [f for f in record.failures if f.code == "interrupted"]
+    assert label.category == "evaluation" and label.value == result.ticks
+    assert f"after {result.ticks} of 15000 ticks" in label.message
+
+
+def test_the_cli_writes_a_record_unless_no_record(tmp_path: Path) -> None:
+    for flags, expect in ((["--record", str(tmp_path / "recs")], True), (["--no-record"], False)):
+        bag = tmp_path / f"bag{expect}"
+        result = CliRunner().invoke(app, ["node", "--duration", "0.2", "--bag", str(bag),
+                                          "--port", str(free_port()), *flags])
+        assert result.exit_code == 0, result.output
+        summary = json.loads(result.output)
+        assert (summary["record"] is not None) == expect
+    assert len(list((tmp_path / "recs" / "node-panda").glob("*/record.json"))) == 1
