@@ -40,7 +40,7 @@ from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.assemble import latency_summary, threshold_sections, velocity_ellipses
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
-from jacolab.run.modes import LabSession, Measured, execute, register_mode
+from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, execute, register_mode
 from jacolab.run.monitor import LOOP_NOTE, Measurements, run_sweep
 from jacolab.run.motion_files import limit_labels
 from jacolab.run.motion_lab import timed_motion_spec
@@ -141,8 +141,7 @@ class PlanMode:
     record_kind: str = "plan"
     spec_section: str | None = None
     record_sections: tuple[str, ...] = ("plan",)
-    figures: tuple[str, ...] = ("sigma_w", "kappa", "full_vs_position", "velocity_ellipse",
-                                "plan_paths")
+    figures: tuple[str, ...] = (*MONITOR_FIGURES, "plan_paths")
 
     def check(self, spec: LabSpec, options: Mapping[str, Any]) -> None:
         """A plan needs its start and goal."""

@@ -124,6 +124,10 @@ class LabMode(Protocol):
         ...
 
 
+MONITOR_FIGURES: tuple[str, ...] = ("sigma_w", "kappa", "full_vs_position", "velocity_ellipse")
+"""The figures of every monitored trace (sigma_min and w, kappa, full vs position, ellipses):
+each mode's ``figures`` start with these and add its own."""
+
 MODES: dict[str, LabMode] = {}
 """Every registered lab mode by name."""
 

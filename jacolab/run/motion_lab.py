@@ -34,7 +34,7 @@ from jacolab.run.assemble import (
 )
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
-from jacolab.run.modes import LabSession, Measured, execute, register_mode
+from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, execute, register_mode
 from jacolab.run.monitor import LOOP_NOTE, FloatArray, Progress, run_sweep
 from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
@@ -161,7 +161,7 @@ class MotionMode:
     record_kind: str = "motion"
     spec_section: str | None = None
     record_sections: tuple[str, ...] = ("motion",)
-    figures: tuple[str, ...] = ("sigma_w", "kappa", "full_vs_position", "velocity_ellipse")
+    figures: tuple[str, ...] = MONITOR_FIGURES
 
     def check(self, spec: LabSpec, options: Mapping[str, Any]) -> None:
         """A motion needs its file."""

@@ -38,7 +38,7 @@ from jacolab.run.assemble import (
     threshold_sections,
     use_lab_velocity_limits,
 )
-from jacolab.run.modes import LabSession, Measured, register_mode
+from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, register_mode
 from jacolab.run.monitor import LOOP_NOTE, monitor
 from jacolab.servo.analysis import (
     controller_events,
@@ -107,7 +107,7 @@ class ServoMode:
     spec_section: str | None = "servo"
     record_sections: tuple[str, ...] = ("servo",)
     figures: tuple[str, ...] = (
-        "sigma_w", "kappa", "full_vs_position", "velocity_ellipse", "servo_speed",
+        *MONITOR_FIGURES, "servo_speed",
         "servo_joint_speeds", "servo_sigma", "servo_path", "servo_dual_ellipses")
 
     def check(self, spec: LabSpec, options: Mapping[str, Any]) -> None:

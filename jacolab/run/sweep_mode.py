@@ -24,7 +24,7 @@ from jacolab.run.assemble import (
 )
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
-from jacolab.run.modes import LabSession, Measured, register_mode
+from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, register_mode
 from jacolab.run.monitor import LOOP_NOTE, run_sweep
 from jacolab.run.sweep import sweep_positions
 from jacolab.run.task_rows import check_rows_spec, select_rows
@@ -72,7 +72,7 @@ class SweepMode:
     record_kind: str = "sweep"
     spec_section: str | None = None
     record_sections: tuple[str, ...] = ()
-    figures: tuple[str, ...] = ("sigma_w", "kappa", "full_vs_position", "velocity_ellipse")
+    figures: tuple[str, ...] = MONITOR_FIGURES
 
     def check(self, spec: LabSpec, options: Mapping[str, Any]) -> None:
         """A sweep takes no mode options."""
