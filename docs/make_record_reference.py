@@ -46,11 +46,11 @@ HOLDS: dict[str, str] = {
     "metrics": "point, frame, `row_order` per kind, `column_order`, `rank_rtol`, the mixed-units note, and a definition + unit for every metric",
     "latency": "per-tick diagnostic (set state + Jacobian + SVD metrics) measured with `perf_counter_ns`: p50, p95, max, mean (s), budget (s, one control period), ticks over budget",
     "traces": "per tick: `t_s` (s), `q_rad` (rad, `joint_names` order), `elbow_deg` (deg); per kind: `sigma`, `sigma_min`, `w`, `kappa`, `rank`, `u_min`, `demand_rad_s`, `saturated`",
-    "summary": "per kind: min sigma_min, min w, max kappa, min rank (each with its tick), max demand, first over-limit tick",
+    "summary": "per kind: min sigma_min, min w, max kappa, min rank (each with its tick), max demand, first over-limit tick; `refined`, the search on the model around the sampled minimum, and `minima`, the same search at every dip below a threshold or towards a rank loss",
     "outcomes": "per kind and threshold: `crossed` / `never_crossed` / `below_from_start`, number of down/up crossings, first downward elbow angle and tick",
     "events": "every downward and upward crossing of a threshold ([labs](labs.md))",
     "ellipses": "linear velocity ellipsoid (semi-axes in m/s per rad/s, world-axis directions) at the healthy and the near-singular tick",
-    "failures": "structured labels `{category, code, message, tick, kind}`, category one of perception, state, planning, control, evaluation, each raised by a measurement: `control/rank_deficient`, `control/joint_speed_over_limit`, `control/latency_over_budget`, `planning/joint_limit_before_straight`, `evaluation/...` (cross-checks)",
+    "failures": "structured labels `{category, code, message, tick, kind}`, category one of perception, state, planning, control, evaluation, each raised by a measurement: `control/rank_deficient`, `control/rank_deficient_between_ticks` (one per refined dip that loses rank), `control/joint_speed_over_limit` (the undamped J^+ demand), `control/latency_over_budget`, `planning/joint_limit_before_straight`, `evaluation/...` (cross-checks)",
     "artifacts": "each plot's relative path and SHA-256",
 }
 

@@ -243,7 +243,7 @@ singularity kind: {wrist_kinds}.
 
 Reading them: `pinv` is the only controller that faults: its commanded joint speed grows as
 1/sigma_min, passes the limit, stays clamped for the 50 ms window and the monitor stops the arm
-(the "peak qd/limit commanded" column, in multiples of the limit). Unperturbed, `dls` and
+(the "peak qd/limit commanded (this controller, before the clamp)" column, in multiples of the limit). Unperturbed, `dls` and
 `dls-adaptive` never command more than a limit; they pay in task error and path deviation and
 keep creeping toward the singularity at a falling speed. With the limits halved, `dls-adaptive`
 touches its limit but for less than the window, so it does not fault; latency and encoder noise
@@ -254,8 +254,9 @@ commanded speed (overlay below; the stop is measured in the next section).
 `scale` slows early and smoothly (kappa passes 17 long before the
 elbow is straight); approaching kappa 30 its speed tends to zero, so it stops farthest from the
 singularity with the smallest path deviation. On the Panda the singular "straight" elbow is not
-at 0 deg: with its 0.0825 m elbow offsets the arm is fully extended near joint 4 = -27 deg (the
-final elbow column of the damped runs), well inside the joint-4 limit. It is an exact rank loss
+at 0 deg: with its 0.0825 m elbow offsets the arm is fully extended at joint 4 =
+-(atan(a/d3) + atan(a/d5)) = -26.757 deg (the preset's straight elbow; compare the final elbow
+column of the damped runs), well inside the joint-4 limit. It is an exact rank loss
 there only because the lab holds q5 = 0; with q5 = 0.1 rad and more it is a near-singularity
 ([the Panda's q5 table](labs.md#the-pandas-offset-elbow-and-q5)).
 

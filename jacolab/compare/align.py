@@ -325,6 +325,10 @@ def sampled_reason(path: str, axis: Axis = "elbow_deg") -> str | None:
         return "taken at a tick the rate chose"
     if top == "summary" and key != "min_rank":
         return "an extreme over the sampled ticks (the traces are compared instead)"
+    if top == "full_extension" and (key.startswith("reached_") or key in (
+            "run_rad", "condition_met", "statement")):
+        return "the refined minimum restated, found from the sampled ticks (the traces are "\
+            "compared instead)"
     if top in ("events", "outcomes") and not path.endswith("[#]"):
         if key in CROSSING_ANGLE_COLUMNS:
             return None  # compared within one elbow step

@@ -244,13 +244,14 @@ def _loop_allowance(x: FloatArray, atol: float, rtol_loop: float, per_tick: bool
     return _tight(x, atol, rtol_loop, False)
 
 
-def _location_rate(ctx: ClassContext, base: str, what: str) -> float:
+def _location_rate(ctx: ClassContext, prefix: str, what: str) -> float:
     """How fast ``what`` (``s``, ``elbow_deg``, ``t_s``, ``q_rad``) changes per unit of the
-    refined minimum's path parameter: the larger of its steps to ``from_tick`` and ``to_tick``."""
+    path parameter of the refined minimum at ``prefix`` (``summary[full].refined``,
+    ``summary[full].minima[0]``): the larger of its steps to ``from_tick`` and ``to_tick``."""
     if what == "s":
         return 1.0
-    ticks = [ctx.flat.get(f"{base}.refined.from_tick"), _min_tick(ctx, base),
-             ctx.flat.get(f"{base}.refined.to_tick")]
+    ticks = [ctx.flat.get(f"{prefix}.from_tick"), _min_tick(ctx, prefix),
+             ctx.flat.get(f"{prefix}.to_tick")]
     column = {"elbow_deg": "traces.elbow_deg", "bracket_elbow_deg": "traces.elbow_deg",
               "t_s": "traces.t_s", "q_rad": "traces.q_rad"}[what]
     values = ctx.flat.get(("samples." if ctx.golden else "") + column)
@@ -264,13 +265,19 @@ def _location_rate(ctx: ClassContext, base: str, what: str) -> float:
     return max(steps, default=0.0)
 
 
-def _min_tick(ctx: ClassContext, base: str) -> int | None:
-    tick = ctx.flat.get(f"{base}.min_sigma_min_tick")
+def _min_tick(ctx: ClassContext, prefix: str) -> int | None:
+    """The sampled tick a refined minimum's search started from: its own ``tick``, else (older
+    records, ``summary[kind].refined``) the kind's ``min_sigma_min_tick``."""
+    tick = ctx.flat.get(f"{prefix}.tick")
+    if isinstance(tick, int) and not isinstance(tick, bool):
+        return tick
+    tick = ctx.flat.get(f"{prefix.rsplit('.', 1)[0]}.min_sigma_min_tick")
     return tick if isinstance(tick, int) else None
 
 
-def location_uncertainty(ctx: ClassContext, base: str, kind: str) -> float:
-    """``dx``: how far, in path-parameter units, rounding may move the refined minimum.
+def location_uncertainty(ctx: ClassContext, prefix: str, kind: str) -> float:
+    """``dx``: how far, in path-parameter units, rounding may move the refined minimum at
+    ``prefix`` (``summary[full].refined``, ``summary[full].minima[0]``).
 
     With ``df = F S`` the rounding of sigma_min and ``f*`` the refined value at ``s*``, each side
     of the search (``s = -1`` at ``from_tick``, ``+1`` at ``to_tick``) gives a curvature
@@ -279,15 +286,15 @@ def location_uncertainty(ctx: ClassContext, base: str, kind: str) -> float:
     V-shaped rank loss both covered). Infinite when a neighbour is not stored.
     """
     df = NOISE_FLOOR_REL * ctx.sigma_scale
-    s_star = ctx.flat.get(f"{base}.refined.s")
-    f_star = ctx.flat.get(f"{base}.refined.sigma_min")
+    s_star = ctx.flat.get(f"{prefix}.s")
+    f_star = ctx.flat.get(f"{prefix}.sigma_min")
     smin = ctx.sigma_min_rows(kind)
     if not isinstance(s_star, int | float) or not isinstance(f_star, int | float) or smin is None:
         return math.inf
     worst = 0.0
     for side, key in ((-1.0, "from_tick"), (1.0, "to_tick")):
-        tick = ctx.flat.get(f"{base}.refined.{key}")
-        mid = _min_tick(ctx, base)
+        tick = ctx.flat.get(f"{prefix}.{key}")
+        mid = _min_tick(ctx, prefix)
         if not isinstance(tick, int) or tick == mid:
             continue  # the search had no room on this side
         row = ctx.row_of(tick)
@@ -393,10 +400,9 @@ def allowance(
         allow = (_tight(x, atol, rtol, per_tick)
                  + 2.0 * FLOAT32_EPS * max(1.0, ctx.pose_scale_m) / h)
     elif how == "location":
-        base = path.split(".refined.", 1)[0]
-        what = path.rsplit(".", 1)[1]
-        dx = location_uncertainty(ctx, base, kind) if kind is not None else math.inf
-        allow = _tight(x, atol, rtol, per_tick) + dx * _location_rate(ctx, base, what)
+        prefix, what = path.rsplit(".", 1)
+        dx = location_uncertainty(ctx, prefix, kind) if kind is not None else math.inf
+        allow = _tight(x, atol, rtol, per_tick) + dx * _location_rate(ctx, prefix, what)
     elif how in ("trace", "twist_fk", "outcome"):
         allow = _loop_allowance(x, atol, max(rtol, CLOSED_LOOP_RTOL), per_tick)
         if how == "twist_fk" and ctx.dt_s:

@@ -115,6 +115,8 @@ def select_ticks(record: EvidenceRecord, n_even: int = N_EVEN) -> list[int]:
                s.first_saturated_tick]
         if s.refined is not None:  # the curvature at the minimum sets its location's tolerance
             at += [s.refined.from_tick, s.refined.to_tick]
+        for r in s.minima:  # every refined dip's neighbours, for the same reason
+            at += [r.from_tick, r.to_tick] + ([] if r.tick is None else [r.tick])
     at += [e.tick for e in record.ellipses]
     at += [f.tick for f in record.failures if f.code not in TIMING_FAILURE_CODES]
     if isinstance(record, ServoRecord):
@@ -236,6 +238,7 @@ def golden_data(
         "ellipses": dump["ellipses"],
         "failures": [f for f in dump["failures"] if f["code"] not in TIMING_FAILURE_CODES],
         "failures_note": record.failures_note,
+        "full_extension": dump.get("full_extension"),
         "servo": servo,
         "crosscheck": cross,
         "closed_loop_ill_tick": (None if not isinstance(record, ServoRecord) else

@@ -135,12 +135,17 @@ RULES: tuple[Rule, ...] = (
          "a sentence printing figures of other classes to a few digits"),
     Rule(r"crosscheck\.(summary|diagnoses)", ToleranceClass.LABEL, "text",
          "a sentence printing the cross-check residuals to three digits"),
+    Rule(r"full_extension\.(statement|run_rad|reached_(sigma_min|elbow_deg|t_s))",
+         ToleranceClass.LABEL, "text",
+         "a restatement of summary[full].refined (and its joint vector), compared there by "
+         "their own classes"),
     Rule(r"failures\[.*\]\.value", ToleranceClass.LABEL, "label_value",
          "the label's measured figure, compared by the class of its quantity"),
     # the refined minimum: its value by the noise floor, its location by the curvature
-    Rule(_SUMMARY + r"\.refined\.sigma_min", ToleranceClass.NOISE_FLOOR, "sigma_min",
+    Rule(_SUMMARY + r"\.(refined|minima\[\d+\])\.(sigma_min|sampled_sigma_min)",
+         ToleranceClass.NOISE_FLOOR, "sigma_min",
          "a singular value; at an exact rank loss pure rounding"),
-    Rule(_SUMMARY + r"\.refined\.(s|t_s|elbow_deg|q_rad|bracket_elbow_deg)",
+    Rule(_SUMMARY + r"\.(refined|minima\[\d+\])\.(s|t_s|elbow_deg|q_rad|bracket_elbow_deg)",
          ToleranceClass.EXTREMUM_LOCATION, "location",
          "where a flat minimum lies moves with the rounding of the function"),
     # singular values and what is built on them

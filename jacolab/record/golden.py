@@ -39,6 +39,7 @@ from jacolab.record.io import load_json
 from jacolab.record.models import (
     CrossingEvent,
     FailureLabel,
+    FullExtension,
     JointLimitDistance,
     KindSummary,
     MetricsInfo,
@@ -181,6 +182,9 @@ class GoldenReference(StrictModel):
     ellipses: list[VelocityEllipse]
     failures: list[FailureLabel] = Field(description="Measured failure labels (no timing ones).")
     failures_note: str
+    full_extension: FullExtension | None = Field(
+        None, description="The record's full_extension (presets: the straight elbow's "
+        "geometry, its rank-loss condition and the minimum reached); null for other arms.")
     servo: GoldenServo | None = None
     crosscheck: GoldenCrossCheck | None = None
     closed_loop_ill_tick: int | None = Field(

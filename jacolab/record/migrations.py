@@ -214,3 +214,28 @@ def _v3_to_v4(data: dict[str, Any]) -> dict[str, Any]:
         else:
             data["kind"] = "sweep"
     return data
+
+
+@register(
+    from_version=4,
+    summary="schema v5 refines every dip of sigma_min (summary[kind].minima, each with the tick "
+    "its search started from and the rank sampled there) and labels each rank loss, states a "
+    "preset's full extension and its rank-loss condition (full_extension), and says whose "
+    "command the demand and saturation are (an undamped J^+ one's); a v4 record holds only "
+    "the deepest refined minimum",
+    changed=(
+        "summary[*].refined.tick",
+        "summary[*].refined.sampled_sigma_min",
+        "summary[*].refined.sampled_rank",
+        "summary[*].minima",
+        "full_extension",
+        "failures[#]",
+        "failures[*rank_deficient*]",
+        "metrics.definitions",
+    ),
+)
+def _v4_to_v5(data: dict[str, Any]) -> dict[str, Any]:
+    """v4 -> v5: nothing to rewrite. The fields v5 added are optional and stay empty or null in
+    a migrated record (a v4 run refined only its deepest minimum and stated no full extension);
+    :mod:`jacolab.compare.pair` marks them *not comparable* between a v4 and a v5 record."""
+    return data

@@ -24,7 +24,7 @@ from jacolab.spec.lab import ResolvedSpec
 if TYPE_CHECKING:
     import pandas as pd
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 RECORD_FILE = "record.json"
 
 FailureCategory = Literal["perception", "state", "planning", "control", "evaluation"]
@@ -272,13 +272,18 @@ class RefinedMinimum(StrictModel):
         "minimiser of a unimodal sigma_min(s) lies between them.")
     evaluations: int = Field(description="Model evaluations (Jacobian + SVD) the search made.")
     model: str = Field(description="The model the search evaluated.")
+    tick: int | None = Field(
+        None, description="The sampled tick the search started from (s = 0); null in older "
+        "records (then summary.min_sigma_min_tick).")
+    sampled_sigma_min: Finite | None = Field(None, description="sigma_min sampled at tick.")
+    sampled_rank: int | None = Field(None, description="The rank sampled at tick.")
 
 
 class KindSummary(StrictModel):
     """Extremes of one kind over the sweep, with the tick where each occurred.
 
     ``min_sigma_min`` and ``min_rank`` are sampled (the ticks only); ``refined`` is the search
-    between the ticks around the sampled minimum.
+    between the ticks around the sampled minimum, ``minima`` the same search at every dip.
     """
 
     kind: Kind
@@ -295,6 +300,11 @@ class KindSummary(StrictModel):
     refined: RefinedMinimum | None = Field(
         None, description="The refined minimum of sigma_min between ticks; null in older records "
         "and for kinds whose rows are zero at every tick.")
+    minima: list[RefinedMinimum] = Field(
+        default_factory=list, description="Every distinct dip of the sampled sigma_min below a "
+        "threshold or towards a rank loss, refined the same way, in tick order; kept when the "
+        "refined value is below the largest threshold or loses rank (metrics.definitions: "
+        "minima, refined). Empty in older records.")
 
 
 class VelocityEllipse(StrictModel):
@@ -359,6 +369,39 @@ class StraightElbowInfo(StrictModel):
         "to compare with the given angle_deg; null when found (then it is angle_deg).")
 
 
+class FullExtension(StrictModel):
+    """A preset arm's straight elbow (full extension), where it comes from, and, when it is an
+    exact rank loss only in some postures (the Panda: panda_joint5 = 0), that condition and the
+    minimum this run actually reached."""
+
+    angle_deg: Finite = Field(description="The preset's straight elbow (deg), from its "
+                              "geometry; config.straight_elbow_deg is the angle the run used "
+                              "(the same unless given).")
+    preset: str = Field(description="The preset whose model this is (config.robot, or the "
+                        "preset whose URDF file and elbow joint a custom run uses).")
+    note: str = Field(description="How the preset's angle follows from its geometry.")
+    condition: str | None = Field(
+        None, description="The joint value without which full extension is not an exact rank "
+        "loss of the full Jacobian, and why; null when it is one in every posture.")
+    condition_joint: str | None = None
+    condition_rad: Finite | None = Field(None, description="The value condition_joint needs.")
+    run_rad: Finite | None = Field(
+        None, description="condition_joint's value in this run at the full Jacobian's refined "
+        "minimum (summary[full].refined.q_rad).")
+    condition_met: bool | None = Field(
+        None, description="|run_rad - condition_rad| <= 1e-9 rad; null without a condition or "
+        "without the full kind.")
+    reached_sigma_min: Finite | None = Field(
+        None, description="The smallest full-Jacobian sigma_min this run reached: "
+        "summary[full].refined.sigma_min (restated; compared there).")
+    reached_rank: int | None = None
+    reached_elbow_deg: Finite | None = None
+    reached_t_s: Finite | None = None
+    statement: str | None = Field(
+        None, description="What the run summary prints of the condition and the minimum "
+        "reached; null without a condition.")
+
+
 class EvidenceRecord(StrictModel):
     """One run of a lab, with everything needed to read, trust and rerun it.
 
@@ -406,7 +449,14 @@ class EvidenceRecord(StrictModel):
     )
     straight_elbow: StraightElbowInfo | None = Field(
         None, description="Custom arms: the straight-elbow angle and how it was found; null "
-        "for presets, whose config.straight_elbow_deg is stated by the preset."
+        "for presets, whose config.straight_elbow_deg is stated by the preset (full_extension "
+        "says how)."
+    )
+    full_extension: FullExtension | None = Field(
+        None, description="Preset arms (and custom runs of a preset's URDF and elbow): how the "
+        "straight elbow follows from the geometry and, where full extension is an exact rank "
+        "loss only in some postures (the Panda: panda_joint5 = 0), that condition and the "
+        "minimum the run reached; null for other custom arms and older records."
     )
     motion: MotionSource | None = Field(
         None, description="The recorded trajectory monitored (jacolab monitor); null for a "

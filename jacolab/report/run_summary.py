@@ -51,9 +51,13 @@ def crossings_table(record: EvidenceRecord) -> Table:
     The elbow angle is the interpolated crossing (between the two ticks around it); the tick,
     time and values are those of the first tick below the threshold.
     """
+    servo = isinstance(record, ServoRecord)
+    controller = f", not the {record.servo.controller} controller's" if isinstance(
+        record, ServoRecord) else ""
     table = _table(f"{record.lab}: first downward crossing of each sigma_min threshold "
-                   f"(demand = joint speed for {record.config.task_speed_mps:g} task-unit/s "
-                   "along u_min)")
+                   f"(demand = joint speed an undamped J^+ command of "
+                   f"{record.config.task_speed_mps:g} task-unit/s along u_min needs{controller}"
+                   ")")
     for col in ("J", "thresh", "elbow deg", "t s", "tick", "w", "kappa", "demand", "note"):
         table.add_column(col, justify="left" if col in ("J", "note") else "right")
     first_down = {(e.kind, e.threshold, e.tick): e for e in record.events if e.direction == "down"}
@@ -73,7 +77,7 @@ def crossings_table(record: EvidenceRecord) -> Table:
             if ev.singularity_kind:
                 notes.append(f"{ev.singularity_kind} singularity")
             if ev.saturated:
-                notes.append("over limit")
+                notes.append("J+ demand over limit" if servo else "over limit")
         if o.upward:
             notes.append(f"{o.upward} up")
         cells.append(", ".join(notes))
@@ -101,23 +105,31 @@ def extremes_table(record: EvidenceRecord) -> Table:
 
 
 def refined_table(record: EvidenceRecord) -> Table | None:
-    """Per kind: the refined minimum (summary.refined) of sigma_min, its angle, rank and ticks."""
+    """Per kind: the refined minimum (summary.refined) of sigma_min, its time, angle, rank and
+    ticks; one row per dip (summary.minima) when the run has more than one."""
     rows = [s for s in record.summary if s.refined is not None]
     if not rows:
         return None
-    table = _table("Refined minimum: a search on the model between the ticks around the sampled "
-                   "minimum")
-    for col in ("J", "refined min", "at elbow deg", "rank", "between ticks", "evals", "note"):
+    several = any(len(s.minima) > 1 for s in rows)
+    table = _table("Refined minima: a search on the model between the ticks around each dip of "
+                   "sigma_min" if several else "Refined minimum: a search on the model between "
+                   "the ticks around the sampled minimum")
+    for col in ("J", "refined min", "t s", "at elbow deg", "rank", "between ticks", "evals",
+                "note"):
         table.add_column(col, justify="left" if col in ("J", "note") else "right")
     for s in rows:
-        r = s.refined
-        assert r is not None
+        assert s.refined is not None
         full = min(record.traces.kinds[s.kind].rows, len(record.robot.joint_names))
-        note = "exact rank loss between ticks" if r.rank < s.min_rank else ""
-        table.add_row(short_kind(record, s.kind), number(r.sigma_min, 4, "e"),
-                      number(r.elbow_deg, 4, "f"),
-                      f"{r.rank} of {full}", f"{r.from_tick}-{r.to_tick}", str(r.evaluations),
-                      note)
+        for r in s.minima if len(s.minima) > 1 else [s.refined]:
+            sampled = s.min_rank if r.sampled_rank is None else r.sampled_rank
+            notes = ["exact rank loss between ticks"] if r.rank < sampled else []
+            if len(s.minima) > 1 and r.from_tick == s.refined.from_tick \
+                    and r.to_tick == s.refined.to_tick:
+                notes.append("deepest sampled")
+            table.add_row(short_kind(record, s.kind), number(r.sigma_min, 4, "e"),
+                          number(r.t_s, 4, "f"), number(r.elbow_deg, 4, "f"),
+                          f"{r.rank} of {full}", f"{r.from_tick}-{r.to_tick}",
+                          str(r.evaluations), ", ".join(notes))
     return table
 
 
@@ -140,9 +152,12 @@ def straight_elbow_lines(record: EvidenceRecord) -> list[str]:
     cfg, info = record.config, record.straight_elbow
     elbow = cfg.elbow_joint
     angle = cfg.straight_elbow_deg if info is None else info.angle_deg
+    ext = record.full_extension
     if info is None:
         where = (f"the {cfg.robot} preset's stated angle" if cfg.robot
                  else "the lab's straight_elbow_deg")
+        if ext is not None and cfg.robot:
+            where += f" ({ext.note})"
     elif info.source == "found":
         where = ("found from the model's geometry (full extension: shoulder, elbow and wrist "
                  "centre in line"
@@ -156,6 +171,8 @@ def straight_elbow_lines(record: EvidenceRecord) -> list[str]:
         assert info.model_angle_deg is not None
         lines.append(f"Warning: the given straight elbow is {abs(angle - info.model_angle_deg):.4g}"
                      f" deg from the model's geometry ({info.model_angle_deg:.4f} deg).")
+    if ext is not None and ext.statement is not None:
+        lines.append(ext.statement)
     for s in record.summary:
         if s.kind != "full" or s.refined is None:
             continue
@@ -176,7 +193,7 @@ def print_run_summary(record: EvidenceRecord, console: Console, saved: Path | No
     print_fitted(console, extremes_table(record))
     refined = refined_table(record)
     if refined is not None:
-        print_fitted(console, refined, drop=("evals",))
+        print_fitted(console, refined, drop=("evals", "t s"))
     console.print("Crossing elbow deg: interpolated between the two ticks around the crossing "
                   "(tick values in the record's events).", highlight=False)
     for line in straight_elbow_lines(record):

@@ -15,7 +15,8 @@ from jacolab.record.models import EvidenceRecord, ServoRecord
 
 COLUMNS: tuple[str, ...] = (
     "controller", "perturbation", "safety stop (tick, elbow deg)", "fallback / halt tick",
-    "time to stop [s]", "peak qd/limit measured", "peak qd/limit commanded", "max path dev [mm]",
+    "time to stop [s]", "peak qd/limit measured (this controller)",
+    "peak qd/limit commanded (this controller, before the clamp)", "max path dev [mm]",
     "along line [mm]", "final speed [m/s]", "final elbow [deg]", "min sigma_min",
     "stop: dev at stop / at rest [mm]",
 )
@@ -112,7 +113,11 @@ def stop_comparison_markdown(records: Sequence[EvidenceRecord]) -> str:
 def servo_outcome_table(records: Sequence[EvidenceRecord]) -> Table:
     """A rich table, one column per record, one row per quantity (fits a terminal)."""
     lab = records[0].lab if records else "servo"
-    table = Table(title=f"{lab}: closed-loop outcome (measured)")
+    controllers = sorted({r.servo.controller for r in records if isinstance(r, ServoRecord)})
+    whose = (f"the {controllers[0]} controller" if len(controllers) == 1
+             else "each column's controller")
+    table = Table(title=f"{lab}: closed-loop outcome of {whose} (measured; the crossing "
+                  "table's demand is an undamped J+ command's)")
     table.add_column("quantity")
     rows = [outcome_row(r) for r in records]
     for _ in records:

@@ -101,8 +101,13 @@ class RobotPreset:
     ``posture_rad`` holds a healthy value for every arm joint other than the elbow: away from the
     wrist and shoulder singularities and inside the joint limits, so that along the elbow sweep the
     elbow is the only joint that changes the Jacobian's rank. ``straight_elbow_rad`` is the elbow
-    angle at which the arm is fully extended. ``velocity_limit_note`` says what is known of the
-    URDF's velocity limits when they are not the real arm's.
+    angle at which the arm is fully extended (shoulder, elbow and wrist centre in line: what
+    :func:`jacolab.robot.straight_elbow.find_straight_elbow` finds on the model, checked by the
+    tests for every preset), and ``straight_elbow_note`` says how it follows from the geometry.
+    ``rank_loss_condition`` names the joint values without which full extension is not an exact
+    rank loss of the full Jacobian (the Panda's offset elbow: ``panda_joint5 = 0``), with the
+    reason. ``velocity_limit_note`` says what is known of the URDF's velocity limits when they
+    are not the real arm's.
     """
 
     name: str
@@ -112,10 +117,36 @@ class RobotPreset:
     elbow_joint: str
     posture_rad: Mapping[str, float] = field(default_factory=dict)
     straight_elbow_rad: float = 0.0
+    straight_elbow_note: str = "upper arm and forearm in line at 0"
+    rank_loss_condition: RankLossCondition | None = None
     velocity_limit_note: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "posture_rad", MappingProxyType(dict(self.posture_rad)))
+
+
+@dataclass(frozen=True)
+class RankLossCondition:
+    """Full extension is an exact rank loss of the full Jacobian only with ``joint`` at
+    ``value_rad``; ``reason`` says why (and what happens otherwise)."""
+
+    joint: str
+    value_rad: float
+    reason: str
+
+
+PANDA_ELBOW_OFFSET_M = 0.0825
+"""The Panda URDF's elbow offset a: x of panda_joint4's origin (0.0825 m off joint 3's axis)
+and, back again, of panda_joint5's (-0.0825 m)."""
+PANDA_D3_M = 0.316
+"""-y of panda_joint3's origin: shoulder (joint 2) to the elbow along the upper arm."""
+PANDA_D5_M = 0.384
+"""y of panda_joint5's origin: the elbow to the wrist centre (joint 6) along the forearm."""
+PANDA_STRAIGHT_ELBOW_RAD = -(math.atan(PANDA_ELBOW_OFFSET_M / PANDA_D3_M)
+                             + math.atan(PANDA_ELBOW_OFFSET_M / PANDA_D5_M))
+"""The Panda's full extension, -(atan(a/d3) + atan(a/d5)) = -26.757 deg: shoulder centre, elbow
+and wrist centre in line (the largest shoulder-to-wrist distance), inside joint 4's limits
+[-176, -4] deg. The tests check it against the geometry finder on the URDF."""
 
 
 PRESETS: dict[str, RobotPreset] = {
@@ -159,6 +190,16 @@ PRESETS: dict[str, RobotPreset] = {
             urdf="example-robot-data:panda_description/urdf/panda.urdf",
             tool_link="panda_hand_tcp",
             elbow_joint="panda_joint4",
+            straight_elbow_rad=PANDA_STRAIGHT_ELBOW_RAD,
+            straight_elbow_note=(
+                "full extension of its offset elbow, -(atan(a/d3) + atan(a/d5)) with "
+                f"a = {PANDA_ELBOW_OFFSET_M:g} m, d3 = {PANDA_D3_M:g} m, d5 = {PANDA_D5_M:g} m "
+                "(the URDF's): shoulder, elbow and wrist centre in line"),
+            rank_loss_condition=RankLossCondition(
+                joint="panda_joint5", value_rad=0.0,
+                reason="joint 7's axis then lies on the shoulder-wrist line; with panda_joint5 "
+                "!= 0 the full sigma_min only dips there (docs/panda_q5.py measures q5 = 0, 0.1, "
+                "0.3 and 0.6 rad)"),
             posture_rad={
                 "panda_joint1": 0.0,
                 "panda_joint2": 0.3,

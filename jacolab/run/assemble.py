@@ -41,7 +41,7 @@ from jacolab.record.models import (
 from jacolab.robot.engines import KinematicModel
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import get_preset
-from jacolab.run.custom_arm import prismatic_note
+from jacolab.run.custom_arm import full_extension, prismatic_note
 from jacolab.run.events import failures_note, find_events, summarize
 from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import Measurements
@@ -104,6 +104,14 @@ def metric_definitions(spec: ResolvedSpec) -> list[MetricDefinition]:
         MetricDefinition(name="saturated", unit="bool",
                          definition="Some joint of (demand * v_min) exceeds its URDF velocity "
                          "limit; true when the demand is unbounded."),
+        MetricDefinition(
+            name="demand and saturated: whose command", unit="-",
+            definition=f"demand_rad_s and saturated (and an event's 'over limit') are what an "
+            f"undamped pseudo-inverse command of {speed:g} task units/s along the tick's u_min "
+            "would need: a property of the Jacobian at the tick, not a command any controller "
+            "sent. In a servo record the controller's own command is servo.trace.qd_cmd_rad_s, "
+            "its saturation servo.trace.saturated, and its peaks over the limits "
+            "servo.outcome.peak_command_ratio and peak_joint_speed_ratio."),
         MetricDefinition(name="elbow_deg", unit="deg", definition="Elbow joint angle at the tick."),
         MetricDefinition(name="t_s", unit="s", definition="Tick time k / rate_hz."),
         MetricDefinition(
@@ -305,12 +313,16 @@ def assemble_record(
     events, outcomes, summary = crossings
     refine_summaries(summary, metrics, ctx.model or ctx.arm, ctx.model_name, q_rad, t_s,
                      ctx.arm.joint_index(spec.elbow_joint), spec)
+    if "full_extension" not in sections:
+        sections["full_extension"] = full_extension(spec, ctx.urdf_path, ctx.arm.joint_names,
+                                                    summary)
     crosscheck, check_failures = crosscheck_for_lab(
         ctx.arm, q_rad, events, seed=spec.seed, task_speed_mps=spec.task_speed_mps,
         rank_rtol=spec.rank_rtol, elbow_joint=spec.elbow_joint, extra=ctx.crosscheck_models,
     )
-    failures = [*failures, *between_ticks_failures(summary, spec.rows), *latency_failures(latency),
-                *check_failures]
+    full_ranks = {k: int(metrics[k].sigma.shape[1]) for k in spec.kinds}
+    failures = [*failures, *between_ticks_failures(summary, full_ranks, spec.rows),
+                *latency_failures(latency), *check_failures]
     info = metrics_info(spec, ctx.arm.joint_names)
     info.units_note += prismatic_note(ctx.arm.joint_names, ctx.arm.joint_types)
     info.definitions += list(definitions)

@@ -1,6 +1,8 @@
-"""What a run states about a custom arm: its joint types in the units note, its straight elbow.
+"""What a run states about its arm: a custom arm's joint types in the units note, the straight
+elbow.
 
-Presets state their straight-elbow angle; a custom arm's is found on its model
+Presets state their straight-elbow angle (and how it follows from their geometry:
+:func:`full_extension`); a custom arm's is found on its model
 (:mod:`jacolab.robot.straight_elbow`) unless ``--straight-elbow DEG`` gives it.
 """
 
@@ -8,11 +10,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from pathlib import Path
 
-from jacolab.record.models import CrossingEvent, FailureLabel, StraightElbowInfo, finite_or_none
+from jacolab.errors import RobotModelError
+from jacolab.record.models import (
+    CrossingEvent,
+    FailureLabel,
+    FullExtension,
+    KindSummary,
+    StraightElbowInfo,
+    finite_or_none,
+)
 from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.sources import PRESETS, RobotPreset, file_sha256, resolve_urdf
 from jacolab.robot.straight_elbow import check_elbow_joint, find_straight_elbow
-from jacolab.spec.lab import LabSpec, SpecBase
+from jacolab.spec.lab import LabSpec, ResolvedSpec, SpecBase
 
 
 def prismatic_note(joint_names: Sequence[str], joint_types: Sequence[str]) -> str:
@@ -130,3 +142,75 @@ def off_geometry_labels(info: StraightElbowInfo, spec: SpecBase) -> list[Failure
         f"Use --straight-elbow auto (or {model:.6g}) unless the given angle is meant.",
         value=finite_or_none(gap), quantity="elbow_gap_deg",
     )]
+
+
+CONDITION_ATOL_RAD = 1e-9
+"""A run meets a rank-loss condition (``panda_joint5 = 0``) when its joint is within this."""
+
+
+def _preset_of(spec: SpecBase, urdf_path: Path) -> RobotPreset | None:
+    """The preset of a run: ``spec.robot``, or the preset (not a generated URDF) whose URDF file
+    has the same SHA-256 and whose elbow joint is the run's (a custom run of the same model)."""
+    if spec.robot is not None:
+        return PRESETS.get(spec.robot)
+    digest: str | None = None
+    for preset in PRESETS.values():
+        if preset.urdf.startswith("generated:") or preset.elbow_joint != spec.elbow_joint:
+            continue
+        try:
+            path = resolve_urdf(preset.urdf)
+        except RobotModelError:
+            continue
+        digest = digest or file_sha256(urdf_path)
+        if path == urdf_path or file_sha256(path) == digest:
+            return preset
+    return None
+
+
+def full_extension(
+    spec: ResolvedSpec, urdf_path: Path, joint_names: Sequence[str], summary: Sequence[KindSummary],
+) -> FullExtension | None:
+    """A preset's straight elbow, how it follows from the geometry and, when full extension is
+    an exact rank loss only in some postures, whether this run meets that condition and the
+    minimum of the full Jacobian's sigma_min it reached (its refined minimum); None for a
+    custom arm that is no preset's model."""
+    preset = _preset_of(spec, urdf_path)
+    if preset is None:
+        return None
+    angle = math.degrees(preset.straight_elbow_rad)
+    full = next((s for s in summary if s.kind == "full" and s.refined is not None), None)
+    if full is not None and (spec.rows is not None or len(joint_names) < 6):
+        full = None  # --rows or a planar arm: not the full 6xN rank the condition is about
+    cond = preset.rank_loss_condition
+    r = None if full is None else full.refined
+    run_rad = met = None
+    if cond is not None and r is not None and cond.joint in joint_names:
+        run_rad = float(r.q_rad[list(joint_names).index(cond.joint)])
+        met = abs(run_rad - cond.value_rad) <= CONDITION_ATOL_RAD
+    statement = None
+    if cond is not None:
+        statement = (f"Full extension ({angle:.4f} deg) is an exact rank loss of the full "
+                     f"Jacobian only with {cond.joint} = {cond.value_rad:g} rad: {cond.reason}.")
+        if r is not None and run_rad is not None:
+            n = min(6, len(joint_names))
+            lost = (f"rank {r.rank} of {n}, an exact rank loss" if r.rank < n
+                    else f"rank {r.rank} of {n}: no exact rank loss")
+            gap = abs(r.elbow_deg - angle)
+            statement += (f" This run has {cond.joint} = {run_rad:.6g} rad at its minimum "
+                          f"({'meets' if met else 'does not meet'} the condition): the smallest "
+                          f"full-Jacobian sigma_min it reached is {r.sigma_min:.3g} ({lost}) at "
+                          f"elbow {r.elbow_deg:.4f} deg, t = {r.t_s:.4g} s, "
+                          + ("at full extension" if gap < 1e-4 else
+                             f"{gap:.3g} deg from full extension") + ".")
+    return FullExtension(
+        angle_deg=angle, preset=preset.name, note=preset.straight_elbow_note,
+        condition=None if cond is None else f"{cond.joint} = {cond.value_rad:g} rad: {cond.reason}",
+        condition_joint=None if cond is None else cond.joint,
+        condition_rad=None if cond is None else cond.value_rad,
+        run_rad=run_rad, condition_met=met,
+        reached_sigma_min=None if r is None else r.sigma_min,
+        reached_rank=None if r is None else r.rank,
+        reached_elbow_deg=None if r is None else r.elbow_deg,
+        reached_t_s=None if r is None else r.t_s,
+        statement=statement,
+    )

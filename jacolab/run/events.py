@@ -157,8 +157,9 @@ def kind_failures(
                       f"(limit {velocity_limits[j]:.4g} rad/s)")
         labels.append(FailureLabel(
             category="control", code="joint_speed_over_limit", tick=k_sat, kind=kind,
-            message=f"From tick {k_sat} (elbow {elbow_deg[k_sat]:.4g} deg) a {task_speed:g} "
-            f"task-unit/s command along the {label} u_min needs {detail}.",
+            message=f"From tick {k_sat} (elbow {elbow_deg[k_sat]:.4g} deg) an undamped J^+ "
+            f"command of {task_speed:g} task-unit/s along the {label} u_min needs {detail} (the "
+            "Jacobian's demand, not a command any controller sent).",
             value=finite_or_none(speed), quantity="joint_speed_rad_s",
         ))
     return labels

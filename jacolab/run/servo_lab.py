@@ -217,7 +217,15 @@ def _servo_definitions() -> list[MetricDefinition]:
                          definition="Distance of the tool from the commanded line through its "
                          "start point along servo.direction."),
         MetricDefinition(name="saturated (servo)", unit="bool",
-                         definition="Per joint: |commanded q_dot| > velocity limit in force."),
+                         definition="Per joint: |commanded q_dot| > velocity limit in force; "
+                         "the command of the run's controller (servo.controller)."),
+        MetricDefinition(name="peak_joint_speed_ratio / peak_command_ratio", unit="1",
+                         definition="servo.outcome: the largest |q_dot_i| / limit_i over the "
+                         "run of the joint speeds measured / of the command the run's "
+                         "controller (servo.controller) sent, before the drive's clamp. They "
+                         "belong to that controller; traces.kinds.*.demand_rad_s and "
+                         "saturated, and the crossing events' 'over limit', belong to an "
+                         "undamped J^+ command along u_min that no controller sent."),
         MetricDefinition(name="force_ratio", unit="N (or N m) per N m",
                          definition="Task force along u_min per unit joint-torque norm: "
                          "1/sigma_min (square J) or |(J^+)^T v_min|."),

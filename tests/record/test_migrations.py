@@ -104,9 +104,9 @@ V1_RECORD = (Path(__file__).parent / "data" / "v1" / "lab-planar" / "20261213T17
 def test_a_real_v1_record_loads_through_the_v1_to_v2_and_v2_to_v3_steps() -> None:
     loaded = load_one(V1_RECORD)
     assert loaded.source_version == 1
-    assert [m.from_version for m in loaded.migrations] == [1, 2, 3]
+    assert [m.from_version for m in loaded.migrations] == [1, 2, 3, 4]
     assert loaded.record.kind == "sweep"  # read off its sections by v3 -> v4
-    assert loaded.record.schema_version == SCHEMA_VERSION == 4
+    assert loaded.record.schema_version == SCHEMA_VERSION == 5
     # the fields v2 added were never measured by v1: they stay null, not invented
     assert all(e.elbow_deg_interpolated is None for e in loaded.record.events)
     assert all(s.refined is None for s in loaded.record.summary)
@@ -124,9 +124,9 @@ def test_a_real_v2_record_loads_through_the_v2_to_v3_step_with_the_new_fields_nu
     raw = json.loads(V2_RECORD.read_text())
     assert raw["schema_version"] == 2 and raw["failures"]  # a real v2 file, with labels
     loaded = load_one(V2_RECORD)
-    assert loaded.source_version == 2 and [m.from_version for m in loaded.migrations] == [2, 3]
+    assert loaded.source_version == 2 and [m.from_version for m in loaded.migrations] == [2, 3, 4]
     record = loaded.record
-    assert record.schema_version == SCHEMA_VERSION == 4
+    assert record.schema_version == SCHEMA_VERSION == 5
     # never measured by v2: left null, not invented (nor parsed back from the message)
     assert all(getattr(record.provenance, name) is None for name in V3_FIELDS)
     assert [f.code for f in record.failures] == [f["code"] for f in raw["failures"]]
@@ -141,8 +141,8 @@ def test_reproducing_a_real_v2_record_marks_the_v3_fields_not_comparable() -> No
     assert pair.equivalent, [c.path for c in pair.differing]
     values = [p for p in pair.not_comparable if p.startswith("failures[")
               and p.endswith((".value", ".quantity"))]
-    assert values and all("schema v2 vs v4" in pair.not_comparable[p] for p in values)
-    assert "schema v2 vs v4" in pair.not_comparable["provenance.blas_kernel"]
+    assert values and all("schema v2 vs v5" in pair.not_comparable[p] for p in values)
+    assert "schema v2 vs v5" in pair.not_comparable["provenance.blas_kernel"]
 
 
 def test_reproducing_a_real_v1_record_is_equivalent_with_the_v2_fields_not_comparable(
@@ -154,7 +154,7 @@ def test_reproducing_a_real_v1_record_is_equivalent_with_the_v2_fields_not_compa
     pair = result.comparison
     assert pair.equivalent, [c.path for c in pair.differing]
     new_fields = [p for p in pair.not_comparable if p.endswith("elbow_deg_interpolated")]
-    assert new_fields and all("schema v1 vs v4" in pair.not_comparable[p] for p in new_fields)
+    assert new_fields and all("schema v1 vs v5" in pair.not_comparable[p] for p in new_fields)
     assert any(p.startswith("summary[position].refined") for p in pair.not_comparable)
     # the traces v1 measured are compared, each by its tolerance class: bit for bit on the
     # machine that wrote the record, within rounding on another CPU or BLAS kernel
@@ -185,7 +185,7 @@ def test_compare_marks_columns_a_migration_rewrote_not_comparable(
     step = Migration(1, "synthetic: elbow trace rebuilt", ("traces.elbow_deg",), _v0_to_v1)
     old.migrations = [step]
     pair = compare_pair(old, new, Tolerance())
-    assert "schema v1 vs v4" in pair.not_comparable["traces.elbow_deg"]
+    assert "schema v1 vs v5" in pair.not_comparable["traces.elbow_deg"]
     column = next(c for c in pair.columns if c.path == "traces.elbow_deg")
     assert column.status == "not_comparable"
     assert "traces.q_rad" not in pair.not_comparable

@@ -293,3 +293,37 @@ def test_straight_elbow_auto_in_a_lab_file(tmp_path: Path) -> None:
     lab.write_text(body + "straight_elbow_deg = -150.0\nelbow_from_deg = -60.0\n")
     spec = load_lab_file(lab, {"straight_elbow_deg": "auto"})
     assert "straight_elbow_deg" not in spec.model_fields_set
+
+
+def test_every_preset_states_the_straight_elbow_its_geometry_gives(
+        preset_arm: tuple[str, KinematicArm]) -> None:
+    """Item 3: a preset's straight elbow is the full extension the geometry finder gives on its
+    URDF (the Panda's -(atan(a/d3) + atan(a/d5)) = -26.757 deg; the preset said 0 before)."""
+    from jacolab.robot.sources import PRESETS
+    from jacolab.robot.straight_elbow import find_straight_elbow
+
+    name, arm = preset_arm
+    preset = PRESETS[name]
+    found = find_straight_elbow(arm, preset.elbow_joint)
+    assert math.degrees(preset.straight_elbow_rad) == pytest.approx(
+        math.degrees(found.angle_rad), abs=1e-6)
+
+
+def test_the_panda_preset_custom_run_and_docs_agree_on_the_straight_elbow() -> None:
+    """Item 3: the preset's angle, a custom run of the same URDF ("auto") and the docs' figure
+    are the same, -26.757 deg to the printed digits; the lab files no longer say "near -27"."""
+    from jacolab.robot.sources import PRESETS, resolve_urdf
+    from jacolab.robot.straight_elbow import find_straight_elbow
+    from jacolab.spec.catalog import lab_files
+
+    preset = math.degrees(PRESETS["panda"].straight_elbow_rad)
+    with KinematicArm(resolve_urdf(PANDA_URDF), "panda_link8") as arm:
+        custom = math.degrees(find_straight_elbow(arm, "panda_joint4").angle_rad)
+    assert f"{preset:.3f}" == f"{custom:.3f}" == "-26.757"
+    root = Path(__file__).resolve().parents[2]
+    for page in ("docs/labs.md", "docs/servo.md", "docs/monitor.md"):
+        text = (root / page).read_text(encoding="utf-8")
+        assert "-27 deg" not in text, page
+    for lab in ("lab-panda", "lab-panda-servo", "lab-panda-mujoco-servo"):
+        text = lab_files()[lab].read_text(encoding="utf-8")
+        assert "-27 deg" not in text and "-26.757 deg" in text, lab

@@ -77,11 +77,15 @@ def test_kuka_lab_straightens_joint_4() -> None:
     assert min(record.traces.kinds["position"].sigma_min) > 0.01
 
 
-def test_panda_lab_labels_the_joint_limit_and_sees_both_crossings() -> None:
+def test_panda_lab_passes_its_straight_elbow_and_sees_both_crossings() -> None:
+    """The sweep to joint 4's upper limit passes full extension (-26.757 deg, inside the
+    limits): no joint_limit_before_straight label (issue 18 item 3; it said 0 deg before)."""
     record = run_lab("lab-panda", out=None, duration_s=1.0)
     assert record.config.elbow_to_deg == pytest.approx(math.degrees(-0.0698))
+    straight = record.config.straight_elbow_deg
+    assert record.config.elbow_from_deg < straight < record.config.elbow_to_deg
     planning = [f for f in record.failures if f.category == "planning"]
-    assert [f.code for f in planning] == ["joint_limit_before_straight"]
+    assert planning == []
     directions = {e.direction for e in record.events if e.kind == "full"}
     sigma_min = np.array(record.traces.kinds["full"].sigma_min)
     if sigma_min[-1] > sigma_min.min() * 10:  # it dips and recovers before the limit
