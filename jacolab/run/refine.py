@@ -73,26 +73,32 @@ def dip_ticks(sigma_min: FloatArray, thresholds: Sequence[float], floor: float) 
     if n == 0:
         return []
     top = max(thresholds, default=0.0)
-    candidates = []
-    for i in range(n):
-        left = math.inf if i == 0 else x[i - 1] - x[i]
-        right = math.inf if i == n - 1 else x[i + 1] - x[i]
-        if left <= 0.0 or right < 0.0:
-            continue
-        rise = max(r for r in (left, right) if math.isfinite(r)) if n > 1 else 0.0
-        if x[i] < top or x[i] <= rise:
-            candidates.append(i)
+    left = np.full(n, np.inf)   # drop into tick i from the tick before (inf at the start)
+    right = np.full(n, np.inf)  # rise from tick i to the tick after (inf at the end)
+    left[1:] = x[:-1] - x[1:]
+    right[:-1] = x[1:] - x[:-1]
+    rise = np.maximum(np.where(np.isfinite(left), left, -np.inf),
+                      np.where(np.isfinite(right), right, -np.inf))
+    if n == 1:
+        rise[:] = 0.0
+    candidates = np.flatnonzero((left > 0.0) & (right >= 0.0) & ((x < top) | (x <= rise)))
+    values = x.tolist()
     dips: list[int] = []
-    for i in candidates:
+    peak = 0.0  # the largest sigma_min since the last dip's tick (each tick scanned once)
+    last = 0
+    for i in candidates.tolist():
         if dips:
             j = dips[-1]
-            if float(np.max(x[j:i + 1])) <= DIP_RISE * max(x[i], x[j]) + floor:
-                if x[i] < x[j]:
-                    dips[-1] = i
+            peak = max(peak, *values[last:i + 1])
+            last = i
+            if peak <= DIP_RISE * max(values[i], values[j]) + floor:
+                if values[i] < values[j]:
+                    dips[-1], peak = i, values[i]
                 continue
         dips.append(i)
+        peak, last = values[i], i
     if len(dips) > MAX_DIPS:
-        dips = sorted(sorted(dips, key=lambda k: (x[k], k))[:MAX_DIPS])
+        dips = sorted(sorted(dips, key=lambda k: (values[k], k))[:MAX_DIPS])
     return dips
 
 
