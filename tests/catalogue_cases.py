@@ -1039,3 +1039,6 @@ CASES += PLAN_CASES
 from tests.catalogue_node import NODE_CASES  # noqa: E402  (same reason)
 
 CASES += NODE_CASES
+from tests.catalogue_cli import TRUTHS_CASES  # noqa: E402  (same reason)
+
+CASES += TRUTHS_CASES

@@ -15,8 +15,8 @@ import functools
 import re
 import signal
 import sys
-from collections.abc import Callable, Iterator, Sequence
-from typing import Annotated, Any, TypeVar
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Annotated, Any, NoReturn, TypeVar
 
 import typer
 from rich.console import Console
@@ -75,7 +75,13 @@ class JacolabGroup(TyperGroup):
                                 **kwargs)
         except ClickException as exc:
             if type(exc).__name__ != "NoArgsIsHelpError":  # the help was printed already
-                stderr_console().print(usage_message(exc, given), soft_wrap=True, markup=False)
+                message = usage_message(exc, given)
+                stderr_console().print(message, soft_wrap=True, markup=False)
+                if "--json" in given:  # the command line asked for JSON: an error object too
+                    ctx = getattr(exc, "ctx", None)
+                    name = ctx.info_name if ctx is not None and ctx.parent is not None else (
+                        next((a for a in given if not a.startswith("-")), "jacolab"))
+                    _json_error(message, exc.exit_code, name)
             sys.exit(exc.exit_code)
         except Abort:
             stderr_console().print("Aborted.", markup=False)
@@ -189,15 +195,47 @@ def _main_options(
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-JSON_HELP = ("Print one JSON object on stdout (the summary and the record path; schema in "
-             "docs/cli.md) and nothing else; progress is off, notes go to stderr.")
+JSON_HELP = ("Print exactly one JSON object on stdout and nothing else: command, version, "
+             "exit_code and the results (docs/cli.md); progress is off and notes go to stderr. "
+             "An error is one object too, with exit_code 2 and the message in error.")
 
 
-def print_json(obj: Any) -> None:
-    """Write a ``--json`` object (:mod:`jacolab.report.json_summary`) to stdout."""
-    from jacolab.report.json_summary import dumps
+def print_json(obj: Mapping[str, Any], exit_code: int = 0) -> NoReturn:
+    """The one way a command answers ``--json``: write ``obj`` with the head keys (``command``,
+    ``json_schema``, ``version``, ``exit_code``: :func:`jacolab.report.json_summary.envelope`)
+    to stdout as one strict JSON object, then exit with ``exit_code``."""
+    from jacolab import __version__
+    from jacolab.report.json_summary import dumps, envelope
 
-    sys.stdout.write(dumps(obj))
+    sys.stdout.write(dumps(envelope(obj, __version__, exit_code)))
+    sys.stdout.flush()
+    raise typer.Exit(exit_code)
+
+
+def _wants_json(kwargs: Mapping[str, Any]) -> bool:
+    """True when a command was asked for JSON (``--json``, or ``compare --format json``)."""
+    return kwargs.get("as_json") is True or kwargs.get("fmt") == "json"
+
+
+def _json_error(message: str, exit_code: int, command: str | None = None) -> None:
+    """Under ``--json``, the error's object on stdout (the paragraph is on stderr already)."""
+    from jacolab import __version__
+    from jacolab.report.json_summary import dumps, error_summary
+
+    message = message.removeprefix("Error: ")
+    if command is None:
+        ctx = click_context()
+        command = ctx.info_name if ctx is not None and ctx.info_name else "jacolab"
+    with contextlib.suppress(OSError):  # stdout itself may be what failed
+        sys.stdout.write(dumps(error_summary(command, message, __version__, exit_code)))
+        sys.stdout.flush()
+
+
+def click_context() -> Any:
+    """The running command's click context, or None outside one."""
+    from typer._click.globals import get_current_context
+
+    return get_current_context(silent=True)
 
 
 class WordWrapConsole(Console):
@@ -234,8 +272,16 @@ class WordWrapConsole(Console):
         return lines
 
 
-def stdout_console(width: int | None = None) -> Console:
-    return WordWrapConsole(highlight=False, width=width)
+def stdout_console(width: int | None = None, *, wide: bool = False) -> Console:
+    """The console results are printed with: the terminal's width (``COLUMNS``, else the
+    terminal of stdin or stderr when stdout is piped, else 80); ``wide`` (``--wide``): tables
+    show every column at full width, however wide (:func:`jacolab.report.fit.mark_wide`)."""
+    console = WordWrapConsole(highlight=False, width=width)
+    if wide:
+        from jacolab.report.fit import mark_wide
+
+        mark_wide(console)
+    return console
 
 
 def stderr_console() -> Console:
@@ -323,6 +369,8 @@ def user_errors(func: F) -> F:
             # escaped: a message may hold brackets (`jacolab[animate]`, `[deg]`), not markup
             stderr_console().print(f"[bold red]Error:[/bold red] {escape(str(exc))}",
                                    soft_wrap=True)
+            if _wants_json(kwargs):
+                _json_error(f"Error: {exc}", exc.exit_code)
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt as exc:
             raise typer.Exit(interrupt_exit(exc)) from None
@@ -334,6 +382,8 @@ def user_errors(func: F) -> F:
             if exc.errno not in OS_OUTPUT_ERRNOS:
                 raise
             stderr_console().print(os_error_message(exc), soft_wrap=True, markup=False)
+            if _wants_json(kwargs) and exc.filename:  # not stdout's own failure
+                _json_error(os_error_message(exc), 2)
             raise typer.Exit(2) from None
         except Exception as exc:
             if interrupted_by_signal():  # e.g. ImportError from an interrupted C extension

@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from jacolab.cli.app import app, user_errors
+from jacolab.cli.app import JSON_HELP, app, print_json, user_errors
 
 
 @app.command("export")
@@ -31,6 +31,7 @@ def export_command(
         str | None, typer.Option(help="Only these columns, comma-separated, in this order "
                                  "(e.g. t_s,elbow_deg,sigma_min); default: all.")
     ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
     """Write a record's traces as a table: one row per tick, named columns with units.
 
@@ -43,5 +44,12 @@ def export_command(
 
     loaded = load_record(record)
     picked = None if columns is None else [c.strip() for c in columns.split(",") if c.strip()]
-    for path in export(loaded, fmt, kind=kind, out=out, columns=picked):
+    written = export(loaded, fmt, kind=kind, out=out, columns=picked)
+    if as_json:
+        from jacolab.report.json_summary import results
+
+        print_json(results("export", record=str(record), lab=loaded.lab,
+                           record_id=loaded.record_id, format=fmt,
+                           files=[str(p) for p in written]))
+    for path in written:
         typer.echo(str(path))

@@ -75,6 +75,9 @@ AnimateOption = Annotated[bool, typer.Option(
 SaveOption = Annotated[bool, typer.Option(help="Save the record (--no-save: print only).")]
 QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="Print only the record path.")]
 JsonOption = Annotated[bool, typer.Option("--json", help=JSON_HELP)]
+WideOption = Annotated[bool, typer.Option(
+    "--wide", help="Show every column of the tables at full width, however wide (lines may be "
+    "longer than the terminal); without it tables fit the terminal's width.")]
 
 
 LABS_DIR_HELP = ("Folder of extra lab .toml files, added to the shipped labs; repeat for several "
@@ -145,6 +148,7 @@ def run_command(
     save: SaveOption = True,
     quiet: QuietOption = False,
     as_json: JsonOption = False,
+    wide: WideOption = False,
     **flags: Any,
 ) -> None:
     """Run a lab: sweep the elbow, monitor the Jacobian every tick, save an EvidenceRecord."""
@@ -167,7 +171,7 @@ def run_command(
         raise OutputError(f"--out {out} is a file, not a folder; give a folder for the records.")
     lab = _lab_argument(lab, labs_dir)
     _run_with_progress(lab, overrides, folder if save else None, plots, quiet, max_ticks,
-                       animate, as_json)
+                       animate, as_json, wide)
 
 
 def _run_with_progress(
@@ -179,6 +183,7 @@ def _run_with_progress(
     max_ticks: int,
     animate: bool = False,
     as_json: bool = False,
+    wide: bool = False,
 ) -> None:
     from jacolab.api import run_lab
     from jacolab.record.io import record_dir
@@ -211,7 +216,7 @@ def _run_with_progress(
         if saved is not None:
             print(saved)
         return
-    print_run_summary(record, stdout_console(), saved)
+    print_run_summary(record, stdout_console(wide=wide), saved)
 
 
 def _check_default(o: Override) -> str:
@@ -248,8 +253,7 @@ def check_command(
     if as_json:
         from jacolab.report.json_summary import check_summary
 
-        print_json(check_summary(result))
-        raise typer.Exit(0 if result.agree else 1)
+        print_json(check_summary(result), 0 if result.agree else 1)
     console = stdout_console()
     console.print(f"Checked {result.subject}. Every method at the {result.section.point}.",
                   highlight=False, soft_wrap=True, markup=False)

@@ -22,6 +22,7 @@ from jacolab.cli.lab_commands import (
     PlotsOption,
     QuietOption,
     SaveOption,
+    WideOption,
     override_options,
 )
 from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
@@ -66,6 +67,7 @@ def monitor_command(
     save: SaveOption = True,
     quiet: QuietOption = False,
     as_json: JsonOption = False,
+    wide: WideOption = False,
     **flags: Any,
 ) -> None:
     """Monitor a recorded joint trajectory tick by tick and save an EvidenceRecord.
@@ -105,4 +107,4 @@ def monitor_command(
         if saved is not None:
             print(saved)
         return
-    print_run_summary(record, stdout_console(), saved)
+    print_run_summary(record, stdout_console(wide=wide), saved)

@@ -56,7 +56,7 @@ def plan_command(
                                                     "elbow axis).")] = None,
     out: Annotated[Path, typer.Option(help="Folder that records go under.")] = Path("records"),
     save: SaveOption = True,
-    json_out: JsonOption = False,
+    as_json: JsonOption = False,
     quiet: QuietOption = False,
 ) -> None:
     """Plan a plain (shortest) and a manipulability-aware joint-space path with OMPL.
@@ -80,12 +80,13 @@ def plan_command(
         rows.append({"name": p.name, "reached": p.reached, "length_rad": p.length_rad,
                      "planning_time_s": p.planning_time_s, "mean_w": full.mean_w,
                      "min_w": full.min_w, "waypoints": len(p.waypoints_q_rad)})
-    if json_out:
-        print_json({"record": str(path) if path else None, "lab": record.lab,
-                    "planner": plan.planner, "seed": plan.seed, "weight": plan.weight,
-                    "straight_length_rad": plan.straight_length_rad, "paths": rows,
-                    "failures": [f.code for f in record.failures]})
-        return
+    if as_json:
+        from jacolab.report.json_summary import results
+
+        print_json(results("plan", record=str(path) if path else None, lab=record.lab,
+                           planner=plan.planner, seed=plan.seed, weight=plan.weight,
+                           straight_length_rad=plan.straight_length_rad, paths=rows,
+                           failures=[f.code for f in record.failures]))
     if quiet:
         if path is not None:
             print(path)

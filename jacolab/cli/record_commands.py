@@ -7,7 +7,6 @@ same for every command here: 0 equivalent (or valid), 1 different, 2 invalid inp
 from __future__ import annotations
 
 import math
-import os
 import shlex
 import sys
 from pathlib import Path
@@ -32,10 +31,14 @@ RTOL_HELP = "Relative tolerance: |x - ref| <= atol + rtol*|ref| element-wise."
 ATOL_HELP = "Absolute tolerance (see --rtol)."
 
 
-def _console() -> Console:
-    """stdout console; wide when piped, so tables are not folded to 80 columns."""
-    wide = not sys.stdout.isatty() and "COLUMNS" not in os.environ
-    return stdout_console(220 if wide else None)
+WIDE_HELP = ("Show every column and row of the tables at full width, however wide (lines may "
+             "be longer than the terminal); without it tables fit the terminal's width.")
+
+
+def _console(wide: bool = False) -> Console:
+    """stdout console at the terminal's width (COLUMNS; the terminal of stdin or stderr when
+    stdout is piped; else 80 columns): tables fit it, unless ``wide`` (``--wide``)."""
+    return stdout_console(wide=wide)
 
 
 def _tolerance(rtol: float | None, atol: float | None) -> Tolerance:
@@ -70,21 +73,33 @@ def compare_command(
     plot: Annotated[
         Path | None, typer.Option(help="Write sigma_min and w vs elbow angle for all records.")
     ] = None,
+    numbers_only: Annotated[
+        bool, typer.Option("--numbers-only", help="Let only the numbers decide: traces, events, "
+                           "outcomes, summary, failure labels. Config, input hashes (URDF, "
+                           "motion file) and provenance are shown, never deciding: the same "
+                           "motion given in radians and in degrees compares equivalent.")
+    ] = False,
+    wide: Annotated[bool, typer.Option("--wide", help=WIDE_HELP)] = False,
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP + " Same as --format json.")
+                       ] = False,
 ) -> None:
     """Compare records side by side; with two records or --baseline, give a verdict.
 
     Sweeps at different rates are aligned on the elbow angle (linear interpolation, stated in
-    the verdict). Exit 0 equivalent within tolerance (or report only), 1 different, 2 invalid
-    input.
+    the verdict). A verdict whose numbers are equivalent while config, inputs or provenance
+    differ says so (--numbers-only lets the numbers alone decide). Exit 0 equivalent within
+    tolerance (or report only), 1 different, 2 invalid input.
     """
     from jacolab.compare.pair import build_report
     from jacolab.compare.table import build_table
     from jacolab.errors import SpecError
     from jacolab.record.discover import InvalidRecord, load_many, repeated_files
-    from jacolab.report.compare_render import render_json, render_markdown, render_rich
+    from jacolab.report.compare_render import render_markdown, render_rich, report_json
 
     if fmt not in ("table", "markdown", "json"):
         raise SpecError(f"--format {fmt!r} is not one of table, markdown, json.")
+    if as_json and fmt == "markdown":
+        raise SpecError("--json and --format markdown ask for two outputs: give one of them.")
     tol = _tolerance(rtol, atol)
     if plot is not None:
         from jacolab.report.compare_plot import check_plot_target
@@ -95,21 +110,21 @@ def compare_command(
     for note in skipped:
         stderr_console().print(f"Skipped: {note.message}", soft_wrap=True, highlight=False,
                                markup=False)
-    report = build_report(records, invalid, tol, baseline)
+    report = build_report(records, invalid, tol, baseline, numbers_only=numbers_only)
     report.warnings += [f"{p} was given more than once (the same record file); it is compared "
                         "once." for p in repeated_files(paths)]
     table = build_table(report, only_changed=only_changed)
-    if fmt == "json":
-        sys.stdout.write(render_json(report, table))
-    elif fmt == "markdown":
-        sys.stdout.write(render_markdown(report, table))
-    else:
-        render_rich(report, table, _console())
     if plot is not None and records:
         from jacolab.report.compare_plot import plot_overlays
 
         for written in plot_overlays(records, plot):
             stderr_console().print(f"Plot: {written}", soft_wrap=True, highlight=False)
+    if as_json or fmt == "json":
+        print_json({"command": "compare", **report_json(report, table)}, report.exit_code)
+    elif fmt == "markdown":
+        sys.stdout.write(render_markdown(report, table))
+    else:
+        render_rich(report, table, _console(wide))
     raise typer.Exit(report.exit_code)
 
 
@@ -146,8 +161,7 @@ def reproduce_command(
     if as_json:
         from jacolab.report.json_summary import reproduce_summary
 
-        print_json(reproduce_summary(result))
-        raise typer.Exit(result.exit_code)
+        print_json(reproduce_summary(result), result.exit_code)
     stored = result.stored.record
     console.print(f"Reproduced {result.stored.path} (lab {stored.lab}, record {stored.record_id}, "
                   f"seed {stored.seed}) as {result.new.record_id}.", soft_wrap=True, markup=False)
@@ -179,8 +193,7 @@ def _reproduce_golden(
     if as_json:
         from jacolab.report.json_summary import reproduce_golden_summary
 
-        print_json(reproduce_golden_summary(path, check))
-        raise typer.Exit(check.exit_code)
+        print_json(reproduce_golden_summary(path, check), check.exit_code)
     if check.comparison is not None:
         g, new = check.comparison.golden, check.comparison.new
         console.print(f"Reproduced golden reference {path} (lab {g.lab}, seed {g.seed}) as "
@@ -234,7 +247,8 @@ def validate_command(
     if as_json:
         from jacolab.report.json_summary import validate_summary
 
-        print_json(validate_summary(results, [f for f in stale if f not in kept], clean))
+        print_json(validate_summary(results, [f for f in stale if f not in kept], clean),
+                   validation_exit_code(results, stale, clean, kept))
     else:
         from jacolab.report.validation_lines import print_validation
 
@@ -275,6 +289,7 @@ def golden_command(
     ] = None,
     rtol: Annotated[float | None, typer.Option(help=RTOL_HELP)] = None,
     atol: Annotated[float | None, typer.Option(help=ATOL_HELP)] = None,
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
     """Check every golden reference against a rerun (the CI check), or rewrite them with --update.
 
@@ -284,21 +299,31 @@ def golden_command(
     from jacolab.rerun.golden import check_goldens, update_goldens
     from jacolab.rerun.golden_target import update_command, update_folder
 
-    console = _console()
+    console = stderr_console() if as_json else _console()  # --json: the lines go to stderr
     if update:
         target = update_folder(folder)
         console.print(f"Writing golden references to {target}", soft_wrap=True, markup=False)
-        for path in update_goldens(labs, target):
+        written = update_goldens(labs, target)
+        for path in written:
             console.print(f"Wrote {path} ({path.stat().st_size} bytes)", soft_wrap=True,
                           markup=False)
+        if as_json:
+            from jacolab.report.json_summary import golden_update_summary
+
+            print_json(golden_update_summary(target, written))
         return
     tol = _tolerance(rtol, atol) if rtol is not None or atol is not None else None
     checks = check_goldens(labs, folder, tol)
+    codes = {c.exit_code for c in checks}
+    code = 2 if 2 in codes else (1 if 1 in codes else 0)
+    if as_json:
+        from jacolab.report.json_summary import golden_summary
+
+        print_json(golden_summary(checks, update_command(labs, folder) if code else None), code)
     for check in checks:
         style = {0: "green", 1: "red", 2: "red"}[check.exit_code]
         console.print(check.message(), style=style, soft_wrap=True, markup=False)
-    codes = {c.exit_code for c in checks}
-    if codes - {0}:
+    if code:
         console.print("If the change is intended, update these golden references with: "
                       + update_command(labs, folder), soft_wrap=True, markup=False)
-    raise typer.Exit(2 if 2 in codes else (1 if 1 in codes else 0))
+    raise typer.Exit(code)

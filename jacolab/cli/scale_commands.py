@@ -7,8 +7,8 @@ from typing import Annotated, Any
 
 import typer
 
-from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
-from jacolab.cli.lab_commands import override_options
+from jacolab.cli.app import app, print_json, stderr_console, stdout_console, user_errors
+from jacolab.cli.lab_commands import JsonOption, override_options
 from jacolab.spec.flags import ARM_OVERRIDES, overrides_from_options
 
 
@@ -55,6 +55,7 @@ def sweep_command(
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="Print only the summary path.")
     ] = False,
+    as_json: JsonOption = False,
 ) -> None:
     """Run a lab over a grid of settings; one record per run, a summary and a summary plot.
 
@@ -75,7 +76,7 @@ def sweep_command(
         from jacolab.report.plots import write_plots
 
         writer = write_plots
-    bar = _bar(f"{lab}: sweep", quiet)
+    bar = _bar(f"{lab}: sweep", quiet or as_json)
     task: list[Any] = []
 
     def progress(done: int, total: int, entry: Any) -> None:
@@ -100,6 +101,10 @@ def sweep_command(
     finally:
         if task:  # never started: stopping would print a blank line
             bar.stop()
+    if as_json:
+        from jacolab.report.json_summary import sweep_summary
+
+        print_json(sweep_summary(summary, path), 1 if summary.counts["failed"] else 0)
     if quiet:
         print(path)
         return
@@ -178,6 +183,7 @@ def atlas_command(
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="Print only the atlas record path.")
     ] = False,
+    as_json: JsonOption = False,
     **flags: Any,
 ) -> None:
     """Map sigma_min and w of the full and position Jacobians over a 2-D joint slice.
@@ -195,7 +201,7 @@ def atlas_command(
     names = [j.strip() for j in joints.split(",") if j.strip()]
     values = parse_posture(posture) if posture is not None else None
     arm = overrides_from_options(flags, ARM_OVERRIDES)
-    bar = _bar(f"{robot or arm.get('urdf') or 'atlas'}: atlas chunks", quiet)
+    bar = _bar(f"{robot or arm.get('urdf') or 'atlas'}: atlas chunks", quiet or as_json)
     task: list[Any] = []
 
     def progress(done: int, total: int) -> None:
@@ -212,6 +218,10 @@ def atlas_command(
     finally:
         if task:  # never started: stopping would print a blank line
             bar.stop()
+    if as_json:
+        from jacolab.report.json_summary import atlas_summary
+
+        print_json(atlas_summary(record, path))
     if quiet:
         print(path)
         return

@@ -19,7 +19,11 @@ of two):
   (linear interpolation of the finer record), crossing angles within one elbow step of the
   coarser record, and values taken at ticks the rate chose are shown, never deciding.
 
-The verdict is *equivalent* when no deciding column differs.
+The verdict is *equivalent* when no deciding column differs. With ``numbers_only``
+(``jacolab compare --numbers-only``) only the record's numbers decide
+(:func:`jacolab.record.columns.is_number_column`: traces, events, outcomes, summary, failure
+labels ...): config, input hashes (URDF, motion file), provenance and the rest are shown as
+ignored. Without it, a verdict whose numbers are equivalent says so and names what else differs.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ from jacolab.compare.classes import NOT_COMPARED, ClassContext, allowance, conte
 from jacolab.compare.classes import ill_conditioned_tick as _ill_tick
 from jacolab.compare.flatten import flatten, leaf_key, section, split_path
 from jacolab.errors import RecordError
-from jacolab.record.columns import rule_for
+from jacolab.record.columns import is_number_column, rule_for
 from jacolab.record.discover import InvalidRecord
 from jacolab.record.io import LoadedRecord
 
@@ -124,6 +128,14 @@ class ColumnResult:
     tclass: str = ""
     """The tolerance class that judged the column (:mod:`jacolab.record.columns`); empty when
     the uniform tolerance did (records aligned on the elbow angle or on time)."""
+    number: bool = True
+    """True for one of the record's numbers (:func:`~jacolab.record.columns.is_number_column`);
+    False for config, inputs, provenance and the other settings."""
+    ignored: bool = False
+    """True when ``--numbers-only`` set this column aside (it is not one of the numbers)."""
+    incomparable_decides: bool = False
+    """True for a number that is not comparable under ``--numbers-only``: it decides (the
+    metric definitions that make it so are not numbers, so they cannot)."""
 
     @property
     def differs(self) -> bool:
@@ -133,7 +145,9 @@ class ColumnResult:
     @property
     def decides(self) -> bool:
         """True when this column makes the verdict "different"."""
-        return self.differs and not self.informational and not self.sampled
+        if self.ignored or self.informational or self.sampled:
+            return False
+        return self.differs or self.incomparable_decides
 
 
 def equivalence_view(loaded: LoadedRecord) -> dict[str, Any]:
@@ -429,6 +443,26 @@ class PairComparison(Verdict):
     n_ticks: int
     alignment: Alignment | None = None
     """Set when two sweeps at different rates were aligned on the elbow angle."""
+    numbers_only: bool = False
+    """True when only the record's numbers decide (``--numbers-only``)."""
+
+    @property
+    def numbers_equivalent(self) -> bool:
+        """True when none of the numbers (traces, events, outcomes ...) differs, whatever the
+        config, inputs or provenance do."""
+        return not any(c.number and (c.decides or (c.status == "not_comparable"
+                                                    and not c.informational and not c.ignored))
+                       for c in self.columns)
+
+    @property
+    def ignored(self) -> list[ColumnResult]:
+        """Columns that differ but were set aside by ``--numbers-only``, in document order."""
+        return [c for c in self.columns if c.ignored and c.differs]
+
+    @property
+    def differing_besides_numbers(self) -> list[ColumnResult]:
+        """Deciding columns that differ and are not numbers (config, input hashes ...)."""
+        return [c for c in self.differing if not c.number]
 
     def tick_at(self, index: int) -> tuple[str, int]:
         """(record, tick) of entry ``index`` of a per-tick column: ``("reference", k)``, or with
@@ -452,7 +486,8 @@ class PairComparison(Verdict):
 
     def per_tick_errors(self) -> list[ColumnResult]:
         """Every deciding per-tick column, with max abs and rel errors where numeric."""
-        return [c for c in self.columns if c.per_tick and not c.informational and not c.sampled]
+        return [c for c in self.columns if c.per_tick and not c.informational and not c.sampled
+                and not c.ignored]
 
     def largest_deviations(self, n: int = 8) -> list[ColumnResult]:
         """Deciding numeric columns furthest outside (or least inside) tolerance, worst first.
@@ -460,7 +495,8 @@ class PairComparison(Verdict):
         List lengths (``events[#]``) are not deviations: they are reported in words.
         """
         numeric = [c for c in self.columns
-                   if not c.informational and not c.sampled and c.max_rel is not None
+                   if not c.informational and not c.sampled and not c.ignored
+                   and c.max_rel is not None
                    and c.max_abs and not c.path.endswith("[#]")
                    and c.status != "not_comparable"]
         return sorted(numeric, key=lambda c: (c.excess, c.max_abs or 0.0), reverse=True)[:n]
@@ -470,16 +506,21 @@ class PairComparison(Verdict):
         are not comparable, nor list lengths (said in words), nor, for aligned records, the
         crossing angles, which are compared within one elbow step instead."""
         numeric = [c for c in self.columns
-                   if not c.informational and not c.sampled and c.max_abs is not None
+                   if not c.informational and not c.sampled and not c.ignored
+                   and c.max_abs is not None
                    and c.status != "not_comparable" and not c.path.endswith("[#]")
                    and not (self.alignment is not None and is_crossing_angle(c.path))]
         return (max((c.max_abs or 0.0 for c in numeric), default=0.0),
                 max((c.max_rel or 0.0 for c in numeric), default=0.0))
 
 
-def compare_pair(ref: LoadedRecord, other: LoadedRecord, tol: Tolerance) -> PairComparison:
+def compare_pair(ref: LoadedRecord, other: LoadedRecord, tol: Tolerance, *,
+                 numbers_only: bool = False) -> PairComparison:
     """Compare every column of ``other`` with ``ref`` (aligned on the elbow angle, or on time for
     servo runs and motions, when the rates differ: :func:`jacolab.compare.align.trace_alignment`).
+
+    ``numbers_only``: columns that are not numbers (:func:`is_number_column`) never decide; a
+    number that is not comparable (defined differently, migrated) does.
     """
     a, b = flatten(equivalence_view(ref)), flatten(equivalence_view(other))
     reasons = incomparable_columns(ref, other, a, b)
@@ -502,8 +543,12 @@ def compare_pair(ref: LoadedRecord, other: LoadedRecord, tol: Tolerance) -> Pair
         if path in reasons and not result.informational:
             result.status = "not_comparable"
             result.detail = reasons[path]
+        result.number = is_number_column(path)
+        if numbers_only:
+            result.ignored = not result.number and not result.informational
+            result.incomparable_decides = result.status == "not_comparable" and result.number
         columns.append(result)
-    return PairComparison(ref, other, tol, columns, reasons, n_ticks, alignment)
+    return PairComparison(ref, other, tol, columns, reasons, n_ticks, alignment, numbers_only)
 
 
 def _aligned_verdict(result: ColumnResult, x: Any, y: Any, tol: Tolerance, al: Alignment,
@@ -555,6 +600,8 @@ class CompareReport:
     reference: LoadedRecord | None = None
     pairs: list[PairComparison] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    numbers_only: bool = False
+    """True when only the records' numbers decide (``--numbers-only``)."""
 
     @property
     def has_verdict(self) -> bool:
@@ -585,16 +632,28 @@ def build_report(
     invalid: list[InvalidRecord],
     tol: Tolerance,
     baseline: str | None = None,
+    *,
+    numbers_only: bool = False,
 ) -> CompareReport:
-    """Compare against ``baseline`` (or the first of exactly two records); else only report."""
-    report = CompareReport(records=records, invalid=invalid, tol=tol)
+    """Compare against ``baseline`` (or the first of exactly two records); else only report.
+
+    ``numbers_only`` (see :func:`compare_pair`) needs a verdict: with more than two records and
+    no ``baseline`` it is a :class:`~jacolab.errors.SpecError` (exit 2), not silently unused.
+    """
+    report = CompareReport(records=records, invalid=invalid, tol=tol, numbers_only=numbers_only)
     if baseline is not None:
         report.reference = find_baseline(records, baseline)
     elif len(records) == 2:
         report.reference = records[0]
+    elif numbers_only and len(records) > 2:
+        from jacolab.errors import SpecError
+
+        raise SpecError(f"--numbers-only changes a verdict, and {len(records)} records without "
+                        "--baseline get none (a report only): give exactly two records, or "
+                        "--baseline RECORD_ID to compare every other record against one.")
     if report.reference is not None:
-        report.pairs = [compare_pair(report.reference, r, tol) for r in records
-                        if r is not report.reference]
+        report.pairs = [compare_pair(report.reference, r, tol, numbers_only=numbers_only)
+                        for r in records if r is not report.reference]
     shas: dict[str, set[str]] = {r.record.robot.name: set() for r in records}
     for r in records:
         shas[r.record.robot.name].add(r.record.robot.urdf_sha256)

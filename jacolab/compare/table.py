@@ -27,6 +27,7 @@ from jacolab.compare.pair import (
 )
 from jacolab.compare.pair import TIMING_FAILURE_CODES as TIMING
 from jacolab.formatting import Notation, number
+from jacolab.record.columns import is_number_column
 from jacolab.record.io import LoadedRecord
 from jacolab.record.models import CrossingEvent
 
@@ -302,6 +303,10 @@ def build_table(report: CompareReport, *, only_changed: bool = False) -> Compare
     records = report.records
     ref_index = records.index(report.reference) if report.reference in records else 0
     rows = _setup_rows(records) + _outcome_rows(records) + _section_rows(records)
+    if report.numbers_only:  # rows of anything but the numbers are shown, never deciding
+        for row in rows:
+            if row.columns and not any(is_number_column(c) for c in row.columns):
+                row.informational = True
     _mark(rows, ref_index, report, report.tol)
     if report.reference is not None:
         for row in rows:

@@ -237,3 +237,26 @@ def first_ill_conditioned_tick(control_kappa: Sequence[float | None]) -> int | N
 def class_table() -> dict[str, str]:
     """``{class name: reason}`` for every class, as golden references and the docs state it."""
     return {tclass.value: CLASS_REASONS[tclass] for tclass in ToleranceClass}
+
+
+# ---- the numbers of a record (``jacolab compare --numbers-only``) ------------------------------
+
+NUMBER_SECTIONS = frozenset({"traces", "summary", "outcomes", "events", "ellipses", "failures",
+                             "joint_limits", "straight_elbow", "crosscheck"})
+"""Sections that hold what a run measured: per-tick traces, extremes, crossings and outcomes,
+ellipses, failure labels, joint-limit distances, the straight elbow found from the geometry, the
+cross-check residuals. Everything else (config, robot and its URDF hash, a motion file's path,
+hash and unit, provenance, ids, latency, artifacts, metric definitions) says how the numbers
+were obtained, not what they are."""
+NUMBER_PREFIXES = ("servo.trace.", "servo.events", "servo.outcome.", "servo.force_duals",
+                   "servo.ellipses", "plan.paths", "plan.straight_length_rad", "plan.w_ref")
+"""The measured parts of the servo and plan sections (their other fields are settings)."""
+
+
+def is_number_column(path: str) -> bool:
+    """True when column ``path`` is one of the record's numbers (:data:`NUMBER_SECTIONS`,
+    :data:`NUMBER_PREFIXES`): what ``jacolab compare --numbers-only`` compares. Golden columns
+    (``samples.*``, ``whole_run.*``) are numbers by construction."""
+    name, _ = canonical(path)
+    top = name.split(".", 1)[0].split("[", 1)[0]
+    return top in NUMBER_SECTIONS or name.startswith(NUMBER_PREFIXES)

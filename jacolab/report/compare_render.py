@@ -26,8 +26,11 @@ from jacolab.compare.pair import ColumnResult, CompareReport, PairComparison
 from jacolab.compare.table import CompareRow, CompareTable
 from jacolab.formatting import markdown_table, number
 from jacolab.record.io import LoadedRecord
+from jacolab.report.fit import is_wide, print_at_width
 
 MAX_LISTED = 12
+WIDE = 1_000_000
+"""The width the compare table is laid out for under ``--wide``: every column at full width."""
 LEGEND = ("marks: ≠ differs beyond tolerance; ~ differs, informational (never decides); "
           "n/c not comparable")
 SAMPLING_LEGEND = ("; ≈ differs only by sampling (different rates, traces aligned on the "
@@ -122,7 +125,8 @@ def verdict_lines(pair: PairComparison) -> list[str]:
     al = pair.alignment
     traces = (f"per-tick traces compared at the same {_points(al.axis)} (linearly interpolated, "
               "see below)" if al is not None else "per-tick traces included")
-    lines = [f"Verdict: {other} vs reference {ref}: {word} within {pair.tol}; {traces}."]
+    scope = f", {NUMBERS_ONLY}" if pair.numbers_only else ""
+    lines = [f"Verdict: {other} vs reference {ref}: {word} within {pair.tol}{scope}; {traces}."]
     lines += _alignment_lines(pair)
     max_abs, max_rel = pair.max_errors()
     if pair.equivalent:
@@ -156,6 +160,7 @@ def verdict_lines(pair: PairComparison) -> list[str]:
     if pair.urdf_differs:
         lines.append(f"URDF sha256 differs: {pair.reference.record.robot.urdf_sha256[:12]} vs "
                      f"{pair.other.record.robot.urdf_sha256[:12]} (the robot model file changed).")
+    lines += _numbers_lines(pair)
     lines.append(computed_on_line(pair))
     info = [c.path for c in pair.columns if c.informational and c.differs]
     if info:
@@ -163,6 +168,32 @@ def verdict_lines(pair: PairComparison) -> list[str]:
         lines.append(f"Shown, never deciding (timestamps, ids, latency, provenance, plot hashes): "
                      f"{shown} differ.")
     return lines
+
+
+NUMBERS_ONLY = ("numbers only (traces, events, outcomes, summary, failure labels; config, input "
+                "hashes and provenance ignored)")
+
+
+def _listed(columns: Sequence[ColumnResult], n: int = 8) -> str:
+    paths = [c.path for c in columns]
+    return ", ".join(paths[:n]) + (f" and {len(paths) - n} more" if len(paths) > n else "")
+
+
+def _numbers_lines(pair: PairComparison) -> list[str]:
+    """What the numbers say beside the verdict: under ``--numbers-only`` the columns set aside;
+    otherwise, for a DIFFERENT verdict whose numbers are equivalent, that they are and what else
+    differs."""
+    if pair.numbers_only:
+        ignored = pair.ignored
+        return [f"Ignored by --numbers-only: {len(ignored)} column(s) outside the numbers differ "
+                f"({_listed(ignored)})." if ignored else
+                "Ignored by --numbers-only: nothing outside the numbers differs."]
+    if pair.equivalent or not pair.numbers_equivalent:
+        return []
+    others = pair.differing_besides_numbers
+    return [f"The numbers are equivalent (traces, events, outcomes, summary, failure labels "
+            f"within the tolerance); what differs is outside them (config, inputs, provenance): "
+            f"{_listed(others)}. `jacolab compare --numbers-only` compares the numbers alone."]
 
 
 def _header_lines(report: CompareReport) -> list[str]:
@@ -331,13 +362,16 @@ def _print_stacked(rows: Sequence[CompareRow], headers: Sequence[str], console: 
 def render_rich(report: CompareReport, table: CompareTable, console: Console) -> None:
     """Print the report to a terminal (or a pipe) with rich, within ``console.width``.
 
-    Lines wrap at spaces; the side-by-side table is fitted by :func:`fit_compare_layout`.
+    Lines wrap at spaces; the side-by-side table is fitted by :func:`fit_compare_layout`. On a
+    console marked wide (``--wide``: :func:`jacolab.report.fit.mark_wide`) the table shows every
+    column and row at full width, however wide.
     """
+    wide = is_wide(console)
     for line in _header_lines(report):
         console.print(line, style="bold red" if line.startswith("INVALID") else None,
                       markup=False)
     if report.records:
-        layout = fit_compare_layout(table, report.records, console.width)
+        layout = fit_compare_layout(table, report.records, WIDE if wide else console.width)
         for line in layout.key:
             console.print(line, markup=False)
         if layout.rows:
@@ -348,7 +382,10 @@ def render_rich(report: CompareReport, table: CompareTable, console: Console) ->
             for row in layout.rows:
                 t.add_row(*(Text(c) for c in (row.mark, row.label, *row.cells)),
                           style=_row_style(row))
-            console.print(t)
+            if wide:
+                print_at_width(console, t, _table_width(layout.widths))
+            else:
+                console.print(t)
         if layout.stacked:
             console.print(f"{'Rows' if layout.rows else 'All rows'} too wide for "
                           f"{console.width} columns, one record per line"
@@ -425,6 +462,9 @@ def report_json(report: CompareReport, table: CompareTable) -> dict[str, Any]:
         "verdicts": [{
             "reference": p.reference.record_id, "record": p.other.record_id,
             "equivalent": p.equivalent,
+            "numbers_only": p.numbers_only,
+            "numbers_equivalent": p.numbers_equivalent,
+            "ignored": [_column_json(c) for c in p.ignored],
             "alignment": _alignment_json(p),
             "first_difference": _column_json(p.first_difference),
             "first_tick_difference": _column_json(p.first_tick_difference),

@@ -1,11 +1,15 @@
-"""The ``--json`` objects of run, monitor, check, validate, reproduce and labs (one per command).
+"""The ``--json`` objects of every command that prints results (one per command).
 
 One JSON object per command, written to stdout as strict JSON (no NaN or Infinity tokens: an
-unbounded value is ``null``, as in the record). Every object starts with ``"command"`` (the
-command's name) and ``"json_schema": 1`` (bumped when a field is renamed or removed; new fields
-may be added without a bump). Record sections appear with the field names and units of the
-EvidenceRecord (``jacolab schema``); paths are strings as the command was given them. The
-schemas are documented in docs/cli.md. Reads results, computes nothing.
+unbounded value is ``null``, as in the record). Every object starts with the same four keys
+(:func:`envelope`, applied by the CLI's one ``print_json``): ``"command"`` (the command's
+name), ``"json_schema": 2`` (bumped when a field is renamed or removed; new fields may be added
+without a bump), ``"version"`` (jacolab's) and ``"exit_code"`` (the process's exit code); then
+the results. A command that fails on bad input prints the same four keys and ``"error"`` (the
+one-paragraph message also printed on stderr), exit code 2 (:func:`error_summary`). Record
+sections appear with the field names and units of the EvidenceRecord (``jacolab schema``);
+paths are strings as the command was given them. The schemas are documented in docs/cli.md.
+Reads results, computes nothing.
 """
 
 from __future__ import annotations
@@ -17,15 +21,21 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from jacolab.compare.pair import ColumnResult
+    from jacolab.record.atlas import AtlasRecord
     from jacolab.record.crosscheck import CrossCheckSection
     from jacolab.record.models import EvidenceRecord
+    from jacolab.record.sweep import SweepSummary
     from jacolab.record.validate import ValidationResult
     from jacolab.rerun.golden import GoldenCheck
     from jacolab.rerun.reproduce import Reproduction
     from jacolab.run.check import CheckResult
 
-JSON_SCHEMA = 1
-"""Version of the ``--json`` objects (see the module docstring)."""
+JSON_SCHEMA = 2
+"""Version of the ``--json`` objects (see the module docstring); 2: ``version`` and
+``exit_code`` in every object, ``plan`` objects start like the others."""
+
+HEAD_KEYS = ("command", "json_schema", "version", "exit_code")
+"""The keys every ``--json`` object starts with, in this order."""
 
 MAX_DIFFERING = 20
 """At most this many differing columns are listed (``n_differing`` counts them all)."""
@@ -38,6 +48,30 @@ def dumps(obj: Mapping[str, Any]) -> str:
 
 def _head(command: str) -> dict[str, Any]:
     return {"command": command, "json_schema": JSON_SCHEMA}
+
+
+def envelope(obj: Mapping[str, Any], version: str, exit_code: int) -> dict[str, Any]:
+    """``obj`` (a summary of this module, or any results) with the four head keys first:
+    ``command``, ``json_schema``, ``version`` (jacolab's, given by the CLI) and ``exit_code``
+    (the process's exit code)."""
+    if "command" not in obj:
+        raise ValueError("a --json object names its command")
+    head = {**_head(str(obj["command"])), "version": version, "exit_code": exit_code}
+    return {**head, **{k: v for k, v in obj.items() if k not in HEAD_KEYS}}
+
+
+def error_summary(command: str, message: str, version: str, exit_code: int = 2
+                  ) -> dict[str, Any]:
+    """The ``--json`` object of a command that failed: the head keys and ``error``, the
+    message also printed on stderr."""
+    return envelope({"command": command, "error": message}, version, exit_code)
+
+
+def results(command: str, **fields: Any) -> dict[str, Any]:
+    """A ``--json`` object from keyword fields (the commands without a summary here)."""
+    out = _head(command)
+    out.update(fields)
+    return out
 
 
 def _path(path: Path | None) -> str | None:
@@ -187,4 +221,73 @@ def labs_summary(labs: Sequence[tuple[str, Path, str | None, str | None]]) -> di
     out = _head("labs")
     out["labs"] = [{"name": name, "path": str(path), "description": description, "error": error}
                    for name, path, description, error in labs]
+    return out
+
+
+def golden_summary(checks: Sequence[GoldenCheck], update_hint: str | None) -> dict[str, Any]:
+    """``jacolab golden --json``: one entry per golden reference checked (``exit_code`` 0
+    equivalent, 1 different, 2 missing or invalid; ``message`` its paragraph), and the command
+    that rewrites them when any is not equivalent (else null)."""
+    out = _head("golden")
+    out.update({
+        "update": False,
+        "checks": [{
+            "path": str(c.path),
+            "lab": None if c.comparison is None else c.comparison.golden.lab,
+            "equivalent": c.comparison is not None and c.comparison.equivalent,
+            "exit_code": c.exit_code,
+            "error": c.error,
+            "environment": list(c.environment),
+            "n_differing": 0 if c.comparison is None else len(c.comparison.differing),
+            "differing": [] if c.comparison is None else _columns(c.comparison.differing),
+            "message": c.message(),
+        } for c in checks],
+        "update_command": update_hint,
+        "written": [],
+    })
+    return out
+
+
+def golden_update_summary(folder: Path, written: Sequence[Path]) -> dict[str, Any]:
+    """``jacolab golden --update --json``: the folder and every golden reference written."""
+    out = _head("golden")
+    out.update({"update": True, "folder": str(folder), "checks": [], "update_command": None,
+                "written": [{"path": str(p), "bytes": p.stat().st_size} for p in written]})
+    return out
+
+
+def sweep_summary(summary: SweepSummary, path: Path) -> dict[str, Any]:
+    """``jacolab sweep --json``: the sweep summary's counts and runs (as in ``sweep.json``),
+    with the paths of the summary and its plot."""
+    out = _head("sweep")
+    out.update({
+        "lab": summary.lab,
+        "summary": str(path),
+        "plot": str(path.with_name("sweep.png")),
+        "grid": summary.grid,
+        "counts": dict(summary.counts),
+        "engine": summary.engine,
+        "workers": summary.workers,
+        "wall_s": summary.wall_s,
+        "runs": [r.model_dump(mode="json") for r in summary.runs],
+    })
+    return out
+
+
+def atlas_summary(record: AtlasRecord, path: Path) -> dict[str, Any]:
+    """``jacolab atlas --json``: the atlas record's path and id, its axes, every array's range
+    and the closed-form zero sets drawn."""
+    out = _head("atlas")
+    out.update({
+        "robot": record.robot,
+        "record_id": record.record_id,
+        "record": str(path),
+        "plot": str(path.with_name("atlas.png")),
+        "axis_a": record.axis_a.model_dump(mode="json"),
+        "axis_b": record.axis_b.model_dump(mode="json"),
+        "arrays": [a.model_dump(mode="json") for a in record.arrays],
+        "zero_sets": [z.kind for z in record.zero_sets if z.drawn],
+        "engine": record.engine,
+        "wall_s": record.wall_s,
+    })
     return out

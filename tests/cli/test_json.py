@@ -1,5 +1,6 @@
 """``--json`` on run, monitor, check, validate, reproduce and labs: stdout is exactly one JSON
-object (parsed with json.loads), exit codes as without --json, errors one paragraph on stderr.
+object (parsed with json.loads), exit codes as without --json, errors one paragraph on stderr
+and an error object on stdout (tests/cli/test_json_every_command.py covers the other commands).
 
 Subprocesses, so stdout is the real file descriptor 1 (PyBullet prints its banner there)."""
 
@@ -148,9 +149,11 @@ def test_labs_json() -> None:
 def test_errors_under_json_are_one_paragraph_on_stderr(args: list[str]) -> None:
     done = _jacolab(*args, "--json")
     assert done.returncode == 2
-    assert done.stdout == ""
     assert done.stderr.startswith("Error: ") and done.stderr.endswith(".\n")
     assert "\n\n" not in done.stderr  # one paragraph (wrapped at spaces to the width)
+    got = _json(done, args[0])  # and the error as the one object on stdout
+    assert got["exit_code"] == 2 and " ".join(got["error"].split()) == " ".join(
+        done.stderr.removeprefix("Error: ").split())
 
 
 def test_check_json_disagreement_keeps_exit_1() -> None:
