@@ -194,12 +194,32 @@ control period is 1/rate, so at another rate it is **another controller**: the s
 says so, and what differs after the alignment is the loop's own difference, which decides
 (`servo.dt_s` and the window in ticks are `≈`). Real output below.
 
-**In a terminal** the table fits the width (`COLUMNS`, or 220 columns when piped): columns are
-never narrower than their longest word, so nothing wraps mid-word. When the record ids do not fit
-as headers they become letters A, B, ... with a key above the table (id and file); rows whose
-words are too long for their column (the platform string, failure codes, long section paths) are
-printed below the table, one record per line; when more than half the rows would go there,
-every row is printed that way. `--format markdown` and `json` are not folded.
+**Only the numbers: `--numbers-only`.** The numbers of a record are its traces, events,
+outcomes, summary (with the refined minima), ellipses, failure labels, joint-limit distances,
+the straight elbow found from the geometry, the cross-check residuals, and the measured parts of
+a servo or plan section (`record.columns.is_number_column`). Everything else says how they were
+obtained: the config, the robot and its URDF hash, a motion file's path, SHA-256 and angle unit,
+provenance, ids, latency, artifacts, metric definitions. `--numbers-only` lets only the numbers
+decide: the rest is shown (marked `~` in the table) and listed under "Ignored by
+--numbers-only", never deciding. The same motion given in radians
+(`jacolab monitor motion.csv --robot ur5`) and in degrees (`--degrees`) is then EQUIVALENT
+(exit 0): its traces agree to rounding, and only the file's hash and angle unit differ. A number
+that is not comparable (a metric defined differently, a migrated column) still decides. Without
+the flag, a DIFFERENT verdict whose numbers are all equivalent says so: "The numbers are
+equivalent (...); what differs is outside them (config, inputs, provenance): motion.sha256,
+motion.angle_unit". `--numbers-only` needs a verdict: with more than two records and no
+`--baseline` it is an error (exit 2) rather than silently unused. `--json` (the same as
+`--format json`) adds `numbers_only`, `numbers_equivalent` and `ignored` to every verdict.
+
+**In a terminal** the table fits the width: `COLUMNS`, else the terminal's (when stdout is piped,
+the terminal of stdin or stderr), else 80 columns; at `COLUMNS=100` no line is longer than 100
+(a pipe used to be laid out 220 wide). Columns are never narrower than their longest word, so
+nothing wraps mid-word. When the record ids do not fit as headers they become letters A, B, ...
+with a key above the table (id and file); rows whose words are too long for their column (the
+platform string, SHA-256 hashes, failure codes, long section paths) are printed below the table,
+one record per line; when more than half the rows would go there, every row is printed that
+way. `--wide` shows every column and row in the table at full width, however wide (lines may be
+longer than the terminal). `--format markdown` and `json` are not folded.
 
 ## Exit codes (compare, reproduce, validate, golden)
 
