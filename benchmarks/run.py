@@ -571,27 +571,97 @@ def _rss_bytes() -> int:
     return pages * os.sysconf("SC_PAGE_SIZE")
 
 
-def section_node(args: argparse.Namespace) -> dict[str, Any]:
-    """The live node's controller tick on the MuJoCo Panda (Jacobian, SVD, command), p50
-    and p99 against the issue's 200 us, beside the raw ``mj_jacSite`` + SVD the tick contains
-    (timed alone in the same run); then ``jacolab node`` at 500 Hz driven by its own client:
-    late ticks, and resident memory sampled every second over the run (flat when streaming)."""
-    import threading
+def _node_tick_loops(tiny: bool) -> dict[str, Any]:
+    """The node's controller tick in a tight loop on the MuJoCo Panda (a ``mj_step`` between
+    ticks, as in the node), interleaved rounds: the allocation-free
+    :class:`~jacolab.live.tick.ControllerTick` against the same tick through
+    :func:`~jacolab.servo.control.control` (measure, ``set_q`` + ``jacobian``, ``control``,
+    ``np.clip``, ``command_velocity``: the node's tick before it), and the raw ``mj_jacSite`` +
+    singular values. Per variant: wall p50 / p99 (``perf_counter_ns``) and CPU p50 / p99
+    (``thread_time_ns``) in us."""
+    import functools
 
-    from jacolab.live.node import drive_line, run_node
+    from jacolab.live.node import control_params, start_posture
+    from jacolab.live.tick import ControllerTick
     from jacolab.robot.engines import open_model
+    from jacolab.robot.plant import open_plant
     from jacolab.robot.sources import get_preset, resolve_urdf
+    from jacolab.servo.control import control
 
     preset = get_preset("panda")
     urdf = resolve_urdf(preset.urdf)
-    with open_model("mujoco", urdf, preset.tool_link) as model:
-        q = np.zeros(model.dof)
-        raw = []
-        for _ in range(200 if args.tiny else 5000):
-            t0 = time.perf_counter_ns()
+    params = control_params()
+    n, rounds = (200, 1) if tiny else (2000, 5)
+    out: dict[str, dict[str, list[int]]] = {}
+    with open_plant("mujoco", urdf, preset.tool_link, time_step_s=0.002,
+                    gravity_mps2=9.81) as plant, \
+            open_model("mujoco", urdf, preset.tool_link) as model:
+        limits = plant.limits.velocity_rad_s
+        tick = ControllerTick(plant, model, "dls-adaptive", params, limits)
+        twist = np.array([0.05, 0.0, 0.05, 0.0, 0.0, 0.0])
+        tick.twist[:] = twist
+
+        def jac_at(q: np.ndarray) -> np.ndarray:
+            model.set_q(q)
+            return np.asarray(model.jacobian())
+
+        def via_control() -> None:
+            q, _ = plant.measure()
+            jac = jac_at(q)
+            res = control("dls-adaptive", jac, twist, params,
+                          next_jacobian=functools.partial(lambda q0, dq: jac_at(q0 + dq), q))
+            qd = res.qd_rad_s
+            if not np.isfinite(qd).all():
+                qd = np.nan_to_num(qd, nan=0.0, posinf=0.0, neginf=0.0)
+            plant.command_velocity(np.clip(qd, -limits, limits))
+
+        def raw() -> None:
+            q, _ = plant.measure()
             model.set_q(q)
             np.linalg.svd(model.jacobian(), compute_uv=False)
-            raw.append((time.perf_counter_ns() - t0) / 1e3)
+
+        variants = {"ControllerTick.run (the node's tick)": tick.run,
+                    "control() path (the tick before)": via_control,
+                    "raw mj_jacSite + SVD values": raw}
+        names = list(variants)
+        perf, cpu = time.perf_counter_ns, time.thread_time_ns
+        with tick.errstate():
+            for r in range(rounds):
+                for name in names[r % len(names):] + names[:r % len(names)]:
+                    plant.reset(start_posture(plant.joint_names))
+                    fn = variants[name]
+                    wall, cpu_ns = [], []
+                    for _ in range(n):
+                        c0 = cpu()
+                        t0 = perf()
+                        fn()
+                        t1 = perf()
+                        c1 = cpu()
+                        wall.append(t1 - t0)
+                        cpu_ns.append(c1 - c0)
+                        plant.step()
+                    row = out.setdefault(name, {"wall": [], "cpu": []})
+                    row["wall"] += wall
+                    row["cpu"] += cpu_ns
+    return {name: {"wall_p50_us": _p(row["wall"], 50) / 1e3,
+                   "wall_p99_us": _p(row["wall"], 99) / 1e3,
+                   "cpu_p50_us": _p(row["cpu"], 50) / 1e3,
+                   "cpu_p99_us": _p(row["cpu"], 99) / 1e3}
+            for name, row in out.items()}
+
+
+def section_node(args: argparse.Namespace) -> dict[str, Any]:
+    """The live node's controller tick on the MuJoCo Panda (Jacobian, SVD, command): first in a
+    tight loop (:func:`_node_tick_loops`), then ``jacolab node`` at 500 Hz driven by its own
+    client: the tick's p50 / p99 / max wall time against the issue's 200 us, its CPU time p50 /
+    p99 (``thread_time``: what the tick costs when preemption on a loaded machine is taken
+    out), late periods, and resident memory sampled every second over the run (flat when
+    streaming)."""
+    import threading
+
+    from jacolab.live.node import drive_line, run_node
+
+    loops = _node_tick_loops(args.tiny)
     seconds = 1.0 if args.tiny else args.node_seconds
     rss: list[tuple[float, int]] = []
     done = threading.Event()
@@ -614,19 +684,27 @@ def section_node(args: argparse.Namespace) -> dict[str, Any]:
     late = result.late_ticks / max(result.ticks, 1)
     rss_mb = [b / 1e6 for _, b in rss]
     growth = (rss_mb[-1] - rss_mb[len(rss_mb) // 4]) if len(rss_mb) >= 4 else 0.0
+    raw = loops["raw mj_jacSite + SVD values"]
     out: dict[str, Any] = {
-        "raw_jacsite_svd_us": {"p50": _p(raw, 50), "p99": _p(raw, 99)},
+        "tick_loops": loops,
         "node": {"seconds": seconds, "rate_hz": result.rate_hz, "ticks": result.ticks,
-                 "late_ticks": result.late_ticks, "tick_p50_us": result.tick_p50_us,
-                 "tick_p99_us": result.tick_p99_us, "twists": result.twists_received,
+                 "late_ticks": result.late_ticks, "late_fraction": late,
+                 "tick_p50_us": result.tick_p50_us, "tick_p99_us": result.tick_p99_us,
+                 "tick_max_us": result.tick_max_us, "tick_cpu_p50_us": result.tick_cpu_p50_us,
+                 "tick_cpu_p99_us": result.tick_cpu_p99_us, "twists": result.twists_received,
                  "rss_mb_first_quarter": rss_mb[len(rss_mb) // 4] if rss_mb else None,
                  "rss_mb_last": rss_mb[-1] if rss_mb else None},
     }
     out["ratios"] = [
         _ratio("node: controller tick p99 / 200 us", result.tick_p99_us / 200.0, 1.0),
+        _ratio("node: controller tick CPU time p99 / 200 us", result.tick_cpu_p99_us / 200.0,
+               1.0),
         _ratio("node: late ticks at 500 Hz (fraction)", late, 0.01),
-        _ratio("node: tick p50 / raw mj_jacSite + SVD p50", result.tick_p50_us / _p(raw, 50),
-               None),
+        _ratio("node: tick p50 / raw mj_jacSite + SVD p50 (both in the node loop / tight loop)",
+               result.tick_p50_us / raw["wall_p50_us"], None),
+        _ratio("node: tight-loop tick CPU p50, ControllerTick / control() path",
+               loops["ControllerTick.run (the node's tick)"]["cpu_p50_us"]
+               / loops["control() path (the tick before)"]["cpu_p50_us"], None),
         _ratio("node: resident memory growth after the first quarter (MB)", growth, 5.0),
     ]
     return out
@@ -666,7 +744,7 @@ def _print_section(name: str, result: dict[str, Any]) -> None:
     if "node" in result and isinstance(result["node"], dict):
         print("node " + ", ".join(f"{k} {v:.4g}" for k, v in result["node"].items()
                                   if isinstance(v, int | float)))
-    for key in ("engines", "grids", "paths"):
+    for key in ("engines", "grids", "paths", "tick_loops"):
         for what, row in result.get(key, {}).items():
             print(f"{what:<36} " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()
                                              if isinstance(v, int | float)))

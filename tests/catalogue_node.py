@@ -1,14 +1,21 @@
 """Catalogue rows for ``jacolab node`` (issue 20): its sim, duration, rate, controller, bag path
-and port, each refused before the node opens a Zenoh session or a bag. Appended to
-:data:`tests.catalogue_cases.CASES` (same Case machinery)."""
+and port, each refused before the node opens a Zenoh session or a bag; and SIGINT / SIGTERM to a
+running node (a child process, real signals). Appended to :data:`tests.catalogue_cases.CASES`
+(same Case machinery)."""
 
 from __future__ import annotations
 
+import json
+import signal
 import socket
+import subprocess
+import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-from tests.catalogue_cases import Case
+from tests.catalogue_cases import HANG_GUARD_S, Case, _popen
 
 NODE = "jacolab node: sim, duration, rate, controller, bag and port"
 
@@ -38,6 +45,64 @@ def taken_port(tmp: Path) -> list[str]:
 
 _HELD: list[socket.socket] = []
 
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _wait_listening(port: int, proc: subprocess.Popen[bytes]) -> None:
+    """Until the node's Zenoh session listens on 127.0.0.1:port (polling a TCP connect; the
+    hang guard bounds it, nothing is asserted about time)."""
+    end = time.monotonic() + HANG_GUARD_S
+    while time.monotonic() < end and proc.poll() is None:
+        with socket.socket() as probe:
+            if probe.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.05)
+    raise AssertionError("the node never listened")
+
+
+def signal_running_node(sig: int) -> Callable[[Path], tuple[int, str]]:
+    """``jacolab node --duration 600`` in a child, signalled once it publishes ``joint_states``
+    (a Zenoh subscriber on loopback sees the first one: the loop is ticking, no race, no sleep
+    in the test's logic). Checks what the signal must leave: the bag closed (its
+    metadata.yaml), a record labelled ``evaluation/interrupted`` naming the signal, the JSON
+    summary with ``interrupted`` and ``stop_signal``."""
+    def runner(tmp: Path) -> tuple[int, str]:
+        import zenoh
+
+        from jacolab.live.node import KEYS, zenoh_config
+        from jacolab.record.io import load_record
+
+        port = _free_port()
+        proc = _popen(["node", "--duration", "600", "--bag", str(tmp / "bag"), "--port",
+                       str(port), "--record", str(tmp / "recs")], tmp,
+                      stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        try:
+            _wait_listening(port, proc)
+            ticking = threading.Event()
+            with zenoh.open(zenoh_config(connect_port=port)) as session:
+                sub = session.declare_subscriber(KEYS["joint_states"],
+                                                 lambda _sample: ticking.set())
+                assert ticking.wait(HANG_GUARD_S), "the node never published"
+                sub.undeclare()
+            proc.send_signal(sig)
+            out, err = proc.communicate(timeout=HANG_GUARD_S)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        summary: dict[str, Any] = json.loads(out)
+        name = signal.Signals(sig).name
+        assert summary["interrupted"] is True and summary["stop_signal"] == name, summary
+        assert (tmp / "bag" / "metadata.yaml").is_file(), "the bag was not closed"
+        record = load_record(Path(summary["record"]) / "record.json")
+        (label,) = [f for f in record.failures if f.code == "interrupted"]
+        assert name in label.message and label.value == summary["ticks"], label
+        return proc.returncode, (err + out).decode(errors="replace")
+    return runner
+
 NODE_CASES = [
     Case(NODE, "node-unknown-sim", "`--sim ur5`", 2, "the node simulates: panda",
          node_args("--sim", "ur5", "--duration", "1")),
@@ -51,4 +116,10 @@ NODE_CASES = [
          existing_bag),
     Case(NODE, "node-port-taken", "`--port` held by another listener on 127.0.0.1", 2,
          "port", taken_port),
+    Case(NODE, "node-sigint", "SIGINT (Ctrl-C) to a running `jacolab node` (once it "
+         "publishes): the bag closed, the record labelled interrupted, the summary printed", 130,
+         "Interrupted after", mode="custom", runner=signal_running_node(signal.SIGINT)),
+    Case(NODE, "node-sigterm", "SIGTERM to a running `jacolab node` (the same)", 143,
+         "Terminated (SIGTERM) after", mode="custom",
+         runner=signal_running_node(signal.SIGTERM)),
 ]

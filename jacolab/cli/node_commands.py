@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import signal
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from jacolab.cli.app import app, stdout_console, user_errors
+from jacolab.cli.app import app, stderr_console, stdout_console, user_errors
 from jacolab.errors import SpecError
 
 DEFAULT_PORT = 7447  # repeated (not imported) so `jacolab --help` does not import zenoh
@@ -45,7 +46,8 @@ def node_command(
     joint_commands and singularity_status, writes them all to --bag; loopback only, scouting
     off. Saves a record of the run under --record (marked interrupted after Ctrl-C) unless
     --no-record. Prints one JSON summary. Exit 0; 2 on bad input (an existing bag, a taken port, a
-    missing live extra); Ctrl-C closes the bag and reports interrupted.
+    missing live extra); Ctrl-C (SIGINT) or SIGTERM ends the run at the next control period, closes
+    the bag, saves the record marked interrupted, prints the summary and exits 130 (143).
     """
     from jacolab.live.node import drive_line, run_node
     from jacolab.report.json_summary import dumps
@@ -63,3 +65,10 @@ def node_command(
     result = run_node(sim=sim, duration_s=duration, bag=bag, controller=controller,
                       rate_hz=rate, port=port, record=None if no_record else record)
     typer.echo(dumps(dataclasses.asdict(result)), nl=False)
+    if result.stop_signal is not None:  # Ctrl-C or SIGTERM: the run ended early, cleanly
+        what = "Interrupted" if result.stop_signal == "SIGINT" else "Terminated (SIGTERM)"
+        saved = f"; record {result.record}" if result.record else "; no record (under 2 ticks)"
+        stderr_console().print(
+            f"{what} after {result.ticks} ticks: the bag {result.bag} is closed and complete"
+            f"{saved}.", soft_wrap=True, markup=False, highlight=False)
+        raise typer.Exit(128 + signal.Signals[result.stop_signal].value)

@@ -27,23 +27,26 @@ is closed either way, and the summary says ``interrupted``). The record is
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import dataclasses
-import functools
+import gc
 import json
 import math
+import signal
 import socket
+import struct
 import threading
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from jacolab.errors import SpecError, require_extra
-from jacolab.live.cdr import Float64ArrayCdr, JointStateCdr, diagnostic_status_cdr
+from jacolab.live.cdr import CDR_LE, Float64ArrayCdr, JointStateCdr, diagnostic_status_cdr
 
 DEFAULT_PORT = 7447
 DEFAULT_RATE_HZ = 500.0
@@ -112,45 +115,48 @@ def twist_bytes(ts: Any, linear: Any, angular: Any) -> bytes:
 
 def check_twist(v: np.ndarray) -> str | None:
     """Why the twist ``[v; omega]`` is refused, or None when it is accepted."""
-    if not np.all(np.isfinite(v)):
+    values = [float(x) for x in v]
+    if not all(math.isfinite(x) for x in values):
         return "not finite"
-    if np.linalg.norm(v[:3]) > MAX_LINEAR_MPS:
-        return f"|v| {np.linalg.norm(v[:3]):.3g} m/s > {MAX_LINEAR_MPS:g} m/s"
-    if np.linalg.norm(v[3:]) > MAX_ANGULAR_RAD_S:
-        return f"|omega| {np.linalg.norm(v[3:]):.3g} rad/s > {MAX_ANGULAR_RAD_S:g} rad/s"
+    linear, angular = math.hypot(*values[:3]), math.hypot(*values[3:])
+    if linear > MAX_LINEAR_MPS:
+        return f"|v| {linear:.3g} m/s > {MAX_LINEAR_MPS:g} m/s"
+    if angular > MAX_ANGULAR_RAD_S:
+        return f"|omega| {angular:.3g} rad/s > {MAX_ANGULAR_RAD_S:g} rad/s"
     return None
 
 
-@dataclass
-class _Inbox:
-    """The latest accepted twist and the counts, shared with Zenoh's callback thread."""
+_TWIST_CDR_BYTES = 4 + 6 * 8
+"""A little-endian CDR ``geometry_msgs/msg/Twist``: the encapsulation header, six float64."""
 
-    ts: Any
-    twist: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    received: int = 0
-    rejected: int = 0
-    last_reason: str | None = None
-    raw: list[tuple[int, bytes]] = field(default_factory=list)
-    lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def on_sample(self, sample: Any) -> None:
-        data = bytes(sample.payload.to_bytes())
-        stamp = time.time_ns()
+def parse_twist(ts: Any, data: bytes) -> tuple[np.ndarray, str | None]:
+    """The twist ``[v; omega]`` in a ``cmd_vel`` payload and why it is refused (None: accepted).
+
+    rosbags' own CDR layout (header ``00 01 00 00``, six float64) is read with ``struct``, what
+    ``deserialize_cdr`` reads from it; any other payload goes through rosbags."""
+    if len(data) == _TWIST_CDR_BYTES and data[:4] == CDR_LE:
+        v = np.array(struct.unpack_from("<6d", data, 4), dtype=np.float64)
+    else:
         try:
-            msg = self.ts.deserialize_cdr(data, TYPES["cmd_vel"])
+            msg = ts.deserialize_cdr(data, TYPES["cmd_vel"])
             v = np.array([msg.linear.x, msg.linear.y, msg.linear.z,
                           msg.angular.x, msg.angular.y, msg.angular.z], dtype=np.float64)
-            reason = check_twist(v)
         except Exception:  # a payload that is no Twist
-            reason, v = "not a CDR geometry_msgs/msg/Twist", np.zeros(6)
-        with self.lock:
-            self.received += 1
-            self.raw.append((stamp, data))
-            if reason is None:
-                self.twist = v
-            else:
-                self.rejected += 1
-                self.last_reason = reason
+            return np.zeros(6), "not a CDR geometry_msgs/msg/Twist"
+    return v, check_twist(v)
+
+
+class _Inbox:
+    """``cmd_vel`` payloads as they arrive, stamped: Zenoh's callback thread only appends to a
+    deque (atomic under the GIL, no lock, no parsing), so it holds the GIL for microseconds
+    and never contends with the controller; the node's thread takes them between ticks."""
+
+    def __init__(self) -> None:
+        self.queue: collections.deque[tuple[int, bytes]] = collections.deque()
+
+    def on_sample(self, sample: Any) -> None:
+        self.queue.append((time.time_ns(), sample.payload.to_bytes()))
 
 
 @dataclass(frozen=True)
@@ -169,6 +175,12 @@ class NodeResult:
     controller: str
     min_sigma_min: float
     record: str | None = None
+    tick_max_us: float = math.nan
+    tick_cpu_p50_us: float = math.nan
+    """The tick's own CPU time (``time.thread_time_ns``): preemption does not inflate it."""
+    tick_cpu_p99_us: float = math.nan
+    stop_signal: str | None = None
+    """``SIGINT`` or ``SIGTERM`` when a signal ended the run, else None."""
 
 
 @contextlib.contextmanager
@@ -184,6 +196,52 @@ def _session(port: int) -> Iterator[Any]:
         session.close()
 
 
+@contextlib.contextmanager
+def _signals_stop(stop: threading.Event) -> Iterator[list[int]]:
+    """In the main thread, for the whole run: SIGINT and SIGTERM set ``stop`` (and are listed)
+    instead of raising, so the loop ends at the top of a control period, never inside a bag
+    write, and a second Ctrl-C while the bag closes and the record is written is ignored.
+    The previous handlers come back afterwards. Elsewhere (a thread): nothing changes."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        received.append(signum)
+        stop.set()
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield received
+    finally:
+        for s, h in old.items():
+            signal.signal(s, signal.SIG_DFL if h is None else h)
+
+
+def control_params() -> Any:
+    """lab-panda-mujoco-servo's controller parameters (the node's)."""
+    from jacolab.servo.control import ControlParams
+    from jacolab.spec.lab import load_lab
+
+    lab = load_lab("lab-panda-mujoco-servo")
+    assert lab.servo is not None
+    s = lab.servo
+    return ControlParams(damping=s.damping, margin=s.margin, damping_max=s.damping_max,
+                         lower_kappa=s.lower_kappa, hard_stop_kappa=s.hard_stop_kappa,
+                         leaving_multiplier=s.leaving_multiplier, rcond=s.rcond)
+
+
+GC_EVERY_TICKS = 250
+"""The loop runs with the automatic garbage collector off (a collection could land inside a
+timed tick) and what setup built frozen (``gc.freeze``: never scanned again); it collects the
+young generations itself about every this many ticks, after a period's work when at least
+:data:`GC_SLACK_S` of the period is left, and after :data:`GC_FORCE_AFTER_TICKS` more ticks
+whatever the slack (a machine so loaded that no period has slack still frees its garbage)."""
+GC_SLACK_S = 0.0008
+GC_FORCE_AFTER_TICKS = 1000
+
+
 def run_node(
     *, sim: str = "panda", duration_s: float, bag: Path, controller: str = "dls-adaptive",
     rate_hz: float = DEFAULT_RATE_HZ, port: int = DEFAULT_PORT,
@@ -194,13 +252,27 @@ def run_node(
     ``stop`` (set from another thread) ends it early like Ctrl-C. ``record``: a records folder
     to save the run's record in (:func:`write_node_record`; None: no record). Refuses an
     existing ``bag`` path, a taken port and an unknown sim or controller (SpecError, exit 2).
+    Run in the main thread, SIGINT (Ctrl-C) and SIGTERM end it at the next control period
+    (:attr:`NodeResult.stop_signal` names the signal); the bag is closed and the record written.
     """
+    stop = stop if stop is not None else threading.Event()
+    with _signals_stop(stop) as signals:
+        result = _run_node(sim=sim, duration_s=duration_s, bag=bag, controller=controller,
+                           rate_hz=rate_hz, port=port, stop=stop, record=record,
+                           signals=signals)
+    return result
+
+
+def _run_node(
+    *, sim: str, duration_s: float, bag: Path, controller: str, rate_hz: float, port: int,
+    stop: threading.Event, record: Path | None, signals: list[int],
+) -> NodeResult:
     from rosbags.rosbag2 import StoragePlugin, Writer
 
+    from jacolab.live.tick import ControllerTick
     from jacolab.robot.engines import open_model
     from jacolab.robot.plant import open_plant
     from jacolab.robot.sources import PRESETS, resolve_urdf
-    from jacolab.servo.control import ControlParams, control
     from jacolab.spec.lab import load_lab
     from jacolab.spec.servo import check_controller
 
@@ -220,13 +292,12 @@ def run_node(
     urdf = resolve_urdf(preset.urdf)
     lab = load_lab("lab-panda-mujoco-servo")
     assert lab.servo is not None
-    params = ControlParams(damping=lab.servo.damping, margin=lab.servo.margin,
-                           damping_max=lab.servo.damping_max, lower_kappa=lab.servo.lower_kappa,
-                           hard_stop_kappa=lab.servo.hard_stop_kappa,
-                           leaving_multiplier=lab.servo.leaving_multiplier, rcond=lab.servo.rcond)
+    params = control_params()
     dt = 1.0 / rate_hz
     ts = typestore()
-    inbox = _Inbox(ts)
+    inbox = _Inbox()
+    received = rejected = 0
+    reason: str | None = None
     with _session(port) as session, \
             open_plant("mujoco", urdf, preset.tool_link, time_step_s=dt,
                        gravity_mps2=lab.servo.gravity_mps2) as plant, \
@@ -234,8 +305,7 @@ def run_node(
             Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         names = plant.joint_names
         plant.reset(start_posture(names))
-        limits = plant.limits.velocity_rad_s
-        neg_limits = -limits
+        tick = ControllerTick(plant, model, controller, params, plant.limits.velocity_rad_s)
         js_cdr = JointStateCdr(ts, names, "panda_link0")
         cmd_cdr = Float64ArrayCdr(ts, len(names))
         margin_text = f"{params.margin:g}"
@@ -244,99 +314,120 @@ def run_node(
                                                                 "joint_commands", "status")}
         out_keys = [(pubs[k], conns[k]) for k in ("joint_states", "joint_commands", "status")]
         cmd_vel_conn = conns["cmd_vel"]
+        queue = inbox.queue
         sub = session.declare_subscriber(KEYS["cmd_vel"], inbox.on_sample)
         n_ticks = max(1, round(duration_s * rate_hz))
-        t0_ns = time.time_ns()
-        start = time.perf_counter()
         work_ns = np.zeros(n_ticks, dtype=np.int64)
+        cpu_ns = np.zeros(n_ticks, dtype=np.int64)
         late = 0
         interrupted = False
         min_sigma = math.inf
         k = 0
-        perf_ns = time.perf_counter_ns
-
-        def jac_at(q: np.ndarray) -> np.ndarray:
-            model.set_q(q)
-            return model.jacobian()
-
+        perf_ns, cpu_time_ns = time.perf_counter_ns, time.thread_time_ns
+        clock, sleep = time.perf_counter, time.sleep
+        raw: list[tuple[int, bytes]] = []
+        gc.freeze()  # what setup built is never scanned again (until the run ends)
+        next_gc = GC_EVERY_TICKS
+        gc_was_enabled = gc.isenabled()
+        gc.disable()
+        t0_ns = time.time_ns()
+        start = clock()
         try:
-            for k in range(n_ticks):
-                if stop is not None and stop.is_set():
-                    interrupted = True
-                    break
-                # the controller tick (timed): measure, Jacobian, SVD + law, clip, command
-                t_begin = perf_ns()
-                q, qd = plant.measure()
-                with inbox.lock:
-                    twist = inbox.twist
-                    rejected, reason = inbox.rejected, inbox.last_reason
-                    raw, inbox.raw = inbox.raw, []
-                jac = jac_at(q)
-                out = control(controller, jac, twist, params,
-                              next_jacobian=functools.partial(_shifted, jac_at, q))
-                qd_cmd = out.qd_rad_s
-                if not np.isfinite(qd_cmd).all():
-                    qd_cmd = np.nan_to_num(qd_cmd, nan=0.0, posinf=0.0, neginf=0.0)
-                sent = np.clip(qd_cmd, neg_limits, limits)
-                plant.command_velocity(sent)
-                work_ns[k] = perf_ns() - t_begin
-                # outside the tick: the plant's step, the status, publishing, the bag
-                plant.step()
-                sigma = out.sigma
-                assert sigma is not None
-                s_min = float(sigma[-1])
-                min_sigma = min(min_sigma, s_min)
-                kappa = float(sigma[0] / s_min) if s_min > 0 else math.inf
-                stamp_ns = t0_ns + round(k * dt * 1e9)
-                status = diagnostic_status_cdr(
-                    0 if out.status == "pinv" else 1, "jacolab/singularity",
-                    f"{out.status}; rejected twists: {rejected}"
-                    + (f" (last: {reason}; keeping the last accepted command)" if reason else ""),
-                    "mujoco-panda",
-                    [("sigma_min", f"{s_min:.6g}"), ("w", f"{float(np.prod(sigma)):.6g}"),
-                     ("kappa", f"{kappa:.6g}"), ("mode", str(out.status)),
-                     ("margin", margin_text), ("rejected", str(rejected))])
-                payloads = (js_cdr.encode(stamp_ns, q, qd), cmd_cdr.encode(sent), status)
-                for (pub, conn), data in zip(out_keys, payloads, strict=True):
-                    pub.put(data)
-                    writer.write(conn, stamp_ns, data)
-                for stamp, data in raw:
-                    writer.write(cmd_vel_conn, stamp, data)
-                deadline = start + (k + 1) * dt
-                now = time.perf_counter()
-                if now > deadline:
-                    late += 1
+            with tick.errstate():
+                for k in range(n_ticks):
+                    if stop.is_set():
+                        interrupted = True
+                        break
+                    # the period's input: the twists received since the last one (untimed)
+                    while queue:
+                        stamp, data = queue.popleft()
+                        received += 1
+                        raw.append((stamp, data))
+                        v, why = parse_twist(ts, data)
+                        if why is None:
+                            tick.twist[:] = v
+                        else:
+                            rejected += 1
+                            reason = why
+                    # the controller tick (timed): measure, Jacobian, SVD + law, clip, command
+                    c_begin = cpu_time_ns()
+                    t_begin = perf_ns()
+                    tick.run()
+                    t_end = perf_ns()
+                    c_end = cpu_time_ns()
+                    work_ns[k] = t_end - t_begin
+                    cpu_ns[k] = c_end - c_begin
+                    # outside the tick: the plant's step, the status, publishing, the bag
+                    tick.measure_rates()
+                    plant.step()
+                    s_min = tick.s_min
+                    min_sigma = min(min_sigma, s_min)
+                    sigma = tick.sigma.tolist()
+                    kappa = sigma[0] / s_min if s_min > 0 else math.inf
+                    stamp_ns = t0_ns + round(k * dt * 1e9)
+                    status = diagnostic_status_cdr(
+                        0 if tick.status == "pinv" else 1, "jacolab/singularity",
+                        f"{tick.status}; rejected twists: {rejected}"
+                        + (f" (last: {reason}; keeping the last accepted command)"
+                           if reason else ""),
+                        "mujoco-panda",
+                        [("sigma_min", f"{s_min:.6g}"), ("w", f"{math.prod(sigma):.6g}"),
+                         ("kappa", f"{kappa:.6g}"), ("mode", str(tick.status)),
+                         ("margin", margin_text), ("rejected", str(rejected))])
+                    payloads = (js_cdr.encode(stamp_ns, tick.q, tick.qd),
+                                cmd_cdr.encode(tick.sent), status)
+                    for (pub, conn), data in zip(out_keys, payloads, strict=True):
+                        pub.put(data)
+                        writer.write(conn, stamp_ns, data)
+                    for stamp, data in raw:
+                        writer.write(cmd_vel_conn, stamp, data)
+                    raw.clear()
+                    deadline = start + (k + 1) * dt
+                    now = clock()
+                    if k >= next_gc and (deadline - now > GC_SLACK_S
+                                         or k >= next_gc + GC_FORCE_AFTER_TICKS):
+                        gc.collect(1)
+                        next_gc = k + GC_EVERY_TICKS
+                        now = clock()
+                    if now > deadline:
+                        late += 1
+                    else:
+                        sleep(deadline - now)
                 else:
-                    time.sleep(deadline - now)
-            else:
-                k = n_ticks
-        except KeyboardInterrupt:
+                    k = n_ticks
+        except KeyboardInterrupt:  # run outside the main thread (no handler): still clean
             interrupted = True
         finally:
             sub.undeclare()
+            if gc_was_enabled:
+                gc.enable()
+            gc.unfreeze()
         ticks = k
     samples = work_ns[:max(ticks, 1)]
-    with inbox.lock:
-        received, rejected = inbox.received, inbox.rejected
+    cpu = cpu_ns[:max(ticks, 1)]
+    stop_signal = signal.Signals(signals[0]).name if signals else None
     result = NodeResult(
         bag=str(bag), ticks=ticks, rate_hz=rate_hz, late_ticks=late,
         tick_p50_us=float(np.percentile(samples, 50)) / 1e3,
         tick_p99_us=float(np.percentile(samples, 99)) / 1e3,
         twists_received=received, twists_rejected=rejected, interrupted=interrupted,
-        controller=controller, min_sigma_min=min_sigma)
+        controller=controller, min_sigma_min=min_sigma,
+        tick_max_us=float(samples.max()) / 1e3,
+        tick_cpu_p50_us=float(np.percentile(cpu, 50)) / 1e3,
+        tick_cpu_p99_us=float(np.percentile(cpu, 99)) / 1e3, stop_signal=stop_signal)
     if record is None or ticks < 2:
         return result
-    saved = write_node_record(result, samples, record, requested_ticks=n_ticks)
+    saved = write_node_record(result, samples, record, requested_ticks=n_ticks, cpu_ns=cpu)
     return dataclasses.replace(result, record=str(saved))
 
 
 TICK_MEASURED = ("the node's controller tick: measure + mj_jacSite Jacobian + SVD and the "
-                 "controller + clip + command (perf_counter_ns); the plant's step, the status, "
-                 "publishing and the bag write are outside it")
+                 "controller + clip + command (perf_counter_ns); taking the received twists, "
+                 "the plant's step, the status, publishing and the bag write are outside it")
 
 
 def write_node_record(result: NodeResult, tick_ns: np.ndarray, out: Path, *,
-                      requested_ticks: int) -> Path:
+                      requested_ticks: int, cpu_ns: np.ndarray | None = None) -> Path:
     """Save ``jacolab monitor``'s record of the node's bag under ``out`` with the node's tick
     timing as its ``latency`` (budget one control period) and, when Ctrl-C or the stop event
     ended the run, an ``evaluation/interrupted`` failure label. Returns the record folder."""
@@ -349,13 +440,16 @@ def write_node_record(result: NodeResult, tick_ns: np.ndarray, out: Path, *,
     rec = run_motion(result.bag, robot="panda", out=None, name="node-panda",
                      command="jacolab node")
     latency = latency_summary(np.asarray(tick_ns, dtype=np.int64), 1.0 / result.rate_hz,
-                              TICK_MEASURED)
+                              TICK_MEASURED, late_ticks=result.late_ticks,
+                              cpu_ns=None if cpu_ns is None else np.asarray(cpu_ns, np.int64))
     failures = [f for f in rec.failures if f.code != "latency_over_budget"]
     failures += latency_failures(latency)
     if result.interrupted:
+        stopped_by = {"SIGINT": "SIGINT, Ctrl-C", "SIGTERM": "SIGTERM"}.get(
+            result.stop_signal or "", "its stop event")
         failures.append(FailureLabel(
             category="evaluation", code="interrupted",
-            message=f"The node was stopped (Ctrl-C or its stop event) after {result.ticks} of "
+            message=f"The node was stopped ({stopped_by}) after {result.ticks} of "
             f"{requested_ticks} ticks ({result.ticks / result.rate_hz:.3g} of "
             f"{requested_ticks / result.rate_hz:.3g} s); the record covers only those.",
             value=float(result.ticks), quantity="ticks"))
@@ -399,10 +493,6 @@ def drive_line(
     finally:
         session.close()
     return sent
-
-
-def _shifted(jac_at: Any, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    return np.asarray(jac_at(q + dq))
 
 
 def start_posture(names: list[str]) -> np.ndarray:

@@ -157,6 +157,16 @@ class Latency(StrictModel):
     max_s: Finite
     mean_s: Finite
     over_budget: int = Field(description="Number of ticks whose diagnostic exceeded the budget.")
+    p99_s: Finite | None = Field(default=None, description="p99 of the samples (s); set by "
+                                 "`jacolab node`, None in other records.")
+    cpu_p50_s: Finite | None = Field(
+        default=None, description="`jacolab node`: p50 of the tick's own CPU time "
+        "(`time.thread_time_ns`, s), which preemption on a loaded machine does not inflate.")
+    cpu_p99_s: Finite | None = Field(default=None, description="`jacolab node`: p99 of the "
+                                     "tick's CPU time (s).")
+    late_ticks: int | None = Field(
+        default=None, description="`jacolab node`: control periods whose work (tick, plant "
+        "step, publishing, bag) ended after the period's deadline.")
 
 
 class KindTrace(StrictModel):

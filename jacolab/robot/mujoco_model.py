@@ -226,6 +226,20 @@ def compile_urdf(
     )
 
 
+def _contiguous_slice(index: NDArray[np.intp]) -> slice | None:
+    """``index`` as a slice when it is a run of consecutive addresses (the Panda's are
+    0..6), so copies through it are views, not fancy indexing; None otherwise."""
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return None
+
+
+def contiguous_view(array: Any, index: NDArray[np.intp]) -> Any:
+    """A view of ``array[index]`` when ``index`` is a consecutive run, else None."""
+    run = _contiguous_slice(index)
+    return None if run is None else array[run]
+
+
 def site_jacobian(c: Compiled, data: Any) -> FloatArray:
     """``mj_jacSite`` at the tool site for ``data``'s positions (kinematics recomputed): the
     6 x dof Jacobian, rows [v; omega], world axes, arm columns."""
@@ -247,6 +261,12 @@ class MujocoArm:
         self._data = self._c.mujoco.MjData(self._c.model)
         self._jacp = np.zeros((3, self._c.model.nv))  # mj_jacSite's outputs, reused each call
         self._jacr = np.zeros((3, self._c.model.nv))
+        self._data.qpos[:] = 0.0
+        self._qpos_arm = contiguous_view(self._data.qpos, self._c.qpos_adr)
+        self._jac_rows = np.zeros((6, self._c.model.nv))  # [jacp; jacr] for jacobian_into
+        self._jac_p, self._jac_r = self._jac_rows[:3], self._jac_rows[3:]
+        cols = _contiguous_slice(self._c.dof_adr)
+        self._jac_arm = None if cols is None else self._jac_rows[:, cols]
         self.urdf_path = Path(urdf_path)
         self.tool_link = tool_link
         self.joint_names: list[str] = list(self._c.joint_names)
@@ -281,6 +301,23 @@ class MujocoArm:
         c.mujoco.mj_comPos(c.model, data)
         c.mujoco.mj_jacSite(c.model, data, self._jacp, self._jacr, c.site_id)
         return np.concatenate((self._jacp[:, c.dof_adr], self._jacr[:, c.dof_adr]))
+
+    def jacobian_into(self, q_rad: FloatArray, out: FloatArray) -> None:
+        """Write the 6 x dof Jacobian at the arm positions ``q_rad`` into ``out``: the values
+        of ``set_q(q_rad)`` then :meth:`jacobian`, without allocating (the live node's tick).
+        Joints off the arm stay at zero (only :meth:`set_q` and this method write positions)."""
+        c, data = self._c, self._data
+        if self._qpos_arm is not None:
+            np.copyto(self._qpos_arm, q_rad)
+        else:
+            data.qpos[c.qpos_adr] = q_rad
+        c.mujoco.mj_kinematics(c.model, data)
+        c.mujoco.mj_comPos(c.model, data)
+        c.mujoco.mj_jacSite(c.model, data, self._jac_p, self._jac_r, c.site_id)
+        if self._jac_arm is not None:
+            np.copyto(out, self._jac_arm)
+        else:
+            np.take(self._jac_rows, c.dof_adr, axis=1, out=out, mode="clip")
 
     def tool_pose(self) -> tuple[FloatArray, FloatArray]:
         """The tool frame's world position (m) and 3 x 3 rotation (double precision)."""

@@ -35,6 +35,7 @@ from jacolab.robot.mujoco_model import (
     DEFAULT_ARMATURE,
     DEFAULT_KV,
     compile_urdf,
+    contiguous_view,
     mujoco_version,
 )
 
@@ -63,6 +64,11 @@ class MujocoPlant:
         self._vmax = self.limits.velocity_rad_s * (1.0 + 1e-12)
         self._steps = 0
         self.version = mujoco_version()
+        # views of the arm's entries in MjData (None when not consecutive): the live node's
+        # allocation-free measure_into / command_within_limits
+        self._qpos_arm = contiguous_view(self._data.qpos, self._c.qpos_adr)
+        self._qvel_arm = contiguous_view(self._data.qvel, self._c.dof_adr)
+        self._ctrl_arm = contiguous_view(self._data.ctrl, self._c.arm_actuators)
 
     @property
     def joint_names(self) -> list[str]:
@@ -122,6 +128,28 @@ class MujocoPlant:
         """Return the measured arm joint positions (rad) and velocities (rad/s)."""
         return (np.array(self._data.qpos[self._c.qpos_adr], dtype=np.float64),
                 np.array(self._data.qvel[self._c.dof_adr], dtype=np.float64))
+
+    def measure_q_into(self, q_out: FloatArray) -> None:
+        """The positions of :meth:`measure`, written into ``q_out`` (no allocation)."""
+        if self._qpos_arm is not None:
+            np.copyto(q_out, self._qpos_arm)
+        else:
+            q_out[:] = self._data.qpos[self._c.qpos_adr]
+
+    def measure_qd_into(self, qd_out: FloatArray) -> None:
+        """The velocities of :meth:`measure`, written into ``qd_out`` (no allocation)."""
+        if self._qvel_arm is not None:
+            np.copyto(qd_out, self._qvel_arm)
+        else:
+            qd_out[:] = self._data.qvel[self._c.dof_adr]
+
+    def command_within_limits(self, qd_rad_s: FloatArray) -> None:
+        """:meth:`command_velocity` for a command the caller has already clipped to
+        ``limits.velocity_rad_s`` (the live node's tick): the same write, without the check."""
+        if self._ctrl_arm is not None:
+            np.copyto(self._ctrl_arm, qd_rad_s)
+        else:
+            self._data.ctrl[self._c.arm_actuators] = qd_rad_s
 
     def tool_pose(self) -> tuple[FloatArray, FloatArray]:
         """The tool site's world position (m) and 3 x 3 rotation at the current positions."""

@@ -171,14 +171,23 @@ def metrics_info(spec: ResolvedSpec, joint_names: Sequence[str]) -> MetricsInfo:
     )
 
 
-def latency_summary(samples_ns: NDArray[np.int64], budget_s: float, measured: str) -> Latency:
-    """p50 / p95 / max / mean (s) of per-tick samples (ns) against ``budget_s``."""
+def latency_summary(samples_ns: NDArray[np.int64], budget_s: float, measured: str, *,
+                    cpu_ns: NDArray[np.int64] | None = None,
+                    late_ticks: int | None = None) -> Latency:
+    """p50 / p95 / max / mean (s) of per-tick samples (ns) against ``budget_s``; with
+    ``cpu_ns`` (the same ticks' CPU time, ns) also the p99 and the CPU p50 / p99 (the live
+    node's timing), and ``late_ticks`` as given."""
     s = samples_ns.astype(np.float64) * 1e-9
+    extra: dict[str, float | int | None] = {"late_ticks": late_ticks}
+    if cpu_ns is not None:
+        cpu = np.asarray(cpu_ns, dtype=np.float64) * 1e-9
+        extra.update(p99_s=float(np.percentile(s, 99)), cpu_p50_s=float(np.percentile(cpu, 50)),
+                     cpu_p99_s=float(np.percentile(cpu, 99)))
     return Latency(
         measured=measured, budget_s=budget_s, n_samples=int(s.size),
         p50_s=float(np.percentile(s, 50)), p95_s=float(np.percentile(s, 95)),
         max_s=float(s.max()), mean_s=float(s.mean()),
-        over_budget=int(np.count_nonzero(s > budget_s)),
+        over_budget=int(np.count_nonzero(s > budget_s)), **extra,
     )
 
 

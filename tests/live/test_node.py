@@ -97,11 +97,23 @@ def test_a_taken_port_exits_2_naming_it(tmp_path: Path) -> None:
     assert not (tmp_path / "b").exists()
 
 
+class StopAfter(threading.Event):
+    """A stop event that is set from the ``n``-th look on: the node stops after ``n - 1``
+    control periods whatever the machine's load (no race with the node's start-up)."""
+
+    def __init__(self, n: int) -> None:
+        super().__init__()
+        self.looks, self.n = 0, n
+
+    def is_set(self) -> bool:
+        self.looks += 1
+        return self.looks >= self.n or super().is_set()
+
+
 def test_a_stop_closes_the_bag_and_says_interrupted(tmp_path: Path) -> None:
-    stop = threading.Event()
-    threading.Timer(0.3, stop.set).start()
+    stop = StopAfter(150)
     result = run_node(duration_s=30.0, bag=tmp_path / "bag", port=free_port(), stop=stop)
-    assert result.interrupted and 0 < result.ticks < 15000
+    assert result.interrupted and result.ticks == 149 and result.stop_signal is None
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
 
 
@@ -143,10 +155,8 @@ def test_a_driven_run_writes_a_valid_record_with_the_tick_timing(tmp_path: Path)
 
 
 def test_a_stopped_run_records_that_it_was_interrupted(tmp_path: Path) -> None:
-    stop = threading.Event()
-    threading.Timer(0.4, stop.set).start()
-    result = run_node(duration_s=30.0, bag=tmp_path / "bag", port=free_port(), stop=stop,
-                      record=tmp_path / "records")
+    result = run_node(duration_s=30.0, bag=tmp_path / "bag", port=free_port(),
+                      stop=StopAfter(200), record=tmp_path / "records")
     assert result.interrupted and result.record is not None
     record = _check_node_record(Path(result.record), result)
     (label,) = [f for f in record.failures if f.code == "interrupted"]
