@@ -694,6 +694,10 @@ def section_node(args: argparse.Namespace) -> dict[str, Any]:
                  "tick_cpu_p99_us": result.tick_cpu_p99_us, "twists": result.twists_received,
                  "rss_mb_first_quarter": rss_mb[len(rss_mb) // 4] if rss_mb else None,
                  "rss_mb_last": rss_mb[-1] if rss_mb else None},
+        # resident memory at each tenth of the run (MB): flat, or growing how fast (the last
+        # sample can fall after the loop, while the bag closes and the percentiles are taken)
+        "rss_mb_tenths": [rss_mb[min(len(rss_mb) - 1, i * len(rss_mb) // 10)]
+                          for i in range(1, 11)] if rss_mb else [],
     }
     out["ratios"] = [
         _ratio("node: controller tick p99 / 200 us", result.tick_p99_us / 200.0, 1.0),

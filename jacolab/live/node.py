@@ -14,15 +14,17 @@ key                       type                                direction
                                                               mode, margin, rejected twists
 ========================  ==================================  =========================
 
-Per tick at ``rate_hz`` (500 Hz default) against :class:`~jacolab.robot.mujoco_plant.
-MujocoPlant`: measure, ``mj_jacSite`` Jacobian, the controller (:func:`jacolab.servo.control.
-control`) on the latest accepted twist, a clip to each joint's velocity limit, send, step,
-publish, and write every message (the received twists too) to a ROS 2 bag (MCAP), streamed to
-disk. A twist that is not finite or whose linear part exceeds :data:`MAX_LINEAR_MPS` or angular
-part :data:`MAX_ANGULAR_RAD_S` is **rejected and counted**; the node keeps its last accepted
-command and says so in the status. ``duration_s`` bounds the run; Ctrl-C ends it early (the bag
-is closed either way, and the summary says ``interrupted``). The record is
-``jacolab monitor``'s record of the bag's ``/joint_states`` (the joint trace MuJoCo reached).
+Per control period at ``rate_hz`` (500 Hz default) against :class:`~jacolab.robot.mujoco_plant.
+MujocoPlant`: take the twists received since the last period, then the timed controller tick
+(:class:`jacolab.live.tick.ControllerTick`, bit-identical to :func:`jacolab.servo.control.
+control`: measure, ``mj_jacSite`` Jacobian, SVD and law on the latest accepted twist, a clip to
+each joint's velocity limit, send), then step, publish, and write every message (the received
+twists too) to a ROS 2 bag (MCAP), streamed to disk. A twist that is not finite or whose linear
+part exceeds :data:`MAX_LINEAR_MPS` or angular part :data:`MAX_ANGULAR_RAD_S` is **rejected and
+counted**; the node keeps its last accepted command and says so in the status. ``duration_s``
+bounds the run; Ctrl-C (SIGINT) or SIGTERM ends it at the next period (the bag is closed either
+way, and the summary says ``interrupted`` and which signal). The record is ``jacolab monitor``'s
+record of the bag's ``/joint_states`` (the joint trace MuJoCo reached).
 """
 
 from __future__ import annotations
@@ -421,9 +423,10 @@ def _run_node(
     return dataclasses.replace(result, record=str(saved))
 
 
-TICK_MEASURED = ("the node's controller tick: measure + mj_jacSite Jacobian + SVD and the "
-                 "controller + clip + command (perf_counter_ns); taking the received twists, "
-                 "the plant's step, the status, publishing and the bag write are outside it")
+TICK_MEASURED = ("the node's controller tick: measure q + mj_jacSite Jacobian + SVD and the "
+                 "controller + clip + command (perf_counter_ns; cpu_*: thread_time_ns); taking "
+                 "the received twists, reading qd for joint_states, the plant's step, the "
+                 "status, publishing and the bag write are outside it")
 
 
 def write_node_record(result: NodeResult, tick_ns: np.ndarray, out: Path, *,
