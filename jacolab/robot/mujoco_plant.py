@@ -65,7 +65,7 @@ class MujocoPlant:
         self._steps = 0
         self.version = mujoco_version()
         # views of the arm's entries in MjData (None when not consecutive): the live node's
-        # allocation-free measure_into / command_within_limits
+        # allocation-free measure_q_into, measure_qd_into and command_within_limits
         self._qpos_arm = contiguous_view(self._data.qpos, self._c.qpos_adr)
         self._qvel_arm = contiguous_view(self._data.qvel, self._c.dof_adr)
         self._ctrl_arm = contiguous_view(self._data.ctrl, self._c.arm_actuators)

@@ -37,6 +37,19 @@ def test_jacobian_into_is_set_q_then_jacobian(arms) -> None:  # type: ignore[no-
         assert np.array_equal(out, reference.jacobian())
 
 
+def test_jacobian_into_without_consecutive_addresses(arms) -> None:  # type: ignore[no-untyped-def]
+    """The fallback for an arm whose joints are not consecutive in MjData (fancy indexing)."""
+    preset = PRESETS["panda"]
+    with open_model("mujoco", resolve_urdf(preset.urdf), preset.tool_link) as model:
+        model._qpos_arm = model._jac_arm = None  # as for non-consecutive addresses
+        _, _, reference = arms
+        out = np.zeros((6, model.dof), order="F")
+        q = np.linspace(-1.0, 1.0, model.dof)
+        model.jacobian_into(q, out)
+        reference.set_q(q)
+        assert np.array_equal(out, reference.jacobian())
+
+
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_every_controller_matches_control_bit_for_bit(arms, name: str) -> None:  # type: ignore[no-untyped-def]
     plant, model, reference = arms
