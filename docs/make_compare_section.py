@@ -242,11 +242,12 @@ values at their ticks; `lab` and `seed` match the config), and its artifacts: a 
 deleted after the run is reported by name. Exit 0 when all are valid, else 2. `compare` and
 `reproduce` use the same checks except the artifact hashes (plots never decide equivalence).
 It also checks the other files jacolab writes under `records/`: an atlas (`atlas.json`: its
-schema, its `atlas.npz` against the stated SHA-256, names, shapes and dtypes, and its figure)
-and a sweep summary (`sweep.json`: its schema, and the record file of every run it lists, which
+schema, its `atlas.npz` against the stated SHA-256, names, shapes (the axes' grid), dtypes, finite
+values and stated ranges, and its figure against the SHA-256 it states) and a sweep summary (`sweep.json`: its schema, and the record file of every run it lists, which
 must hash as its `record_sha256` states, so an edited run is named, and be a valid record
-itself). A summary written before sweeps hashed their records stays valid with a `NOTE` saying
-no hashes were recorded (edits to those records cannot be detected).
+itself). A summary written before sweeps hashed their records, or an atlas before atlases hashed
+their figures, stays valid with a `NOTE` saying no hashes were recorded (edits to those files
+cannot be detected); `validate --json` gives the same notes in each file's `notes`.
 
 `schema_version` is checked on every load. A record newer than this jacolab fails ("newer than
 this jacolab reads; upgrade"); an older one is migrated by the registered steps in

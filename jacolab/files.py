@@ -11,8 +11,19 @@ import hashlib
 import os
 import re
 import secrets
+import struct
+import zipfile
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
+
+ARCHIVE_READ_ERRORS: tuple[type[Exception], ...] = (
+    ValueError, OSError, EOFError, KeyError, RuntimeError, NotImplementedError, OverflowError,
+    zipfile.BadZipFile, zlib.error, struct.error)
+"""What numpy's ``np.load`` of a damaged .npz/.npy raises (zipfile: ``RuntimeError`` for a
+member flagged encrypted, ``NotImplementedError`` for an unknown compression, ``struct.error``
+for a cut header; numpy: ``ValueError`` for pickles and bad headers): every reader of one
+turns these into its own error naming the file."""
 
 
 def file_sha256(path: Path) -> str:

@@ -395,7 +395,7 @@ def _partials(out: Path) -> list[Path]:
     return list(out.glob("*/.*.partial"))
 
 
-def _paused_save(args: list[str], tmp: Path, **kw: Any
+def _paused_save(args: list[str], tmp: Path, env: dict[str, str] | None = None, **kw: Any
                  ) -> tuple[subprocess.Popen[bytes], BinaryIO | None]:
     """Start ``jacolab args`` with the save's test hook on (``JACOLAB_TEST_PAUSE_IN_SAVE``, see
     :mod:`jacolab.record.io`) and return once the save waits inside its staging window, with the
@@ -412,7 +412,7 @@ def _paused_save(args: list[str], tmp: Path, **kw: Any
     one: the signal then lands at a known step, every time."""
     fifo = tmp / "pause-in-save.fifo"
     os.mkfifo(fifo)
-    proc = _popen(args, tmp, extra_env={PAUSE_ENV: str(fifo)}, **kw)
+    proc = _popen(args, tmp, extra_env={PAUSE_ENV: str(fifo), **(env or {})}, **kw)
 
     def unblock_if_dead() -> None:
         try:
@@ -1039,3 +1039,6 @@ CASES += PLAN_CASES
 from tests.catalogue_node import NODE_CASES  # noqa: E402  (same reason)
 
 CASES += NODE_CASES
+from tests.catalogue_hostile3 import HOSTILE3  # noqa: E402  (same reason)
+
+CASES += HOSTILE3

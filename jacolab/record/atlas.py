@@ -2,7 +2,8 @@
 
 ``atlas.json`` (this model, strict JSON) describes the slice and lists the arrays; the arrays
 themselves are float32 in ``atlas.npz`` beside it (``numpy.savez``), whose SHA-256 the JSON
-states, so a 512 x 512 atlas is about 5 MB instead of tens of MB of JSON numbers. Array
+states (and the SHA-256 of each figure it lists), so a 512 x 512 atlas is about 5 MB instead of
+tens of MB of JSON numbers. Array
 ``<kind>.<metric>`` has shape ``(n_b, n_a)``: row ``i`` is ``joints[1] = axis_b[i]``, column
 ``j`` is ``joints[0] = axis_a[j]`` (image order). Loading checks the hash, the names, shapes and
 dtypes, so an edited or truncated array file is refused by name.
@@ -10,7 +11,6 @@ dtypes, so an edited or truncated array file is refused by name.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from collections.abc import Callable, Sequence
@@ -23,8 +23,8 @@ from numpy.typing import NDArray
 from pydantic import Field, ValidationError
 
 from jacolab.base import StrictModel
-from jacolab.errors import OutputError
-from jacolab.files import file_sha256
+from jacolab.errors import OutputError, RecordError
+from jacolab.files import ARCHIVE_READ_ERRORS, file_sha256
 from jacolab.record.models import Provenance
 from jacolab.record.staging import drop_marker, write_marker
 
@@ -116,6 +116,9 @@ class AtlasRecord(StrictModel):
     chunk_points: int
     provenance: Provenance
     artifacts: list[str] = Field(default_factory=list, description="Figures beside the record.")
+    artifacts_sha256: dict[str, str] = Field(
+        default_factory=dict, description="SHA-256 of each figure's bytes, by file name "
+        "(`jacolab validate` recomputes them); empty in older atlases.")
 
 
 def save_atlas(record: AtlasRecord, arrays: dict[str, NDArray[np.float32]], out: Path,
@@ -140,6 +143,7 @@ def save_atlas(record: AtlasRecord, arrays: dict[str, NDArray[np.float32]], out:
         for name, writer in figures:
             writer(staging / name)
             record.artifacts.append(name)
+            record.artifacts_sha256[name] = file_sha256(staging / name)
         text = AtlasRecord.model_validate(record.model_dump()).model_dump_json(indent=1)
         (staging / ATLAS_FILE).write_text(text + "\n", encoding="utf-8")
         drop_marker(staging)
@@ -154,27 +158,52 @@ def save_atlas(record: AtlasRecord, arrays: dict[str, NDArray[np.float32]], out:
 
 def load_atlas(path: Path) -> tuple[AtlasRecord, dict[str, NDArray[np.float32]]]:
     """Read an atlas record and its arrays; refuse a hash, name, shape or dtype mismatch."""
+    from jacolab.record.io import load_json, read_record_text
+
     path = Path(path)
-
-    def refuse(value: str) -> float:
-        raise ValueError(f"non-finite number {value}")
-
     try:
-        record = AtlasRecord.model_validate(
-            json.loads(path.read_text(encoding="utf-8"), parse_constant=refuse))
-    except (OSError, ValueError, ValidationError) as exc:
+        _file, text = read_record_text(path)
+        record = AtlasRecord.model_validate(load_json(text, str(path)))
+    except (RecordError, ValidationError) as exc:
         raise OutputError(f"{path} is not a valid atlas record: {exc}") from None
-    npz = path.with_name(record.arrays_file)
+    name = record.arrays_file
+    if name in ("", ".", "..") or Path(name).name != name or "\\" in name:
+        raise OutputError(f"{path}: arrays_file = {name!r} is not a plain file name beside the "
+                          f"atlas (e.g. {ARRAYS_FILE!r}); refused (not read).")
+    npz = path.with_name(name)
     if not npz.is_file() or file_sha256(npz) != record.arrays_sha256:
         raise OutputError(f"{npz} is missing or its SHA-256 is not the one {path} states; the "
                           "arrays were changed after the atlas was made.")
-    with np.load(npz) as data:
-        arrays = {name: data[name] for name in data.files}
+    with open(npz, "rb") as fh:
+        magic = fh.read(4)
+    if magic != b"PK\x03\x04":
+        raise OutputError(f"{npz} is not a zip archive (an .npz is one: it starts {magic!r}, "
+                          "not b'PK\\x03\\x04'); refused without being loaded.")
+    try:
+        with np.load(npz, allow_pickle=False) as data:
+            arrays = {key: data[key] for key in data.files}
+    except ARCHIVE_READ_ERRORS as exc:
+        raise OutputError(f"{npz} is not an .npz archive of float32 arrays ({exc}); object "
+                          "arrays and pickles are refused without being loaded.") from None
     listed = {a.name: a for a in record.arrays}
     if set(listed) != set(arrays):
         raise OutputError(f"{npz} holds {sorted(arrays)}, {path} lists {sorted(listed)}.")
-    for name, entry in listed.items():
-        if list(arrays[name].shape) != entry.shape or str(arrays[name].dtype) != entry.dtype:
-            raise OutputError(f"{npz}: array {name} is {arrays[name].dtype} "
-                              f"{arrays[name].shape}, not {entry.dtype} {tuple(entry.shape)}.")
+    grid = [record.axis_b.n, record.axis_a.n]
+    for key, entry in listed.items():
+        a = arrays[key]
+        if list(a.shape) != entry.shape or str(a.dtype) != entry.dtype:
+            raise OutputError(f"{npz}: array {key} is {a.dtype} {a.shape}, not {entry.dtype} "
+                              f"{tuple(entry.shape)}.")
+        if entry.shape != grid:
+            raise OutputError(f"{path}: array {key} has shape {tuple(entry.shape)}, but the axes "
+                              f"give {tuple(grid)} (axis_b {record.axis_b.joint} n = "
+                              f"{record.axis_b.n} rows, axis_a {record.axis_a.joint} n = "
+                              f"{record.axis_a.n} columns).")
+        if not np.isfinite(a).all():
+            raise OutputError(f"{npz}: array {key} holds {int((~np.isfinite(a)).sum())} NaN or "
+                              "infinite value(s); an atlas's metrics are finite everywhere.")
+        if (float(a.min()), float(a.max())) != (entry.min, entry.max):
+            raise OutputError(f"{npz}: array {key} ranges over [{float(a.min()):g}, "
+                              f"{float(a.max()):g}], but {path} states [{entry.min:g}, "
+                              f"{entry.max:g}].")
     return record, arrays

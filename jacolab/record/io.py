@@ -32,7 +32,7 @@ import shutil
 import signal
 import stat
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -58,6 +58,42 @@ ArtifactWriter = Callable[[EvidenceRecord, Path], list[Artifact]]
 
 MAX_RECORD_BYTES = 256 * 1024 * 1024
 """Largest record file read (256 MiB): a bigger file is refused before it is read or parsed."""
+
+MIN_BYTES_PER_VALUE = 4
+"""The fewest bytes one traced value takes in a record's JSON (``0.0,``; a measured float is
+about 18): what :func:`min_record_bytes` counts, so its estimate never exceeds the real size."""
+
+
+def min_record_bytes(n_ticks: int, dof: int, kinds: Sequence[str]) -> int:
+    """A lower bound on the size of a record of ``n_ticks`` ticks of a ``dof``-joint arm: per
+    tick, ``t_s``, ``elbow_deg`` and ``q_rad`` (``dof``), and per Jacobian kind (rows 6 or 3)
+    ``sigma`` and ``u_min`` (``min(rows, dof)`` and ``dof``) and six scalars, each at least
+    :data:`MIN_BYTES_PER_VALUE` bytes. A run whose bound exceeds :data:`MAX_RECORD_BYTES` would
+    write a record the reader refuses: it is refused before it starts
+    (:func:`check_record_fits`)."""
+    per_kind = sum(min(6 if kind == "full" else 3, dof) + dof + 6 for kind in kinds)
+    return n_ticks * (2 + dof + per_kind) * MIN_BYTES_PER_VALUE
+
+
+def record_too_big(lab: str, size: int, n_ticks: int, *, estimate: bool) -> OutputError:
+    """The error for a record larger than the reader accepts (never written: it could not be
+    read back), naming its size, the limit and what to change."""
+    what = (f"at least {size / 2**20:,.0f} MiB of JSON (estimated before the run" if estimate
+            else f"{size / 2**20:,.0f} MiB of JSON (serialized, before it was written")
+    return OutputError(
+        f"The record of {lab} would be {what}: {n_ticks:,} ticks), above the "
+        f"{MAX_RECORD_BYTES // 2**20} MiB that jacolab's record reader accepts, so it could "
+        "never be read back; nothing was written. Shorten the run (duration_s), lower the rate "
+        "(rate_hz), or monitor one Jacobian kind (jacobian = \"position\" or \"full\").")
+
+
+def check_record_fits(lab: str, n_ticks: int, dof: int, kinds: Sequence[str]) -> None:
+    """Refuse, before a run starts, one whose record would surely exceed
+    :data:`MAX_RECORD_BYTES` (:func:`min_record_bytes`)."""
+    bound = min_record_bytes(n_ticks, dof, kinds)
+    if bound > MAX_RECORD_BYTES:
+        raise record_too_big(lab, bound, n_ticks, estimate=True)
+
 
 MAX_JSON_DEPTH = 32
 """Deepest ``[``/``{`` nesting accepted (a record nests about 6 deep); deeper is refused."""
@@ -226,8 +262,11 @@ def write_record(
             record = record.model_copy(update={"artifacts": write_artifacts(record, staging)})
         _test_pause()
         target = staging / RECORD_FILE
-        with open(target, "w", encoding="utf-8") as fh:
-            fh.write(to_json(record))
+        text = to_json(record).encode("utf-8")
+        if len(text) > MAX_RECORD_BYTES:  # never write what load_one would refuse to read
+            raise record_too_big(record.lab, len(text), len(record.traces.t_s), estimate=False)
+        with open(target, "wb") as fh:
+            fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
         if final.exists():
@@ -370,6 +409,7 @@ def parse_loaded(text: str, path: Path, *, consistency: bool = True) -> LoadedRe
     """
     source = str(path)
     data = load_json(text, source)
+    _refuse_other_files(data, source)
     version = source_version(data, source)
     data, steps = migrate(data, source, SCHEMA_VERSION)
     try:
@@ -391,6 +431,28 @@ def parse_loaded(text: str, path: Path, *, consistency: bool = True) -> LoadedRe
                 + (f"; and {len(problems) - 6} more" if len(problems) > 6 else "") + "."
             )
     return LoadedRecord(path=path, record=record, source_version=version, migrations=steps)
+
+
+_OTHER_FILES = (
+    (("arrays_sha256", "axis_a", "axis_b"), "an atlas record (`jacolab atlas`: sigma_min and w "
+     "over a joint slice, no run or traces)", "check it with `jacolab validate`; its figure is "
+     "atlas.png beside it"),
+    (("grid", "grid_sha256", "runs"), "a sweep summary (`jacolab sweep`: an index of runs, each "
+     "its own record)", "give one of the record.json files its runs list, or check it with "
+     "`jacolab validate`"),
+)
+"""Files jacolab writes that are not evidence records, by keys only they have."""
+
+
+def _refuse_other_files(data: Any, source: str) -> None:
+    """An atlas record or sweep summary given where an evidence record is read (reproduce,
+    animate, export, compare) is named as what it is, not blamed for missing record fields."""
+    if not isinstance(data, dict) or "kind" in data or "traces" in data:
+        return
+    for keys, what, instead in _OTHER_FILES:
+        if all(k in data for k in keys):
+            raise RecordError(f"{source} is {what}, not an evidence record (record.json): "
+                              f"{instead}.")
 
 
 def parse_record(text: str, source: str = "record") -> EvidenceRecord:

@@ -7,7 +7,6 @@ leaves a valid summary of the runs done so far. Strict JSON, validated on write 
 
 from __future__ import annotations
 
-import json
 from datetime import datetime
 from pathlib import Path
 from typing import Literal
@@ -15,7 +14,7 @@ from typing import Literal
 from pydantic import Field, ValidationError
 
 from jacolab.base import StrictModel
-from jacolab.errors import OutputError
+from jacolab.errors import OutputError, RecordError
 from jacolab.files import atomic_write
 
 SWEEP_FILE = "sweep.json"
@@ -108,12 +107,14 @@ def save_summary(summary: SweepSummary, path: Path) -> Path:
 
 
 def load_summary(path: Path) -> SweepSummary:
-    """Read and validate a sweep summary (strict JSON: no NaN, no Infinity)."""
-    def refuse(value: str) -> float:
-        raise ValueError(f"non-finite number {value}")
+    """Read and validate a sweep summary: a regular file of at most
+    :data:`~jacolab.record.io.MAX_RECORD_BYTES`, strict JSON (no NaN, no Infinity) nested at
+    most :data:`~jacolab.record.io.MAX_JSON_DEPTH` deep, then the schema."""
+    from jacolab.record.io import load_json, read_record_text
 
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=refuse)
+        file, text = read_record_text(path)
+        data = load_json(text, str(file))
         return SweepSummary.model_validate(data)
-    except (OSError, ValueError, ValidationError) as exc:
+    except (RecordError, ValidationError) as exc:
         raise OutputError(f"{path} is not a valid sweep summary: {exc}") from None

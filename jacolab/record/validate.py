@@ -12,7 +12,8 @@ repeat its stored samples and whole-run statistics exactly); whether it still re
 ``jacolab golden``'s job. An atlas record
 (``atlas.json``, :mod:`jacolab.record.atlas`) is valid when it passes its schema and its arrays
 file hashes as stated, with the names, shapes and dtypes it lists, and every figure it lists is
-beside it; a sweep summary (``sweep.json``, :mod:`jacolab.record.sweep`) when it passes its
+beside it hashing as stated (an older atlas without figure hashes gets a note); a sweep summary
+(``sweep.json``, :mod:`jacolab.record.sweep`) when it passes its
 schema and every run it lists as recorded has its record file under the sweep's output folder,
 hashing as the summary states (an edited run record is named), and valid itself (an older
 summary without hashes gets a note in :attr:`ValidationResult.notes`, not a problem).
@@ -170,12 +171,30 @@ def check_atlas_loads(result: ValidationResult) -> list[str]:
 
 
 def check_atlas_figures(result: ValidationResult) -> list[str]:
-    """Every figure the atlas lists is beside it."""
-    assert result.atlas is not None
+    """Every figure the atlas lists is beside it and hashes as the atlas states; an older atlas
+    without figure hashes gets a note, not a problem."""
+    atlas = result.atlas
+    assert atlas is not None
     folder = result.path.parent
-    found = (_listed_file_problem(folder, name, f"figure {name!r}", "the atlas folder")
-             for name in result.atlas.artifacts)
-    return [problem for problem in found if problem is not None]
+    problems = [f"{result.path} states a hash for {name!r}, which is not one of the figures it "
+                f"lists ({', '.join(atlas.artifacts) or 'none'})"
+                for name in atlas.artifacts_sha256 if name not in atlas.artifacts]
+    unhashed = 0
+    for name in atlas.artifacts:
+        problem = _listed_file_problem(folder, name, f"figure {name!r}", "the atlas folder")
+        if problem is not None:
+            problems.append(problem)
+        elif (stated := atlas.artifacts_sha256.get(name)) is None:
+            unhashed += 1
+        elif (sha := file_sha256(folder / name)) != stated:
+            problems.append(f"figure {name!r} ({folder / name}) was modified after the atlas was "
+                            f"made: sha256 {sha[:12]}..., stated {stated[:12]}...")
+    if unhashed and not problems:
+        result.notes.append(
+            f"{result.path}: no hashes recorded for {unhashed} listed figure(s) (an atlas written "
+            "before atlases hashed their figures), so edits to them cannot be detected; each was "
+            "checked to be present. Recompute the atlas to record them.")
+    return problems
 
 
 # ---- sweep summaries -----------------------------------------------------------------------------

@@ -166,7 +166,9 @@ def draw_atlas(record: AtlasRecord, arrays: Mapping[str, NDArray[np.float32]],
         for col, metric in enumerate(("sigma_min", "w")):
             ax = axes[row][col]
             values = np.asarray(arrays[f"{kind}.{metric}"], dtype=np.float64)
-            top = float(values.max())
+            top = float(np.nanmax(values)) if np.isfinite(values).any() else 0.0
+            if not top > 0:  # zero everywhere (rank-deficient slice): one colour, no crash
+                top = 1.0
             image = ax.imshow(np.maximum(values, top * DYNAMIC_RANGE), origin="lower",
                               extent=extent, aspect="auto", cmap=CMAP,
                               norm=LogNorm(vmin=top * DYNAMIC_RANGE, vmax=top),

@@ -99,11 +99,13 @@ _PAIR_FIELDS = {"pair", "quantity", "max_abs_linear", "max_abs_angular", "max_ab
 def validate_summary(
     results: Sequence[ValidationResult], stale: Iterable[Path], clean: bool
 ) -> dict[str, Any]:
-    """``jacolab validate --json``: one entry per file found, the counts, and the stale staging
-    folders (``removed`` with ``--clean``, else ``stale``)."""
+    """``jacolab validate --json``: one entry per file found (its problems, and its notes: what a
+    valid file could not prove, such as a summary or atlas without hashes), the counts, and the
+    stale staging folders (``removed`` with ``--clean``, else ``stale``)."""
     files = []
     for r in results:
-        entry: dict[str, Any] = {"path": str(r.path), "ok": r.ok, "problems": list(r.problems)}
+        entry: dict[str, Any] = {"path": str(r.path), "ok": r.ok, "problems": list(r.problems),
+                                 "notes": list(r.notes)}
         if r.golden is not None:
             entry.update(kind="golden", lab=r.golden.lab, record_id=None,
                          schema_version=r.golden.record_schema_version)

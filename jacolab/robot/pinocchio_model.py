@@ -129,7 +129,9 @@ class PinocchioArm:
         import pinocchio as pin
 
         from jacolab.robot.kinematic import JointLimits
+        from jacolab.robot.urdf_check import check_urdf
 
+        check_urdf(urdf_path, tool_link)  # what Pinocchio trusts (a negative mass) refused first
         self._pin: Any = pin
         self.urdf_path = Path(urdf_path)
         try:

@@ -20,6 +20,10 @@ Checked (``<joint>`` types revolute, continuous, prismatic are *movable*):
   finite numbers; a movable joint's axis not zero (``|axis| > 1e-12``);
 * ``<limit lower upper>`` finite with ``lower <= upper`` on revolute and prismatic joints, and
   ``velocity``/``effort`` finite and >= 0;
+* every link's ``<inertial>``: ``<mass value>`` finite and >= 0 (a negative mass made
+  PyBullet's ``calculateJacobian`` raise ``SystemError``), ``<inertia ixx .. izz>`` finite with
+  the moments ``ixx``, ``iyy``, ``izz`` >= 0 (indefinite products of inertia are accepted: real
+  models ship them, and Jacobians never use inertia);
 * each joint's parent and child links exist, no link is the child of two joints, no cycle;
 * at most :data:`MAX_JOINTS` joints;
 * with ``tool_link``: the link exists and at least :data:`MIN_ARM_JOINTS` movable joints lie on
@@ -188,6 +192,43 @@ def _check_origins(element: _Element, owner: str, path: Path) -> None:
             _check_origins(child, where, path)
 
 
+_PRINCIPAL = ("ixx", "iyy", "izz")
+"""The diagonal moments, refused when negative. Off-diagonal products that make the matrix
+indefinite are accepted: real models ship them (example-robot-data's romeo and tiago) and the
+Jacobians never use inertia."""
+
+
+def _check_inertial(link: _Element, name: str, path: Path) -> None:
+    """A link's ``<inertial>``: mass finite and >= 0, inertia finite with ixx, iyy, izz >= 0."""
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    owner = f"link {name!r} <inertial>"
+    mass_el = inertial.find("mass")
+    if mass_el is not None:
+        mass = _number(mass_el, "value", f"{owner} mass", path)
+        if mass is not None and mass < 0:
+            raise RobotModelError(
+                f"The URDF {path}: {owner} mass value = {mass:g} kg (line {mass_el.line}) is "
+                "negative; a link's mass must be >= 0 kg (0 for a massless frame)."
+            )
+    inertia_el = inertial.find("inertia")
+    if inertia_el is None:
+        return
+    values = {key: _number(inertia_el, key, f"{owner} inertia", path) or 0.0
+              for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    # rounding in the file: icub's ixx = iyy = -5.4e-20 kg m^2 (a link with no inertia) is a zero
+    rounding = max(1e-9 * max(abs(values[k]) for k in _PRINCIPAL), 1e-12)
+    for key in _PRINCIPAL:
+        value = values[key]
+        if value < -rounding:
+            raise RobotModelError(
+                f"The URDF {path}: {owner} inertia {key} = {value:g} kg m^2 (line "
+                f"{inertia_el.line}) is negative; the moments ixx, iyy and izz of a rotational "
+                "inertia are >= 0 (the matrix is positive semi-definite)."
+            )
+
+
 def _unique(elements: list[_Element], kind: str, path: Path) -> list[str]:
     names: list[str] = []
     lines: dict[str, list[int]] = {}
@@ -260,6 +301,7 @@ def check_urdf(path: str | Path, tool_link: str | None = None) -> UrdfSummary:
         )
     for e, name in zip(link_elements, links, strict=True):
         _check_origins(e, f"link {name!r}", path)
+        _check_inertial(e, name, path)
     joints: list[UrdfJoint] = []
     link_set = set(links)
     parent_of: dict[str, str] = {}

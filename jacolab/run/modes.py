@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from jacolab.errors import SpecError
 from jacolab.kinematics.metrics import MetricColumns
-from jacolab.record.io import ArtifactWriter, write_record
+from jacolab.record.io import ArtifactWriter, check_record_fits, write_record
 from jacolab.record.models import (
     CrossingEvent,
     EvidenceRecord,
@@ -179,6 +179,8 @@ def execute(
     urdf_source, tool_link = robot_source(spec)
     urdf_path = resolve_urdf(urdf_source)
     with open_model("pybullet", urdf_path, tool_link) as arm:
+        if mode_name in ("sweep", "servo") and out is not None:  # ticks known from the spec
+            check_record_fits(spec.name, spec.n_ticks, len(arm.joint_names), spec.kinds)
         session = LabSession(spec, urdf_source, urdf_path, arm, options, posture, progress,
                              command, started)
         measured = mode.measure(session)

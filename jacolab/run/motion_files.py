@@ -35,8 +35,6 @@ import hashlib
 import io
 import math
 import os
-import zipfile
-import zlib
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jacolab.errors import MotionError
+from jacolab.files import ARCHIVE_READ_ERRORS
 from jacolab.record.models import FailureLabel, MotionFormat, MotionSource, finite_or_none
 from jacolab.run.motion_inputs import (
     check_physical,
@@ -209,7 +208,7 @@ def _read_npz(path: Path) -> _Raw:
         return _npz_arrays(path)
     except MotionError:
         raise
-    except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+    except ARCHIVE_READ_ERRORS as exc:
         raise _load_failed(path, exc) from None
 
 
@@ -237,7 +236,7 @@ def _read_npy(path: Path, arm_joints: Sequence[str]) -> _Raw:
     sniff(path, ".npy")
     try:
         data = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
+    except ARCHIVE_READ_ERRORS as exc:
         raise _load_failed(path, exc) from None
     if data.dtype.names:
         names = list(data.dtype.names)

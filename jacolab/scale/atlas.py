@@ -3,7 +3,8 @@
 Two arm joints ``a`` and ``b`` sweep ``n`` values each (``linspace`` over their URDF limits,
 clipped to [-pi, pi]); every other joint holds the posture: a lab's resolved posture with its
 elbow at ``elbow_from_deg`` when ROBOT is a lab name, or the preset's posture with the elbow bent
-90 deg from straight (where the sweep labs start) when ROBOT is a preset. Every grid point's 6 x n
+90 deg from straight (where the sweep labs start; the other way when the limits forbid it, as
+the Panda's joint 4 does) when ROBOT is a preset. Every grid point's 6 x n
 Jacobian is Pinocchio's ``computeFrameJacobian`` at the tool frame origin, world-aligned axes
 (the monitor's convention, :class:`jacolab.robot.pinocchio_model.PinocchioArm`); its metrics come
 from one stacked SVD per chunk (:mod:`jacolab.kinematics.batch`), singular values only.
@@ -112,6 +113,7 @@ def atlas_slice(robot: str | None, joints: Sequence[str], n: int,
     if n < 2 or n > 4096:
         raise SpecError(f"--grid {n}: give 2 to 4096 points per axis.")
     spec = None
+    bend: tuple[str, float] | None = None
     if urdf is not None or tool_link is not None:
         if robot is not None:
             raise SpecError(f"Give either a robot or lab ({robot!r}) or --urdf with --tool-link "
@@ -130,7 +132,7 @@ def atlas_slice(robot: str | None, joints: Sequence[str], n: int,
         preset = PRESETS[robot]
         source, tool, name = preset.urdf, preset.tool_link, robot
         fixed = dict(preset.posture_rad)
-        fixed[preset.elbow_joint] = preset.straight_elbow_rad + math.pi / 2
+        bend = (preset.elbow_joint, preset.straight_elbow_rad)  # 90 deg from straight, below
     elif robot in lab_names() or is_lab_path(robot):
         spec = load_lab(robot)
         source, tool = robot_source(spec)
@@ -151,6 +153,12 @@ def atlas_slice(robot: str | None, joints: Sequence[str], n: int,
         fixed[lab.elbow_joint] = math.radians(lab.elbow_from_deg)
     elif robot is not None:
         lab = slice_lab(robot, names, arm.limits.lower_rad.tolist(), arm.limits.upper_rad.tolist())
+    if bend is not None:  # the preset's elbow bent 90 deg from straight, the way its limits allow
+        elbow, straight = bend
+        i = names.index(elbow)
+        lo, hi = float(arm.limits.lower_rad[i]), float(arm.limits.upper_rad[i])
+        up = straight + math.pi / 2
+        fixed[elbow] = up if lo > hi or lo <= up <= hi else straight - math.pi / 2
     for j in joints:
         if j not in names:
             raise UnknownNameError("joint", j, names, f"the arm chain of {name}")
@@ -159,6 +167,22 @@ def atlas_slice(robot: str | None, joints: Sequence[str], n: int,
             raise SpecError(f"--posture has {len(posture)} values but {name} has {len(names)} "
                             f"arm joints ({', '.join(names)}); give one value (rad) per joint.")
         fixed = dict(zip(names, (float(v) for v in posture), strict=True))
+    from jacolab.robot.urdf_check import check_urdf
+
+    types = {j.name: j.type for j in check_urdf(path, tool).joints}
+    for j in joints:
+        if types.get(j) == "prismatic":
+            revolute = [nm for nm in names if types.get(nm) in ("revolute", "continuous")]
+            raise SpecError(
+                f"--joints {','.join(joints)}: {j!r} of {name} is a prismatic joint (it slides, "
+                "in m); an atlas sweeps revolute joints in rad. Its revolute arm joints are: "
+                f"{', '.join(revolute) or 'none'}.")
+    held = tuple(float(fixed.get(nm, 0.0)) for nm in names)
+    _check_held_in_limits(name, names, held, joints, arm.limits.lower_rad.tolist(),
+                          arm.limits.upper_rad.tolist(), types,
+                          "--posture" if posture is not None else
+                          "The held posture (the preset's or lab's; 0 for a custom arm's other "
+                          "joints)")
     axes = []
     for j in joints:
         i = names.index(j)
@@ -168,7 +192,6 @@ def atlas_slice(robot: str | None, joints: Sequence[str], n: int,
     from jacolab.crosscheck.cross_check import closed_form_for
 
     form = closed_form_for(path, tool, names)
-    held = tuple(float(fixed.get(nm, 0.0)) for nm in names)
     if lab is None:
         thresholds, thresholds_source, sweep = DEFAULT_THRESHOLDS, "jacolab defaults", None
     else:
@@ -179,6 +202,25 @@ def atlas_slice(robot: str | None, joints: Sequence[str], n: int,
                       closed_form=form.name if form is UR5_CLOSED_FORM else None,
                       thresholds=thresholds, thresholds_source=thresholds_source,
                       sweep_path=sweep)
+
+
+def _check_held_in_limits(arm: str, names: Sequence[str], held: Sequence[float],
+                          swept: Sequence[str], lower: Sequence[float], upper: Sequence[float],
+                          types: dict[str, str], given: str) -> None:
+    """Refuse a held joint outside its URDF limits (a posture the arm cannot take): the slice
+    would map metrics of a configuration that does not exist. Unlimited joints (continuous, or
+    ``lower > upper`` as the engines report them) and the swept joints are not checked."""
+    for nm, value, lo, hi in zip(names, held, lower, upper, strict=True):
+        if nm in swept or lo > hi or not (math.isfinite(lo) and math.isfinite(hi)):
+            continue
+        tol = 1e-9 * max(1.0, abs(lo), abs(hi))
+        if not lo - tol <= value <= hi + tol:
+            unit = "m" if types.get(nm) == "prismatic" else "rad"
+            raise SpecError(
+                f"{given} holds {nm} of {arm} at {value:g} {unit}, outside its URDF limits "
+                f"[{lo:g}, {hi:g}] {unit}: the arm cannot take that posture. Give --posture "
+                f"with {nm} between {lo:g} and {hi:g} (one value per arm joint, in chain order: "
+                f"{', '.join(names)}), or sweep {nm} as one of --joints.")
 
 
 def slice_lab(robot: str, names: Sequence[str], lower_rad: Sequence[float],
@@ -272,6 +314,9 @@ def compute_atlas(
         raise SpecError(f"--chunk {chunk_points!r} is not allowed: the grid points per chunk "
                         "must be a whole number >= 1 (default "
                         f"{DEFAULT_CHUNK_POINTS}).")
+    if workers is not None and (isinstance(workers, bool) or workers < 1):
+        raise SpecError(f"--workers {workers}: give at least 1 worker process (or leave it out "
+                        "to compute the chunks in this process).")
     where = atlas_slice(robot, joints, n, posture, urdf=urdf, tool_link=tool_link)
     rows = max(1, chunk_points // where.axis_a.n)
     tasks = [(where, r, min(r + rows, where.axis_b.n)) for r in range(0, where.axis_b.n, rows)]

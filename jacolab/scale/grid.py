@@ -163,7 +163,8 @@ def resolve_grid(lab: str, grid: Mapping[str, Sequence[GridValue]]) -> list[Grid
     for index, params in enumerate(expand(grid)):
         overrides = {k: _as_override(k, v) for k, v in params.items()}
         where = ", ".join(f"{k}={v}" for k, v in params.items())
-        spec = build_spec(data, overrides, f"lab {lab} at grid point {where}")
+        spec = build_spec(data, overrides, f"lab {lab} at grid point {where}",
+                          overrides_source=f"--grid {{key}} at grid point {where}")
         source = robot_source(spec)
         if source not in arms:
             with open_model("pybullet", resolve_urdf(source[0]), source[1]) as arm:

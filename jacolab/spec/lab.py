@@ -296,9 +296,11 @@ class ResolvedSpec(SpecBase):
     latency_budget_s: PositiveFinite = Field(description="Per-tick diagnostic budget (s).")
 
 
-def _origins(data: Mapping[str, Any], given: Mapping[str, Any], source: str) -> dict[str, str]:
+def _origins(data: Mapping[str, Any], given: Mapping[str, Any], source: str,
+             given_source: str | None = None) -> dict[str, str]:
     origins = {key: source for key, value in data.items() if value is not None}
-    origins.update({key: f"{FLAG_NAMES.get(key, key)} on the command line" for key in given})
+    origins.update({key: given_source.format(key=key) if given_source is not None
+                    else f"{FLAG_NAMES.get(key, key)} on the command line" for key in given})
     return origins
 
 
@@ -388,15 +390,18 @@ def build_spec(
     source: str,
     *,
     max_ticks: int = DEFAULT_MAX_TICKS,
+    overrides_source: str | None = None,
 ) -> LabSpec:
     """Validate ``data`` with ``overrides`` (non-None values win) into a :class:`LabSpec`.
 
     ``source`` names where ``data`` came from (``lab file PATH``); a message blames a flag only
-    for a key the overrides give. The tick count is checked against ``max_ticks``.
+    for a key the overrides give (``overrides_source``, e.g. ``"--grid {key}=..."``, names where
+    the overrides came from instead of the flags). The tick count is checked against
+    ``max_ticks``.
     """
     given = {k: v for k, v in overrides.items() if v is not None}
     data, given = _straight_auto(data, given, source)
-    origins = _origins(data, given, source)
+    origins = _origins(data, given, source, overrides_source)
     try:
         spec = LabSpec.model_validate({**data, **given})
     except ValidationError as exc:

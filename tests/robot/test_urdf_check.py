@@ -36,3 +36,14 @@ def test_every_preset_passes_and_matches_pybullet(name: str) -> None:
 def test_other_real_arms_pass(source: str) -> None:
     summary = check_urdf(resolve_urdf(source))
     assert summary.links and summary.joints
+
+
+@pytest.mark.parametrize("source", [
+    "example-robot-data:icub_description/robots/icub.urdf",  # ixx = iyy = -5.4e-20: a zero
+    "example-robot-data:romeo_description/urdf/romeo_laas_small.urdf",  # indefinite products
+    "example-robot-data:tiago_description/robots/tiago.urdf",
+])
+def test_real_inertias_that_are_not_quite_physical_pass(source: str) -> None:
+    """Negative masses and moments are refused (catalogue rows); these real models, whose
+    inertias are rounding-level negative or indefinite off the diagonal, are not."""
+    check_urdf(resolve_urdf(source))
