@@ -167,8 +167,13 @@ def draw_atlas(record: AtlasRecord, arrays: Mapping[str, NDArray[np.float32]],
             ax = axes[row][col]
             values = np.asarray(arrays[f"{kind}.{metric}"], dtype=np.float64)
             top = float(np.nanmax(values)) if np.isfinite(values).any() else 0.0
-            if not top > 0:  # zero everywhere (rank-deficient slice): one colour, no crash
+            zero = not top > 0  # zero everywhere (rank-deficient slice): one colour, said so
+            if zero:
                 top = 1.0
+                ax.text(0.5, 0.5, f"{metric} = 0 over the whole slice\n(rank-deficient "
+                        "everywhere)", transform=ax.transAxes, ha="center", va="center",
+                        fontsize=9, zorder=8, bbox={"boxstyle": "round,pad=0.3", "fc": "white",
+                                                    "ec": "k", "alpha": 0.9})
             image = ax.imshow(np.maximum(values, top * DYNAMIC_RANGE), origin="lower",
                               extent=extent, aspect="auto", cmap=CMAP,
                               norm=LogNorm(vmin=top * DYNAMIC_RANGE, vmax=top),
