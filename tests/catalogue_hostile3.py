@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from tests.catalogue_cases import HANG_GUARD_S, Case, _paused_save, chain_urdf
-from tests.catalogue_hostile import _good_copy_rerun, _sweep
+from tests.catalogue_hostile import MOTION, _good_copy_rerun, _sweep
 
 GROUP = "Atlases, record sizes, damaged bags and other files (issue 21, third pass)"
 PLANAR_JOINTS = "shoulder_joint,elbow_joint"
@@ -305,4 +305,9 @@ HOSTILE3: list[Case] = [
          "message blamed --duration)", 2, "from --grid duration_s at grid point duration_s=-1",
          lambda tmp: ["sweep", "lab-planar", "--grid", "duration_s=-1,0.05", "--out",
                       str(tmp / "out")]),
+    Case(GROUP, "monitor-topic-on-csv", "monitor m.csv --topic /arm/joint_states (a bag option "
+         "on a CSV was silently ignored)", 2, "applies to ROS 2 bags only",
+         lambda tmp: ((tmp / "m.csv").write_text(MOTION),
+                      ["monitor", str(tmp / "m.csv"), "--robot", "planar", "--topic",
+                       "/arm/joint_states", "--no-save"])[1]),
 ]

@@ -44,8 +44,9 @@ def monitor_command(
         str | None, typer.Option(help="Lab name of the record (default: the file's stem).")
     ] = None,
     topic: Annotated[
-        str, typer.Option(help="Bag topic of the joint states (ROS 2 JointState messages).")
-    ] = "/joint_states",
+        str | None, typer.Option(help="Bag topic of the joint states (ROS 2 JointState "
+                                 "messages; default /joint_states). ROS 2 bags only.")
+    ] = None,
     rate: Annotated[
         float | None, typer.Option(help="Sample rate [Hz] of a file without a time column.")
     ] = None,

@@ -358,13 +358,14 @@ def read_motion(
     path: str | Path,
     joint_names: Sequence[str],
     *,
-    topic: str = DEFAULT_TOPIC,
+    topic: str | None = None,
     rate_hz: float | None = None,
 ) -> RecordedMotion:
     """Read the trajectory at ``path`` for an arm with ``joint_names`` (chain order).
 
     ``rate_hz`` gives the sample times of files without a time column (``t_k = k / rate_hz``);
-    it is an error together with a time column, or for a bag. ``topic`` is the bag topic.
+    it is an error together with a time column, or for a bag. ``topic`` is the bag topic
+    (default :data:`DEFAULT_TOPIC`); it is an error for a file that is not a bag.
     """
     path = Path(path)
     if not path.exists():
@@ -374,8 +375,13 @@ def read_motion(
     if not path.is_dir():
         require_regular(path)
     if path.is_dir() or suffix in BAG_STORAGE:
-        raw = _read_bag(path, topic, joint_names)
+        raw = _read_bag(path, DEFAULT_TOPIC if topic is None else topic, joint_names)
         path = _bag_folder(path)
+    elif topic is not None:
+        raise MotionError(f"--topic {topic} applies to ROS 2 bags only; {path} is a "
+                          f"{suffix or 'suffix-less'} file, whose joints are matched by their "
+                          "column or array names. Drop --topic, or give a bag folder "
+                          "(sqlite3 or MCAP) or its .db3 / .mcap file.")
     elif suffix == ".csv":
         raw = _read_csv(path)
     elif suffix == ".npz":

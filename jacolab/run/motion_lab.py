@@ -38,7 +38,6 @@ from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, execute, re
 from jacolab.run.monitor import LOOP_NOTE, FloatArray, Progress, run_sweep
 from jacolab.run.motion_files import (
     DEFAULT_MAX_GAP_FACTOR,
-    DEFAULT_TOPIC,
     RecordedMotion,
     degrees_refusal,
     gap_labels,
@@ -104,7 +103,7 @@ def run_motion(
     tool_link: str | None = None,
     elbow_joint: str | None = None,
     name: str | None = None,
-    topic: str = DEFAULT_TOPIC,
+    topic: str | None = None,
     rate_hz: float | None = None,
     max_gap_factor: float = DEFAULT_MAX_GAP_FACTOR,
     expect_sha256: str | None = None,
@@ -287,7 +286,7 @@ def rerun_motion(
         path, robot=cfg.robot, urdf=None if cfg.robot else cfg.urdf,
         tool_link=None if cfg.robot else cfg.tool_link,
         elbow_joint=None if cfg.robot else cfg.elbow_joint, name=cfg.name,
-        topic=source.topic or DEFAULT_TOPIC, rate_hz=source.rate_hz_given,
+        topic=source.topic, rate_hz=source.rate_hz_given,
         max_gap_factor=source.max_gap_factor or DEFAULT_MAX_GAP_FACTOR,
         expect_sha256=source.sha256, degrees=source.angle_unit == "deg", out=out,
         write_artifacts=write_artifacts, command=command,
