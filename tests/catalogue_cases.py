@@ -13,6 +13,7 @@ of lab-planar, disk-full is the kernel's ENOSPC from ``/dev/full``, signals are 
 
 from __future__ import annotations
 
+import atexit
 import errno
 import hashlib
 import json
@@ -139,6 +140,7 @@ def base_record() -> Path:
         from jacolab.record.io import record_dir
 
         out = Path(tempfile.mkdtemp(prefix="jacolab-catalogue-"))
+        atexit.register(shutil.rmtree, out, ignore_errors=True)  # no leftover in $TMPDIR
         record = run_lab("lab-planar", out=out, plots=True, duration_s=0.05)
         _BASE["dir"] = record_dir(out, record)
     return _BASE["dir"]
@@ -537,6 +539,7 @@ def stale_template() -> Path:
             import tempfile
 
             root = Path(tempfile.mkdtemp(prefix="jacolab-stale-"))
+            atexit.register(shutil.rmtree, root, ignore_errors=True)  # no leftover in $TMPDIR
             out = root / "out"
             shutil.copytree(base_record(), out / "lab-planar" / base_record().name)
             _killed_save(out, root)

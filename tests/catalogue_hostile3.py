@@ -5,6 +5,7 @@ Appended to :data:`tests.catalogue_cases.CASES` (same :class:`~tests.catalogue_c
 
 from __future__ import annotations
 
+import atexit
 import functools
 import hashlib
 import json
@@ -36,6 +37,7 @@ def _base_atlas() -> Path:
     from jacolab.scale.atlas import run_atlas
 
     out = Path(tempfile.mkdtemp(prefix="jacolab-catalogue-atlas-"))
+    atexit.register(shutil.rmtree, out, ignore_errors=True)  # no leftover in $TMPDIR
     _record, path = run_atlas("planar", PLANAR_JOINTS.split(","), 8, out=out, command="test",
                               write_plot=plot_atlas)
     return path.parent

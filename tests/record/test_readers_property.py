@@ -5,10 +5,12 @@ another exception, and nothing is written beside the input."""
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import copy
 import functools
 import json
+import shutil
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -137,6 +139,7 @@ def _summary_json() -> dict[str, Any]:
     from jacolab.scale.sweep import run_grid
 
     out = Path(tempfile.mkdtemp(prefix="jacolab-prop-sweep-"))
+    atexit.register(shutil.rmtree, out, ignore_errors=True)  # no leftover in $TMPDIR
     _summary, path = run_grid("lab-planar", {"duration_s": [0.02]}, out=out, workers=1)
     return json.loads(path.read_text())
 
@@ -167,6 +170,7 @@ def _atlas_files() -> dict[str, bytes]:
     from jacolab.scale.atlas import run_atlas
 
     out = Path(tempfile.mkdtemp(prefix="jacolab-prop-atlas-"))
+    atexit.register(shutil.rmtree, out, ignore_errors=True)  # no leftover in $TMPDIR
     _record, path = run_atlas("planar", ("shoulder_joint", "elbow_joint"), 4, out=out,
                               command="test")
     return {p.name: p.read_bytes() for p in path.parent.iterdir()}
