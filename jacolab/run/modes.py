@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from importlib import import_module
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -140,20 +141,28 @@ def register_mode(mode: LabMode) -> LabMode:
     return mode
 
 
+SHIPPED_MODES: dict[str, str] = {"sweep": "jacolab.run.sweep_mode",
+                                 "servo": "jacolab.run.servo_lab",
+                                 "motion": "jacolab.run.motion_lab"}
+"""The module of each shipped mode (it registers its mode when imported). :func:`get_mode`
+imports only the one asked for: a sweep never imports the servo loop or the motion readers."""
+
+
 def get_mode(name: str) -> LabMode:
     """The registered mode ``name``; a SpecError naming the modes otherwise."""
-    _register_shipped()
+    if name not in MODES and name in SHIPPED_MODES:
+        import_module(SHIPPED_MODES[name])
     mode = MODES.get(name)
     if mode is None:
+        _register_shipped()
         raise SpecError(f"Unknown lab mode {name!r}; the modes are: {', '.join(sorted(MODES))}.")
     return mode
 
 
 def _register_shipped() -> None:
-    """Import the shipped modes (each module registers its mode when imported)."""
-    import jacolab.run.motion_lab
-    import jacolab.run.servo_lab
-    import jacolab.run.sweep_mode  # noqa: F401
+    """Import every shipped mode (each module registers its mode when imported)."""
+    for module in SHIPPED_MODES.values():
+        import_module(module)
 
 
 def execute(
