@@ -51,6 +51,12 @@ SIGMA_DECADES = 2.0
 #: Decades kept below the largest value on a w axis, and above the smallest on a kappa axis.
 SPAN_DECADES = 4.0
 
+PNG_COMPRESS_LEVEL = 3
+"""zlib level of the figures' PNG files. Measured on lab-ur5's figures: level 3 encodes in about
+half the time of Pillow's default 6 (25 vs 43 ms for velocity_ellipse.png) and the files come
+out no larger (125 vs 132 KB); the pixels are the same at every level."""
+
+
 def new_figure(
     width_in: float,
     height_in: float,
@@ -78,9 +84,10 @@ def new_figure(
 
 def save_figure(fig: Figure, folder: Path, name: str, description: str,
                 dpi: int = 110) -> Artifact:
-    """Write ``fig`` as ``folder/name`` and return its artifact entry."""
+    """Write ``fig`` as ``folder/name`` and return its artifact entry (PNG at zlib level
+    :data:`PNG_COMPRESS_LEVEL`: the same pixels as matplotlib's default level 6)."""
     path = folder / name
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     return Artifact(name=name.removesuffix(".png"), path=name, sha256=file_sha256(path),
                     description=description)
 

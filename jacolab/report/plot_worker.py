@@ -2,8 +2,8 @@
 
 A run with plots spends most of its time in matplotlib: importing it (about 0.4 s) and drawing
 the figures (about 0.2 s each). :class:`PlotWorker` forks a worker when the run starts (before
-the URDF is loaded): the worker imports matplotlib and draws a small figure, so fonts are loaded,
-while the run computes. When the record is ready, :meth:`PlotWorker.write` sends it (pickled,
+the URDF is loaded): the worker imports matplotlib and loads the fonts (:func:`warm_up`) while
+the run computes. When the record is ready, :meth:`PlotWorker.write` sends it (pickled,
 about 1 MB for a 3001-tick sweep) to the worker, which forks once more and draws the figures in
 two processes at once (:func:`jacolab.report.plots.plot_jobs`, split by their drawing cost) into
 the record's staging folder. The files and their artifact entries are exactly those of
@@ -162,20 +162,19 @@ def _draw_split(record: EvidenceRecord, folder: Path) -> tuple[str, Any]:
 
 
 def warm_up() -> None:
-    """Import matplotlib and draw a small figure (loads fonts and fills matplotlib's caches),
-    so neither drawing process pays for it when the record arrives."""
-    import io
+    """Import everything drawing needs (matplotlib, the figure modules, the Agg canvas, Pillow's
+    PNG writer) and load the fonts the figures use, so neither drawing process pays for it
+    when the record arrives. No figure is drawn: measured on lab-ur5, drawing a small one here
+    cost about 0.1 s of CPU and made the four figures no faster (text layout and glyph caches
+    are per size and resolution)."""
+    import PIL.PngImagePlugin  # noqa: F401  (savefig imports it on first use)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
+    from matplotlib.font_manager import FontProperties, findfont, get_font
 
-    from jacolab.report.figure_style import new_figure
+    import jacolab.report.plots  # noqa: F401  (every figure module and matplotlib's axes)
 
-    fig = new_figure(3, 2)
-    ax = fig.subplots()
-    ax.plot([1.0, 2.0], [1e-3, 1.0], label="warm")
-    ax.set_yscale("log")
-    ax.set_title("warm", fontweight="bold")
-    ax.legend()
-    fig.text(0.01, 0.01, "warm", fontsize=7)
-    fig.savefig(io.BytesIO(), format="png", dpi=40)
+    for weight in ("normal", "bold"):
+        get_font(findfont(FontProperties(weight=weight)))
 
 
 def _serve(requests: IO[bytes], answers: IO[bytes]) -> None:
