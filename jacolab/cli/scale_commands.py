@@ -61,11 +61,11 @@ def sweep_command(
     Runs whose records already exist under --out (same resolved config) are skipped, so an
     interrupted sweep resumes where it stopped.
     """
-    from jacolab.report.sweep_plot import plot_sweep
     from jacolab.scale.grid import parse_grid
     from jacolab.scale.sweep import SweepState, run_grid
 
     parsed = parse_grid(grid, max_runs)
+    plot_sweep = _imported_meanwhile("jacolab.report.sweep_plot", "plot_sweep")
     if out.exists() and not out.is_dir():
         from jacolab.errors import OutputError
 
@@ -111,6 +111,24 @@ def sweep_command(
     console.print(f"Summary: {path}\nPlot: {path.with_name('sweep.png')}", markup=False)
     if counts["failed"]:
         raise typer.Exit(1)
+
+
+def _imported_meanwhile(module: str, name: str) -> Any:
+    """``module.name``, imported in a background thread started now, so matplotlib loads while
+    the workers start and run (the summary plot is drawn at the end); calling the result waits
+    for the import (re-done here, raising its error, if the thread failed)."""
+    import importlib
+    import threading
+
+    loader = threading.Thread(target=importlib.import_module, args=(module,), daemon=True,
+                              name=f"import {module}")
+    loader.start()
+
+    def call(*args: Any, **kwargs: Any) -> Any:
+        loader.join()
+        return getattr(importlib.import_module(module), name)(*args, **kwargs)
+
+    return call
 
 
 def sweep_interrupted(exc: KeyboardInterrupt, state: Any) -> int:

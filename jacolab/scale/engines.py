@@ -22,8 +22,11 @@ from typing import Any
 
 from jacolab.errors import JacolabError, SpecError
 
-PRELOAD = ["jacolab.run.lab", "jacolab.robot.pinocchio_model"]
-"""Modules the local forkserver imports once, before it forks workers."""
+PRELOAD = ["jacolab.scale.warm"]
+"""Modules the local forkserver imports once, before it forks workers: importing
+:mod:`jacolab.scale.warm` runs a tiny lab, so each worker starts with the runner imported and
+its first-use costs paid (measured: a first lab-ur5 run in a fresh process costs about 0.35 s
+more CPU than the next ones)."""
 
 ONE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
                                      "MKL_NUM_THREADS")}
