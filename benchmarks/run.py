@@ -24,15 +24,23 @@ Sections
   around each tick's work, pooled over rounds: p50, p95). jacolab's per-tick samples are the
   record's own latency samples (the in-loop work, the decision path when directions are batched
   after the loop).
-* ``process``: whole ``python`` processes, interleaved: ``jacolab run lab-ur5`` (4 plots),
-  ``--no-plots``, ``benchmarks/handout_lab.py`` (a handout-style script: one kind, one plot) and
-  ``benchmarks/lean_lab.py`` (the record's traces with raw calls, to JSON). Median wall times.
+* ``process``: whole ``python`` processes, interleaved after one untimed warm-up round:
+  ``jacolab run lab-ur5`` (4 plots), ``--no-plots``, ``benchmarks/handout_lab.py`` (a
+  handout-style script: one kind, one plot) and ``benchmarks/lean_lab.py`` (the record's traces
+  with raw calls, to JSON). Median wall times, and median CPU times: user + system time of the
+  process and of the descendants it waited for (``os.wait4``; the plot worker and its second
+  drawing process count), so drawing in parallel can lower the wall ratio but never the CPU
+  one. The timed processes run without ``PYTHONDONTWRITEBYTECODE`` (:func:`child_env`).
 * ``scaling``: ``run_lab("lab-ur5", out=None)`` in this process at 300, 3k and 30k ticks; the
   marginal per-tick cost between 3k and 30k against that between 300 and 3k; peak traced memory
   per tick at 30k (``tracemalloc``).
 * ``sweep``: :func:`jacolab.scale.sweep.run_grid` on a 40-run lab-ur5 grid (elbow_to_deg 0..9
   x seed 0..3): 1 vs 2 local worker processes, and a standing Dask ``LocalCluster`` of 2 worker
-  processes against the 2-process pool; two rounds, the second in reverse order.
+  processes against the 2-process pool; two rounds, the second in reverse order. Then the
+  issue's command as whole processes, interleaved like ``process``: ``jacolab sweep lab-ur5
+  --grid seed=0:8`` with ``--workers 1``, ``--workers 2`` and ``--scheduler`` the same standing
+  cluster (process start-up, the pool's start and the summary plot counted; wall times only:
+  the pool's forkserver is not a waited-for child, so its CPU time would not be counted).
 * ``atlas``: a 512 x 512 UR5 atlas (elbow x wrist 2), whole call, and per grid point.
 """
 
@@ -292,26 +300,64 @@ def section_tick(args: argparse.Namespace) -> dict[str, Any]:
 # ---------------------------------------------------------------- whole processes
 
 
-def _time_processes(commands: dict[str, Callable[[int], list[str]]], reps: int
+def child_env() -> dict[str, str]:
+    """The environment of the timed processes: this one's, without ``PYTHONDONTWRITEBYTECODE``.
+
+    An installed jacolab has its bytecode compiled (pip compiles at install; an editable
+    install writes ``__pycache__`` on first import), as numpy, PyBullet and matplotlib, which the
+    handout script imports, have theirs in site-packages. With the variable set (some sandboxes
+    and CI images set it) every ``jacolab`` process would recompile its ~80 modules from source
+    while the reference script did not, a cost no user pays. The untimed warm-up round below
+    writes the cache."""
+    env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
+def _run_child(argv: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """Run ``argv`` to completion; (wall seconds, CPU seconds). CPU is user + system time of
+    the process and of every descendant it waited for (``os.wait4``: jacolab's plot worker and
+    its second drawing process count)."""
+    start = time.perf_counter()
+    proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env=env)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - start
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise subprocess.CalledProcessError(proc.returncode, argv)
+    return wall, usage.ru_utime + usage.ru_stime
+
+
+def _time_processes(commands: dict[str, Callable[[int], list[str]]], reps: int, *,
+                    warm_up: bool = True
                     ) -> tuple[dict[str, float], dict[str, dict[str, Any]]]:
     """Run every command ``reps`` times, interleaved (repetition ``r`` starts ``r`` commands
     further on, so no command always runs first); ``commands[key](r)`` is its argv at
-    repetition ``r``. Returns the median wall time per key and a row per key (median, p95,
-    every run)."""
-    times: dict[str, list[float]] = {k: [] for k in commands}
+    repetition ``r`` (``-1``: the untimed warm-up round, which fills the OS file cache and
+    jacolab's bytecode cache). Returns the median wall time per key and a row per key (median
+    and p95 wall, median CPU time, every run)."""
+    env = child_env()
     keys = list(commands)
+    if warm_up:
+        for key in keys:
+            _run_child(commands[key](-1), env)
+    times: dict[str, list[float]] = {k: [] for k in commands}
+    cpus: dict[str, list[float]] = {k: [] for k in commands}
     for r in range(reps):
         for key in keys[r % len(keys):] + keys[: r % len(keys)]:
-            start = time.perf_counter()
-            subprocess.run(commands[key](r), cwd=ROOT, check=True, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
-            times[key].append(time.perf_counter() - start)
+            wall, cpu = _run_child(commands[key](r), env)
+            times[key].append(wall)
+            cpus[key].append(cpu)
     med = {k: statistics.median(v) for k, v in times.items()}
-    rows = {k: {"median_s": med[k], "p95_s": _p(v, 95), "runs_s": v} for k, v in times.items()}
+    rows = {k: {"median_s": med[k], "p95_s": _p(v, 95), "cpu_median_s": statistics.median(cpus[k]),
+                "runs_s": v, "cpu_runs_s": cpus[k]} for k, v in times.items()}
     return med, rows
 
 
 def section_process(args: argparse.Namespace) -> dict[str, Any]:
+    """Whole processes, interleaved: ``jacolab run lab-ur5`` with its figures and with
+    ``--no-plots``, the handout-style script and the lean script; wall and CPU ratios."""
     lab = lab_trajectory("lab-ur5", None)
     spec = lab["spec"]
     names = lab["joint_names"]
@@ -340,14 +386,20 @@ def section_process(args: argparse.Namespace) -> dict[str, Any]:
                                     args.reps)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    cpu = {k: v["cpu_median_s"] for k, v in rows.items()}
     h, lean = med["handout-style script"], med["lean script (same traces, JSON)"]
     ratios = [
-        ("process: jacolab run lab-ur5 (4 plots) / handout-style script",
+        ("process wall: jacolab run lab-ur5 (4 plots) / handout-style script",
          med["jacolab run lab-ur5"] / h, 1.2),
-        ("process: jacolab run lab-ur5 --no-plots / handout-style script",
+        ("process CPU: jacolab run lab-ur5 (4 plots) / handout-style script",
+         cpu["jacolab run lab-ur5"] / cpu["handout-style script"], 1.3),
+        ("process wall: jacolab run lab-ur5 --no-plots / handout-style script",
          med["jacolab run lab-ur5 --no-plots"] / h, 0.6),
-        ("process: lean script / jacolab run lab-ur5", lean / med["jacolab run lab-ur5"], None),
-        ("process: lean script / jacolab run --no-plots",
+        ("process CPU: jacolab run lab-ur5 --no-plots / handout-style script",
+         cpu["jacolab run lab-ur5 --no-plots"] / cpu["handout-style script"], None),
+        ("process wall: lean script / jacolab run lab-ur5", lean / med["jacolab run lab-ur5"],
+         None),
+        ("process wall: lean script / jacolab run --no-plots",
          lean / med["jacolab run lab-ur5 --no-plots"], None),
     ]
     return {"reps": args.reps, "commands": {k: " ".join(v) for k, v in commands.items()},
@@ -469,6 +521,8 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
     cpus: dict[str, list[float]] = {k: [] for k in engines}
     tmp = Path(tempfile.mkdtemp(prefix="jacolab-sweep-bench-"))
     keys = list(engines)
+    cli_med: dict[str, float] = {}
+    cli_rows: dict[str, dict[str, Any]] = {}
     try:
         for r in range(1 if args.tiny else 2):
             for key in keys if r % 2 == 0 else keys[::-1]:
@@ -477,6 +531,18 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
                 assert ran == runs, f"{key}: {ran} of {runs} runs"
                 times[key].append(wall)
                 cpus[key].append(cpu)
+        if not args.tiny:  # the issue's command, whole processes (start-up and plot counted)
+            address = cluster.scheduler_address  # type: ignore[union-attr]
+            cli = ["-m", "jacolab", "sweep", "lab-ur5", "--grid", "seed=0:8", "-q"]
+
+            def command(extra: list[str], name: str) -> Callable[[int], list[str]]:
+                return lambda r: [sys.executable, *cli, *extra, "--out", str(tmp / f"{name}{r}")]
+
+            cli_med, cli_rows = _time_processes({
+                "jacolab sweep --workers 1": command(["--workers", "1"], "w1-"),
+                "jacolab sweep --workers 2": command(["--workers", "2"], "w2-"),
+                "jacolab sweep --scheduler (dask, 2)": command(["--scheduler", address], "d-"),
+            }, args.reps)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         if client is not None:
@@ -496,6 +562,17 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
         ratios.append(("sweep: Dask LocalCluster / local pool, 2 workers each",
                        med["dask LocalCluster, 2 worker processes"] / med["local, 2 workers"],
                        1.2))
+    if cli_med:
+        out["processes"] = cli_rows
+        out["reps"] = args.reps
+        ratios += [
+            ("process: jacolab sweep lab-ur5 --grid seed=0:8, --workers 1 / --workers 2",
+             cli_med["jacolab sweep --workers 1"] / cli_med["jacolab sweep --workers 2"], 1.7,
+             True),
+            ("process: jacolab sweep seed=0:8, Dask LocalCluster (2) / --workers 2",
+             cli_med["jacolab sweep --scheduler (dask, 2)"]
+             / cli_med["jacolab sweep --workers 2"], 1.0),
+        ]
     out["ratios"] = [_ratio(*r) for r in ratios]
     return out
 
@@ -653,9 +730,10 @@ def _print_section(name: str, result: dict[str, Any]) -> None:
                   f"{row['tick_us_p50']:12.2f} {row['tick_us_p95']:12.2f}")
     if "processes" in result:
         print(f"{result['reps']} interleaved repetitions")
-        print(f"{'process':<36} {'median s':>9} {'p95 s':>9}")
+        print(f"{'process':<36} {'median s':>9} {'p95 s':>9} {'CPU s':>9}")
         for proc, row in result["processes"].items():
-            print(f"{proc:<36} {row['median_s']:9.3f} {row['p95_s']:9.3f}")
+            print(f"{proc:<36} {row['median_s']:9.3f} {row['p95_s']:9.3f} "
+                  f"{row['cpu_median_s']:9.3f}")
     if "marginal_us_per_tick" in result:
         for ticks, med in zip(result["ticks"], result["median_s"], strict=True):
             print(f"run_lab at {ticks:>6} ticks: {med:7.3f} s")
