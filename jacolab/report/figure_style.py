@@ -53,8 +53,9 @@ SPAN_DECADES = 4.0
 
 PNG_COMPRESS_LEVEL = 3
 """zlib level of the figures' PNG files. Measured on lab-ur5's figures: level 3 encodes in about
-half the time of Pillow's default 6 (25 vs 43 ms for velocity_ellipse.png) and the files come
-out no larger (125 vs 132 KB); the pixels are the same at every level."""
+half the time of Pillow's default 6 (25 vs 43 ms for velocity_ellipse.png), the files stay
+within 5% of their size at level 6 (velocity_ellipse 140 vs 146 KB, kappa 53 vs 51 KB), and the
+decoded pixels are identical."""
 
 
 def new_figure(
