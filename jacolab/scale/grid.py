@@ -67,10 +67,12 @@ def _range(key: str, text: str, max_runs: int = DEFAULT_MAX_RUNS) -> list[GridVa
         raise SpecError(bad)
     values: list[GridValue]
     if ints:
-        span = range(ints[0], ints[1], ints[2] if len(ints) == 3 else 1)
-        if len(span) > max_runs:  # counted before any value is made
-            raise _too_many(f"--grid {key}={text}", len(span), max_runs)
-        values = list(span)
+        start, stop, istep = ints[0], ints[1], ints[2] if len(ints) == 3 else 1
+        # counted before any value is made, in integers: len(range(...)) overflows past 2**63
+        n = max(0, -((start - stop) // istep))
+        if n > max_runs:
+            raise _too_many(f"--grid {key}={text}", n, max_runs)
+        values = list(range(start, stop, istep))
     else:
         count = math.ceil((nums[1] - nums[0]) / step - 1e-9)
         if count > max_runs:
