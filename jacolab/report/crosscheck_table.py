@@ -27,21 +27,26 @@ def _pair_label(p: PairCheck) -> str:
 
 
 def pairs_table(section: CrossCheckSection) -> Table:
-    """Per method pair: max abs error per block, tolerance, verdict."""
+    """Per method pair: what is compared (``J`` the Jacobian, ``det`` its determinant), the max
+    abs difference over the panel (``lin`` the linear rows [m/rad], ``ang`` the angular rows
+    [rad/rad]; for ``det`` the determinant's, in ``lin``), the tolerance (linear / angular where
+    they differ) and the verdict."""
     table = Table(title=f"Cross-check: {section.panel_size} postures ({section.n_random} random, "
                   f"seed {section.seed}; {section.n_trajectory} trajectory; {section.n_crossing} "
                   f"crossing), verdict: {section.verdict.upper()}")
-    for col in ("pair", "max |dJ| linear", "max |dJ| angular", "max |d det|", "tolerance",
-                "verdict"):
-        table.add_column(col, justify="left" if col in ("pair", "verdict") else "right")
+    table.box, table.show_edge, table.pad_edge = box.SIMPLE_HEAD, False, False
+    for col in ("pair", "of", "max |d| lin", "max |d| ang", "tolerance", "verdict"):
+        table.add_column(escape(col),
+                         justify="left" if col in ("pair", "of", "verdict") else "right")
     for p in section.pairs:
         if p.quantity == "determinant":
-            tol = _e(p.tolerance_det)
+            of, lin, ang, tol = "det", _e(p.max_abs_det), "-", _e(p.tolerance_det)
         else:
+            of, lin, ang = "J", _e(p.max_abs_linear), _e(p.max_abs_angular)
             tol = (_e(p.tolerance_linear) if p.tolerance_linear == p.tolerance_angular
-                   else f"{_e(p.tolerance_linear)} / {_e(p.tolerance_angular)}")
-        table.add_row(_pair_label(p), _e(p.max_abs_linear), _e(p.max_abs_angular),
-                      _e(p.max_abs_det), tol, "agree" if p.agree else "DISAGREE")
+                   else f"{_e(p.tolerance_linear)}/{_e(p.tolerance_angular)}")
+        label = f"{METHOD_LABEL[p.method_a]} vs {METHOD_LABEL[p.method_b]}"
+        table.add_row(label, of, lin, ang, tol, "agree" if p.agree else "DISAGREE")
     return table
 
 

@@ -23,8 +23,9 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-PHRASE_COLUMNS = ("note",)
-"""Headers of the columns whose cells are phrases joined by ``", "``, broken only between them."""
+PHRASE_COLUMNS = ("note", "pair")
+"""Headers of the columns whose cells are phrases joined by ``", "``, broken only between them
+(a cross-check ``pair`` such as ``PyBullet vs Pinocchio`` is one phrase: never split)."""
 
 PHRASE_SEP = ", "
 

@@ -138,3 +138,21 @@ def test_pack_phrases() -> None:
 def test_wide_is_an_option(command: str) -> None:
     result = CliRunner(env={"COLUMNS": "200"}).invoke(app, [command, "--help"])
     assert "--wide" in result.stdout
+
+
+@pytest.mark.parametrize("width", [80, 100])
+def test_crosscheck_pairs_stay_whole_on_one_line(lab_record: EvidenceRecord, width: int) -> None:
+    """Each cross-check row is one line at 80 columns: its pair (``PyBullet vs Pinocchio``) and
+    its tolerance (``8.29e-05/1.43e-04``) are never split, as they were one word a line."""
+    from jacolab.report.crosscheck_table import METHOD_LABEL
+
+    assert lab_record.crosscheck is not None
+    text = _render(lab_record, width)
+    rows = [line for line in text.splitlines() if " vs " in line and line.rstrip().endswith(
+        ("agree", "DISAGREE"))]
+    assert len(rows) == len(lab_record.crosscheck.pairs)
+    for pair, row in zip(lab_record.crosscheck.pairs, rows, strict=True):
+        assert row.startswith(f"{METHOD_LABEL[pair.method_a]} vs {METHOD_LABEL[pair.method_b]} ")
+        if pair.quantity == "jacobian" and pair.tolerance_linear != pair.tolerance_angular:
+            assert f"{pair.tolerance_linear:.2e}/{pair.tolerance_angular:.2e}" in row
+    assert _longest(text) <= width
