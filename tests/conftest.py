@@ -43,3 +43,18 @@ def ur5_record():
     from jacolab.api import run_lab
 
     return run_lab("lab-ur5", out=None)
+
+
+FIRST = ("tests/test_catalogue.py", "tests/test_packaging.py")
+"""Modules run first. Under pytest-xdist (``--dist worksteal``, pyproject.toml) each worker starts
+on a contiguous part of the collection and an idle worker steals tests from the *end* of another's
+queue, so a module at the front is never split between workers: the catalogue's child processes
+(all started at once by its module fixture) and the packaging tests' wheel are made once."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    def rank(item: pytest.Item) -> int:
+        path = item.nodeid.split("::")[0]
+        return FIRST.index(path) if path in FIRST else len(FIRST)
+
+    items.sort(key=rank)  # stable: the order within each module, and of the rest, is kept

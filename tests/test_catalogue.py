@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from tests import warm
 from tests.catalogue_cases import CASES, HANG_GUARD_S, PYTHON, ROOT, Case, base_record
 from tests.text import prose
 
@@ -34,8 +35,9 @@ def _child(case: Case, tmp: Path) -> tuple[int, str]:
     args = case.setup(tmp)
     env = {**os.environ, "PYTHONPATH": str(ROOT), "COLUMNS": "200"}
     env.pop("JACOLAB_LABS", None)
-    proc = subprocess.run([PYTHON, "-m", "jacolab", *args], cwd=tmp, env=env,
-                          capture_output=True, timeout=GUARD_S)
+    # a warm child (tests/warm.py): its own process, cwd and file descriptors, as
+    # `python -m jacolab` would be; what needs a cold interpreter is a "custom" case
+    proc = warm.run(args, cwd=tmp, env=env, timeout=GUARD_S)
     return proc.returncode, (proc.stdout + proc.stderr).decode(errors="replace")
 
 

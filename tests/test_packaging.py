@@ -70,12 +70,31 @@ def test_the_wheel_lists_and_runs_its_labs_outside_the_checkout(
     assert ROOT not in Path(module).parents, "the run must use the installed wheel"
 
 
+# Every shipped lab through the installed package's command line, in one interpreter of the
+# installed venv (the console script itself is run above and below; one start-up, not eight).
+_EVERY_LAB = """
+import pathlib, sys
+from typer.testing import CliRunner
+import jacolab
+from jacolab.cli import app
+print(pathlib.Path(jacolab.__file__).resolve())
+for lab in sys.argv[1:]:
+    result = CliRunner().invoke(app, ["run", lab, "--duration", "0.1", "--no-save"])
+    if result.exit_code != 0:
+        sys.exit(f"{lab}: exit {result.exit_code}: {result.output} {result.exception!r}")
+"""
+
+
 def test_the_wheel_runs_every_shipped_lab_and_a_lab_file_by_path(
     installed: Path, tmp_path: Path
 ) -> None:
-    for lab in sorted(p.stem for p in (ROOT / "labs").glob("*.toml")):
-        done = _jacolab(installed, tmp_path, "run", lab, "--duration", "0.1", "--no-save")
-        assert done.returncode == 0, f"{lab}: {done.stderr}"
+    labs = sorted(p.stem for p in (ROOT / "labs").glob("*.toml"))
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "JACOLAB_LABS")}
+    done = subprocess.run([str(installed / "bin" / "python"), "-c", _EVERY_LAB, *labs],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    module = Path(done.stdout.splitlines()[0])
+    assert ROOT not in module.parents, "the labs must run from the installed wheel"
     mine = tmp_path / "somewhere" / "my-lab.toml"
     mine.parent.mkdir()
     mine.write_text('robot = "planar"\njacobian = "position"\nduration_s = 0.2\n'

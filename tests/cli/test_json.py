@@ -1,7 +1,10 @@
 """``--json`` on run, monitor, check, validate, reproduce and labs: stdout is exactly one JSON
 object (parsed with json.loads), exit codes as without --json, errors one paragraph on stderr.
 
-Subprocesses, so stdout is the real file descriptor 1 (PyBullet prints its banner there)."""
+Child processes, so stdout is the real file descriptor 1 (PyBullet prints its banner there): a
+cold ``python -m jacolab`` for ``run`` and ``check`` (the banner is printed when PyBullet is first
+imported, and they import PyBullet and Pinocchio), warm children (:mod:`tests.warm`, real fds 1
+and 2 too) for the rest."""
 
 from __future__ import annotations
 
@@ -15,14 +18,19 @@ import pytest
 
 from jacolab.record.io import load_record
 from jacolab.report.json_summary import JSON_SCHEMA
+from tests import warm
 
 JACOLAB = [sys.executable, "-m", "jacolab"]
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _jacolab(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
-    done = subprocess.run([*JACOLAB, *args], capture_output=True, text=True, timeout=180,
-                          check=False, cwd=cwd, env=_env())
+def _jacolab(*args: str, cwd: Path = ROOT, cold: bool = False
+             ) -> subprocess.CompletedProcess[str]:
+    if cold:
+        done = subprocess.run([*JACOLAB, *args], capture_output=True, text=True, timeout=180,
+                              check=False, cwd=cwd, env=_env())
+    else:
+        done = warm.run(args, cwd=cwd, env=_env(), text=True)
     print(done.stdout, done.stderr)
     return done
 
@@ -43,7 +51,8 @@ def _json(done: subprocess.CompletedProcess[str], command: str) -> dict[str, Any
 @pytest.fixture(scope="module")
 def planar_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], Path]:
     out = tmp_path_factory.mktemp("json") / "records"
-    done = _jacolab("run", "lab-planar", "--duration", "0.5", "--out", str(out), "--json")
+    done = _jacolab("run", "lab-planar", "--duration", "0.5", "--out", str(out), "--json",
+                    cold=True)
     assert done.returncode == 0
     return _json(done, "run"), out
 
@@ -127,7 +136,7 @@ def test_reproduce_golden_json() -> None:
 
 
 def test_check_json() -> None:
-    done = _jacolab("check", "planar", "--json")
+    done = _jacolab("check", "planar", "--json", cold=True)
     assert done.returncode == 0
     got = _json(done, "check")
     assert got["agree"] is True and got["pairs"]

@@ -1,6 +1,7 @@
 """Bad input as a new user types it: one paragraph on stderr in the user's words, exit 2.
 
-Each case runs ``python -m jacolab`` in a subprocess (real stdout and stderr): stdout stays
+Each case runs ``python -m jacolab`` in a warm child process (:mod:`tests.warm`: real file
+descriptors for stdout and stderr, its own cwd and environment): stdout stays
 empty, stderr is one ``Error:`` paragraph holding the stated phrases, with no blank line, no
 traceback, no usage box, and none of the library's own words (pydantic field paths such as
 ``'thresholds.0'``, "Input should be", "Value error", a "robot preset" where none was asked for).
@@ -11,13 +12,12 @@ from __future__ import annotations
 import functools
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from jacolab.robot.sources import get_preset, resolve_urdf
+from tests import warm
 from tests.text import prose
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -104,8 +104,7 @@ def test_bad_input_gets_one_paragraph_in_users_words(name: str, tmp_path: Path) 
     args = [files.get(a, a) for a in args]
     env = {**os.environ, "PYTHONPATH": str(ROOT), "COLUMNS": "200"}
     env.pop("JACOLAB_LABS", None)
-    done = subprocess.run([sys.executable, "-m", "jacolab", *args], cwd=tmp_path, env=env,
-                          capture_output=True, text=True, timeout=120, check=False)
+    done = warm.run(args, cwd=tmp_path, env=env, text=True)
     print(done.stdout, done.stderr)
     assert done.returncode == 2
     assert done.stdout == ""

@@ -1,4 +1,5 @@
-"""The jacolab command: end to end in a subprocess, and every bad input through CliRunner."""
+"""The jacolab command: end to end in a subprocess, and every bad input through CliRunner or a
+warm child (:mod:`tests.warm`: a real process, its own stdout and stderr)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from jacolab.cli.app import app
 from jacolab.record.io import load_record
 from jacolab.record.models import RECORD_FILE
 from jacolab.spec.choices import BYTES_PER_TICK, DEFAULT_MAX_TICKS
+from tests import warm
 from tests.processes import read_stderr_until
 from tests.text import prose
 
@@ -184,8 +186,7 @@ def test_unwritable_output_folder(tmp_path: Path) -> None:
 
 def test_errors_go_to_stderr_with_a_clean_stdout(tmp_path: Path) -> None:
     env = {**os.environ, "COLUMNS": "200"}
-    done = subprocess.run([*JACOLAB, "run", "lab-nope"], capture_output=True, text=True,
-                          env=env, timeout=60, check=False)
+    done = warm.run(["run", "lab-nope"], text=True, env=env)
     assert done.returncode == 2
     assert done.stdout == ""
     assert "Unknown lab 'lab-nope'" in prose(done.stderr) and "Traceback" not in done.stderr
@@ -219,9 +220,8 @@ def test_a_file_that_is_not_xml_gets_one_paragraph_and_a_clean_stdout(tmp_path: 
     stdout) ever sees it: one paragraph on stderr naming the file and the XML error."""
     broken = tmp_path / "broken.urdf"
     broken.write_text("this is not xml")
-    done = subprocess.run([*JACOLAB, "run", "--urdf", str(broken), "--tool-link", "a",
-                           "--elbow-joint", "j"], capture_output=True, text=True, timeout=60,
-                          check=False)
+    done = warm.run(["run", "--urdf", str(broken), "--tool-link", "a", "--elbow-joint", "j"],
+                    text=True)
     assert done.returncode == 2
     assert done.stdout == ""
     assert "b3Error" not in done.stderr
@@ -284,8 +284,7 @@ def test_a_lab_file_error_is_blamed_on_the_file_and_key(tmp_path: Path) -> None:
                          f"duration_s (from lab file {lab})", "got -1")
     assert "--duration" not in text and "command line" not in text
     env = {**os.environ, "COLUMNS": "300"}
-    done = subprocess.run([*JACOLAB, "run", str(lab), "--no-save"], capture_output=True,
-                          text=True, env=env, timeout=60, check=False)
+    done = warm.run(["run", str(lab), "--no-save"], text=True, env=env)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert f"duration_s (from lab file {lab})" in prose(done.stderr)
     assert "--duration" not in done.stderr

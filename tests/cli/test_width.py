@@ -11,8 +11,6 @@ from __future__ import annotations
 import io
 import os
 import re
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -25,6 +23,7 @@ from jacolab.record.models import EvidenceRecord
 from jacolab.report.crosscheck_table import print_crosscheck
 from jacolab.report.run_summary import print_run_summary
 from jacolab.run.check import check_arm
+from tests import warm
 
 NARROW, WIDE = 80, 200
 BORDERS = re.compile(r"[\u2500-\u257f…]+")  # box drawing; the ellipsis counts as a cut
@@ -61,6 +60,8 @@ def _render(draw: Callable[[Console], None], width: int) -> str:
 
 @pytest.fixture(scope="module", params=["lab-ur5", "lab-planar", "lab-ur5-servo"])
 def record(request: pytest.FixtureRequest) -> EvidenceRecord:
+    if request.param == "lab-ur5":  # the session's run (conftest.py)
+        return request.getfixturevalue("ur5_record")
     return run_lab(request.param, out=None)
 
 
@@ -83,11 +84,10 @@ def test_check_tables_fit_80_columns() -> None:
 
 
 def _cli(args: list[str], width: int, cwd: Path) -> str:
-    """stdout of ``jacolab ARGS`` in a subprocess run in ``cwd`` (a subprocess, not CliRunner
+    """stdout of ``jacolab ARGS`` in a child process run in ``cwd`` (a warm child, not CliRunner
     after a chdir: a sweep's forkserver would keep that folder for the rest of the session)."""
     env = {**os.environ, "PYTHONPATH": str(REPO), "COLUMNS": str(width)}
-    done = subprocess.run([sys.executable, "-m", "jacolab", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=300, check=False)
+    done = warm.run(args, cwd=cwd, env=env, text=True)
     assert done.returncode in (0, 1), done.stdout + done.stderr
     return done.stdout
 

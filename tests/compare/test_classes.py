@@ -33,10 +33,9 @@ Data = dict[str, Any]
 
 
 @pytest.fixture(scope="module")
-def sweep() -> EvidenceRecord:
-    from jacolab.run.lab import run_lab
-
-    return run_lab("lab-ur5", out=None)
+def sweep(ur5_record: EvidenceRecord) -> EvidenceRecord:
+    """The session's lab-ur5 run (conftest.py); records are frozen, each test edits a copy."""
+    return ur5_record
 
 
 @pytest.fixture(scope="module")

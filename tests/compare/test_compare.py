@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +23,7 @@ from jacolab.record.io import LoadedRecord, load_one
 from jacolab.record.models import FailureLabel
 from jacolab.record.validate import validate_paths
 from jacolab.report.compare_render import render_json, render_markdown, verdict_lines
+from tests import warm
 from tests.text import prose
 
 SHORT = {"duration_s": 0.2, "rate_hz": 100.0}
@@ -323,9 +322,8 @@ def test_cli_reproduce_names_a_tampered_number_and_a_changed_environment(
 
 
 def test_compare_through_a_subprocess(runs: dict[str, Path]) -> None:
-    done = subprocess.run(
-        [sys.executable, "-m", "jacolab", "compare", str(runs["base"]), str(runs["threshold"]),
-         "--format", "json"], capture_output=True, text=True, timeout=120, check=False)
+    done = warm.run(["compare", str(runs["base"]), str(runs["threshold"]), "--format", "json"],
+                    text=True)  # a child process (tests/warm.py)
     print(done.stdout[-2000:], done.stderr[-2000:])
     assert done.returncode == 1
     report = json.loads(done.stdout)

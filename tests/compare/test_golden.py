@@ -14,8 +14,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -41,6 +39,7 @@ from jacolab.record.golden import load_golden
 from jacolab.record.models import EvidenceRecord
 from jacolab.rerun.golden import REFRESH_COMMAND, check_golden
 from jacolab.spec.catalog import lab_names
+from tests import warm
 from tests.text import prose
 
 LABS = lab_names()
@@ -399,8 +398,7 @@ def test_reproduce_cli_on_a_tampered_golden_through_a_subprocess(tmp_path: Path)
     tick = data["ticks"][_plain_row(data)]
     _sample_sigma_min(data)
     path = _write(tmp_path, data)
-    done = subprocess.run([sys.executable, "-m", "jacolab", "reproduce", str(path), "--no-save"],
-                          capture_output=True, text=True, timeout=300, check=False)
+    done = warm.run(["reproduce", str(path), "--no-save"], text=True)  # a child process
     print(done.stdout[-4000:], done.stderr[-2000:])
     assert done.returncode == 1
     assert "DIFFERENT" in done.stdout and "samples.traces.kinds.position.sigma_min" in done.stdout

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from jacolab.api import run_lab
 from jacolab.crosscheck.cross_check import EXACT_TOL, build_panel, cross_check, crosscheck_failures
 from jacolab.crosscheck.finite_diff import fd_jacobian
 from jacolab.kinematics.so3 import so3_log
@@ -150,11 +149,6 @@ def test_joints_are_matched_by_name_not_index(tmp_path: Path) -> None:
         assert pin_jac._columns == [1, 2] and pin_jac.model.nq == 4
         section = cross_check(arm, build_panel(arm, seed=5, n_random=8), seed=5)
     assert section.verdict == "agree", section.summary
-
-
-@pytest.fixture(scope="module")
-def ur5_record() -> EvidenceRecord:
-    return run_lab("lab-ur5", out=None)
 
 
 def test_every_run_record_carries_the_crosscheck(ur5_record: EvidenceRecord) -> None:

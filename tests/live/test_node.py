@@ -97,8 +97,22 @@ def test_a_taken_port_exits_2_naming_it(tmp_path: Path) -> None:
     assert not (tmp_path / "b").exists()
 
 
+class _SeenAfterATick(threading.Event):
+    """A stop event the node sees only from its second check on (the node checks it once per
+    tick): set from another thread after 0.3 s, as before, but on a loaded machine that can be
+    before the node's first tick, and the test needs a run that ticked, not a timed race."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.checks = 0
+
+    def is_set(self) -> bool:
+        self.checks += 1
+        return self.checks > 1 and super().is_set()
+
+
 def test_a_stop_closes_the_bag_and_says_interrupted(tmp_path: Path) -> None:
-    stop = threading.Event()
+    stop = _SeenAfterATick()
     threading.Timer(0.3, stop.set).start()
     result = run_node(duration_s=30.0, bag=tmp_path / "bag", port=free_port(), stop=stop)
     assert result.interrupted and 0 < result.ticks < 15000

@@ -33,7 +33,9 @@ def ur5(tmp_path_factory: pytest.TempPathFactory) -> tuple[PlanRecord, Path]:
     out = tmp_path_factory.mktemp("plan")
     from jacolab.api import run_plan as api_run_plan
 
-    record = api_run_plan("ur5", start=UR5_START, goal=UR5_GOAL, seed=3, budget_s=0.5, out=out)
+    # the budget is wall time: 1 s (was 0.5) so that BIT* still finds the better path when
+    # the other test workers (pytest-xdist) and other jobs share the CPUs
+    record = api_run_plan("ur5", start=UR5_START, goal=UR5_GOAL, seed=3, budget_s=1.0, out=out)
     path = out / record.lab / record.record_id / "record.json"
     loaded = load_record(path)
     assert isinstance(loaded, PlanRecord)

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -16,6 +14,7 @@ from jacolab.api import run_lab
 from jacolab.errors import RecordError
 from jacolab.record.io import save_record, to_json
 from jacolab.record.models import SCHEMA_VERSION, EvidenceRecord
+from tests import warm
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -56,8 +55,7 @@ def test_the_api_and_validate_reject_the_same_broken_record(
     path.write_text(json.dumps(data), encoding="utf-8")
     with pytest.raises(RecordError):
         jacolab.load_record(path)
-    done = subprocess.run([sys.executable, "-m", "jacolab", "validate", str(path)], cwd=ROOT,
-                          capture_output=True, text=True)
+    done = warm.run(["validate", str(path)], cwd=ROOT, text=True)
     assert done.returncode != 0 and "Traceback" not in done.stderr, done.stdout + done.stderr
 
 
@@ -72,16 +70,14 @@ def test_truncated_and_nan_files_are_refused_by_both(
         path.write_text(bad, encoding="utf-8")
         with pytest.raises(RecordError):
             jacolab.load_record(path)
-        done = subprocess.run([sys.executable, "-m", "jacolab", "validate", str(path)], cwd=ROOT,
-                              capture_output=True, text=True)
+        done = warm.run(["validate", str(path)], cwd=ROOT, text=True)
         assert done.returncode != 0 and "Traceback" not in done.stderr
 
 
 def test_a_record_the_code_wrote_loads_through_both(planar: EvidenceRecord, tmp_path: Path) -> None:
     path = save_record(planar, tmp_path)
     assert jacolab.load_record(path) == planar
-    done = subprocess.run([sys.executable, "-m", "jacolab", "validate", str(path)], cwd=ROOT,
-                          capture_output=True, text=True)
+    done = warm.run(["validate", str(path)], cwd=ROOT, text=True)
     assert done.returncode == 0, done.stdout + done.stderr
 
 

@@ -14,6 +14,7 @@ from jacolab.cli.app import app
 from jacolab.record.io import stale_partials
 from jacolab.record.staging import MARKER, made_by_jacolab, write_marker
 from tests.catalogue_cases import copied_record
+from tests.text import prose
 
 
 def _reaped() -> int:
@@ -52,7 +53,8 @@ def test_only_the_marked_staging_folder_is_removed(tmp_path: Path) -> None:
     assert stale_partials(tmp_path / "records") == [ours]
     code, text = _clean(str(tmp_path / "records"))
     assert code == 0, text
-    assert f"REMOVED  {ours}" in text.replace("\n", "")
+    # prose: where the line breaks depends on the length of the temporary folder's path
+    assert prose(f"REMOVED {ours}") in prose(text)
     assert text.count("REMOVED") == 1
     assert not ours.exists()
     assert (backup / "notes.txt").read_text() == "mine"

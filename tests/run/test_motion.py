@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 
 from jacolab.api import run_lab
 from jacolab.cli.app import app
+from jacolab.compare.pair import TIMING_FAILURE_CODES
 from jacolab.errors import MotionError
 from jacolab.record.io import load_record
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
@@ -133,7 +134,10 @@ def test_recorded_lab_motion_gives_the_lab_traces(fmt: str, lab: EvidenceRecord,
     # the same crossings, outcomes and failure labels as the lab
     assert [(e.kind, e.threshold, e.direction, e.tick) for e in rec.events] == \
         [(e.kind, e.threshold, e.direction, e.tick) for e in lab.events]
-    assert {f.code for f in rec.failures} == {f.code for f in lab.failures}
+    # but for the wall-clock ones: a loaded machine (a parallel test run) can push either run's
+    # per-tick latency over its budget
+    assert {f.code for f in rec.failures} - TIMING_FAILURE_CODES == \
+        {f.code for f in lab.failures} - TIMING_FAILURE_CODES
 
 
 def test_monitor_cli_prints_the_run_summary_and_reproduces(lab: EvidenceRecord, tmp_path: Path,

@@ -5,9 +5,6 @@ Durations are shortened through overrides; the full labs run in the README's tab
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
@@ -15,6 +12,7 @@ from jacolab.api import run_lab
 from jacolab.record.io import parse_record, to_json
 from jacolab.record.models import EvidenceRecord
 from jacolab.servo.loop import SafetyMonitor
+from tests import warm
 from tests.text import prose
 
 UR5 = "lab-ur5-servo"
@@ -144,12 +142,10 @@ def test_panda_servo_runs() -> None:
 
 def test_cli_rejects_bad_servo_input() -> None:
     for args in (["--controller", "nope"], ["--perturb", "latency=-1"], ["--perturb", "x"]):
-        done = subprocess.run([sys.executable, "-m", "jacolab", "run", UR5, "--no-save", *args],
-                              capture_output=True, text=True, timeout=60)
+        done = warm.run(["run", UR5, "--no-save", *args], text=True)
         assert done.returncode == 2, done.stderr
         assert "Traceback" not in done.stderr and "Error" in done.stderr  # ours or click's box
-    done = subprocess.run([sys.executable, "-m", "jacolab", "run", "lab-ur5", "--no-save",
-                           "--controller", "pinv"], capture_output=True, text=True, timeout=60)
+    done = warm.run(["run", "lab-ur5", "--no-save", "--controller", "pinv"], text=True)
     assert done.returncode == 2 and "servo labs only" in prose(done.stderr)
 
 

@@ -5,9 +5,6 @@ Every figure compared here comes from two short physics runs of the same lab; no
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
@@ -19,6 +16,7 @@ from jacolab.servo.analysis import DIRECTION_MIN_SPEED, line_geometry
 from jacolab.servo.stop import LEAD_GAIN, MIN_LEAD, Stop
 from jacolab.spec.choices import STOP_MODES
 from jacolab.spec.servo import merge_servo
+from tests import warm
 
 UR5 = "lab-ur5-servo"
 DURATION_S = 1.3  # pinv trips near 1.13 s and the arm is at rest before 1.3 s
@@ -139,7 +137,6 @@ def test_bad_stop_mode_is_one_paragraph_naming_the_choices() -> None:
     text = str(info.value)
     assert "'brake'" in text and "--stop on the command line" in text
     assert all(mode in text for mode in STOP_MODES) and "\n" not in text
-    done = subprocess.run([sys.executable, "-m", "jacolab", "run", UR5, "--no-save",
-                           "--stop", "brake"], capture_output=True, text=True, timeout=60)
+    done = warm.run(["run", UR5, "--no-save", "--stop", "brake"], text=True)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert all(mode in done.stderr for mode in STOP_MODES)
