@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import re
 import subprocess
 import sys
@@ -19,6 +20,7 @@ COMMANDS = sorted(GROUP.commands)  # type: ignore[attr-defined]
 UNIT = re.compile(r"\[(?:deg|rad|s|m/s|m|Hz|ticks)\]")
 
 
+@functools.cache  # the same screen each time: rendered once per command for the tests here
 def _help(*args: str) -> str:
     result = WIDE.invoke(app, [*args, "--help"])
     assert result.exit_code == 0, result.output

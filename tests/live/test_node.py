@@ -97,22 +97,23 @@ def test_a_taken_port_exits_2_naming_it(tmp_path: Path) -> None:
     assert not (tmp_path / "b").exists()
 
 
-class _SeenAfterATick(threading.Event):
-    """A stop event the node sees only from its second check on (the node checks it once per
-    tick): set from another thread after 0.3 s, as before, but on a loaded machine that can be
-    before the node's first tick, and the test needs a run that ticked, not a timed race."""
+class _SeenAfterTicks(threading.Event):
+    """A stop event the node sees only once it has checked it ``ticks`` times (it checks once
+    per tick): set from another thread after a few tenths of a second, as before, but on a
+    loaded machine (a parallel test run) that can be before the node's first ticks, and the
+    tests need a run that ticked, not a timed race."""
 
-    def __init__(self) -> None:
+    def __init__(self, ticks: int) -> None:
         super().__init__()
-        self.checks = 0
+        self.ticks, self.checks = ticks, 0
 
     def is_set(self) -> bool:
         self.checks += 1
-        return self.checks > 1 and super().is_set()
+        return self.checks > self.ticks and super().is_set()
 
 
 def test_a_stop_closes_the_bag_and_says_interrupted(tmp_path: Path) -> None:
-    stop = _SeenAfterATick()
+    stop = _SeenAfterTicks(1)
     threading.Timer(0.3, stop.set).start()
     result = run_node(duration_s=30.0, bag=tmp_path / "bag", port=free_port(), stop=stop)
     assert result.interrupted and 0 < result.ticks < 15000
@@ -157,7 +158,7 @@ def test_a_driven_run_writes_a_valid_record_with_the_tick_timing(tmp_path: Path)
 
 
 def test_a_stopped_run_records_that_it_was_interrupted(tmp_path: Path) -> None:
-    stop = threading.Event()
+    stop = _SeenAfterTicks(10)
     threading.Timer(0.4, stop.set).start()
     result = run_node(duration_s=30.0, bag=tmp_path / "bag", port=free_port(), stop=stop,
                       record=tmp_path / "records")
