@@ -13,8 +13,8 @@ missing extra's import error, a signal while importing): the tests of those keep
 ``subprocess.run([sys.executable, "-m", "jacolab", ...])``, as do the tests of the console
 script and of signals and pipes.
 
-One server per test process (so per xdist worker), on a Unix socket in its own temporary
-folder; it is stopped when the test process exits.
+One server per test process (so per xdist worker), on an abstract Unix socket of its own; it is
+stopped when the test process exits.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ import atexit
 import contextlib
 import json
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -46,12 +47,14 @@ def _start() -> str:
         proc = _server.get("proc")
         if proc is not None and proc.poll() is None:
             return str(_server["sock"])
-        folder = Path(tempfile.mkdtemp(prefix="jacolab-warm-"))
-        sock = folder / "s"
+        _stop()
+        folder = Path(tempfile.mkdtemp(prefix="warm-server-"))
+        # an abstract Unix socket (Linux): no file that a cleaner of /tmp could remove
+        sock = f"\0jacolab-warm-{os.getpid()}-{secrets.token_hex(8)}"
         log = open(folder / "server.log", "wb")  # noqa: SIM115 (kept open for the server)
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
         proc = subprocess.Popen([sys.executable, "-c", "from tests.warm import serve; serve()",
-                                 str(sock)], cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
+                                 sock[1:]], cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.PIPE, stderr=log)
         assert proc.stdout is not None
         ready = proc.stdout.readline()
@@ -87,7 +90,7 @@ def run(args: Sequence[str], *, cwd: str | Path | None = None,
     in a warm child (module docstring). ``timeout`` is a guard against a hang (the child is
     killed and :class:`subprocess.TimeoutExpired` raised), never a timed assertion."""
     sock_path = _start()
-    with tempfile.TemporaryDirectory(prefix="jacolab-warm-call-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="warm-child-") as tmp:
         files = {name: os.path.join(tmp, name) for name in ("in", "out", "err")}
         data = input.encode() if isinstance(input, str) else (input or b"")
         Path(files["in"]).write_bytes(data)
@@ -116,7 +119,7 @@ def run(args: Sequence[str], *, cwd: str | Path | None = None,
 # ------------------------------------------------------------------ the server (its own process)
 def serve() -> None:
     """Import what ``jacolab`` commands import, then fork a child per request (module doc)."""
-    sock_path = sys.argv[1]
+    sock_path = "\0" + sys.argv[1]
     import jacolab.api
     import jacolab.cli  # noqa: F401
     from jacolab.robot._quiet import import_pybullet
