@@ -53,7 +53,8 @@ def test_only_the_marked_staging_folder_is_removed(tmp_path: Path) -> None:
     assert stale_partials(tmp_path / "records") == [ours]
     code, text = _clean(str(tmp_path / "records"))
     assert code == 0, text
-    assert f"REMOVED {ours}" in prose(text)  # a long path wraps onto its own line at 80
+    # prose: where the line breaks depends on the length of the temporary folder's path
+    assert prose(f"REMOVED {ours}") in prose(text)
     assert text.count("REMOVED") == 1
     assert not ours.exists()
     assert (backup / "notes.txt").read_text() == "mine"
