@@ -65,11 +65,11 @@ def _wait_listening(port: int, proc: subprocess.Popen[bytes]) -> None:
 
 
 def signal_running_node(sig: int) -> Callable[[Path], tuple[int, str]]:
-    """``jacolab node --duration 600`` in a child, signalled once it publishes ``joint_states``
-    (a Zenoh subscriber on loopback sees the first one: the loop is ticking, no race, no sleep
-    in the test's logic). Checks what the signal must leave: the bag closed (its
-    metadata.yaml), a record labelled ``evaluation/interrupted`` naming the signal, the JSON
-    summary with ``interrupted`` and ``stop_signal``."""
+    """``jacolab node --duration 600`` in a child, signalled once it has published 5
+    ``joint_states`` (a Zenoh subscriber on loopback sees them: the loop is ticking and has the
+    2 ticks a record needs, no race, no sleep in the test's logic). Checks what the signal must
+    leave: the bag closed (its metadata.yaml), a record labelled ``evaluation/interrupted``
+    naming the signal, the JSON summary with ``interrupted`` and ``stop_signal``."""
     def runner(tmp: Path) -> tuple[int, str]:
         import zenoh
 
@@ -82,10 +82,15 @@ def signal_running_node(sig: int) -> Callable[[Path], tuple[int, str]]:
                       stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         try:
             _wait_listening(port, proc)
-            ticking = threading.Event()
+            ticking, seen = threading.Event(), [0]
+
+            def count(_sample: Any) -> None:  # a record needs 2 ticks: wait for the 5th state
+                seen[0] += 1
+                if seen[0] >= 5:
+                    ticking.set()
+
             with zenoh.open(zenoh_config(connect_port=port)) as session:
-                sub = session.declare_subscriber(KEYS["joint_states"],
-                                                 lambda _sample: ticking.set())
+                sub = session.declare_subscriber(KEYS["joint_states"], count)
                 assert ticking.wait(HANG_GUARD_S), "the node never published"
                 sub.undeclare()
             proc.send_signal(sig)
@@ -102,6 +107,20 @@ def signal_running_node(sig: int) -> Callable[[Path], tuple[int, str]]:
         assert name in label.message and label.value == summary["ticks"], label
         return proc.returncode, (err + out).decode(errors="replace")
     return runner
+
+def _drive_without_node(tmp: Path) -> tuple[int, str]:
+    """The client (``drive_line``, what ``jacolab node --drive line`` calls) with no node on its
+    port: it publishes nothing and says so once its wait for a subscriber runs out (0.5 s here,
+    10 s from the command line)."""
+    from jacolab.errors import JacolabError
+    from jacolab.live.node import drive_line
+
+    try:
+        drive_line(port=_free_port(), duration_s=0.1, match_timeout_s=0.5)
+    except JacolabError as e:
+        return 2, str(e)
+    return 0, "drove without a node"
+
 
 NODE_CASES = [
     Case(NODE, "node-unknown-sim", "`--sim ur5`", 2, "the node simulates: panda",
@@ -122,4 +141,7 @@ NODE_CASES = [
     Case(NODE, "node-sigterm", "SIGTERM to a running `jacolab node` (the same)", 143,
          "Terminated (SIGTERM) after", mode="custom",
          runner=signal_running_node(signal.SIGTERM)),
+    Case(NODE, "node-drive-without-node", "`--drive line` with no node listening on its port "
+         "(twists were put into nothing)", 2, "No node subscribes to cmd_vel", mode="api",
+         runner=_drive_without_node),
 ]

@@ -56,9 +56,10 @@ MAX_LINEAR_MPS = 2.0
 """Largest accepted |v| of a twist (m/s): twice the Panda's rated Cartesian speed (1.7 m/s)."""
 MAX_ANGULAR_RAD_S = 5.0
 """Largest accepted |omega| of a twist (rad/s): above the Panda's 2.5 rad/s rated rotation."""
-CONNECT_WAIT_S = 0.3
-"""The client waits this long (s) after opening before it publishes: what is put before Zenoh
-has learnt of the node's subscriber is dropped (measured: 6 of the first 85 twists lost)."""
+MATCH_TIMEOUT_S = 10.0
+"""The client publishes only once Zenoh reports a subscriber matching its ``cmd_vel`` publisher
+(what is put before Zenoh has routed the node's subscriber is dropped: 6 of the first 85 twists
+with a fixed 0.3 s wait, more on a loaded machine); it gives up after this long (s)."""
 KEYS = {"cmd_vel": "cmd_vel", "joint_states": "joint_states",
         "joint_commands": "joint_commands", "status": "singularity_status"}
 TYPES = {"cmd_vel": "geometry_msgs/msg/Twist", "joint_states": "sensor_msgs/msg/JointState",
@@ -464,14 +465,15 @@ def write_node_record(result: NodeResult, tick_ns: np.ndarray, out: Path, *,
 def drive_line(
     *, port: int = DEFAULT_PORT, duration_s: float = 2.0, speed_mps: float = 0.1,
     direction: tuple[float, float, float] | None = None, rate_hz: float = 100.0,
-    extra: list[bytes] | None = None,
+    extra: list[bytes] | None = None, match_timeout_s: float = MATCH_TIMEOUT_S,
 ) -> int:
     """The client: publish a constant ``cmd_vel`` twist along a line for ``duration_s`` (s).
 
     ``direction`` (world, normalised) defaults to the node's outward line: from the Panda's
     shoulder pivot to its tool at the node's start posture, which straightens the elbow.
     ``extra`` payloads are published first (the tests send a NaN twist). Returns the number of
-    twists sent. Connects to ``tcp/127.0.0.1:port``, scouting off.
+    twists sent. Connects to ``tcp/127.0.0.1:port``, scouting off, and publishes nothing until
+    the node's subscriber matches (a SpecError after ``match_timeout_s`` s without one).
     """
     zenoh = import_zenoh()
     d = np.array(direction if direction is not None else outward_direction(), dtype=np.float64)
@@ -482,7 +484,14 @@ def drive_line(
     sent = 0
     try:
         pub = session.declare_publisher(KEYS["cmd_vel"])
-        time.sleep(CONNECT_WAIT_S)  # the route to the node's subscriber forms after the open
+        waited = time.perf_counter() + match_timeout_s
+        while not pub.matching_status.matching:  # the route to the node's subscriber
+            if time.perf_counter() > waited:
+                raise SpecError(
+                    f"No node subscribes to {KEYS['cmd_vel']} on tcp/127.0.0.1:{port} (waited "
+                    f"{match_timeout_s:g} s): start `jacolab node --sim panda` first, or give "
+                    "the --port it listens on.")
+            time.sleep(0.005)
         for data in extra or []:
             pub.put(data)
             sent += 1

@@ -7,7 +7,6 @@ import math
 import socket
 import sys
 import threading
-import time
 from pathlib import Path
 from typing import Any
 
@@ -54,8 +53,7 @@ def node_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[NodeResult, Path
     out: dict[str, NodeResult] = {}
     node = threading.Thread(target=lambda: out.setdefault(
         "r", run_node(duration_s=1.5, bag=bag, port=port)))
-    node.start()
-    time.sleep(0.4)
+    node.start()  # drive_line waits until the node's subscriber matches: no sleep, no race
     sent = drive_line(port=port, duration_s=0.8, extra=bad)
     node.join(timeout=30)
     return out["r"], bag, sent
@@ -143,7 +141,6 @@ def test_a_driven_run_writes_a_valid_record_with_the_tick_timing(tmp_path: Path)
     node = threading.Thread(target=lambda: out.setdefault("r", run_node(
         duration_s=1.0, bag=tmp_path / "bag", port=port, record=tmp_path / "records")))
     node.start()
-    time.sleep(0.3)
     drive_line(port=port, duration_s=0.5)
     node.join(timeout=60)
     result = out["r"]
