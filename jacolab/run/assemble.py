@@ -179,6 +179,31 @@ def metrics_info(spec: ResolvedSpec, joint_names: Sequence[str]) -> MetricsInfo:
     )
 
 
+def percentiles(values: NDArray[np.float64], qs: Sequence[float]) -> list[float]:
+    """``np.percentile(values, q)`` for each ``q`` (its default, linear method), the same
+    floats bit for bit, from one sort. ``np.percentile`` imports ``numpy.ma`` on first use
+    (through ``np.unique``: 10-15 ms of CPU, a run's only use of it)."""
+    a = np.sort(np.asarray(values, dtype=np.float64).ravel())
+    n = a.size
+    if n == 0:
+        raise IndexError("percentiles of an empty array")
+    out: list[float] = []
+    for q in qs:
+        if np.isnan(a[-1]):  # NaN sorts last; numpy's result is NaN then
+            out.append(float("nan"))
+            continue
+        virtual = (n - 1) * (float(q) / 100.0)
+        if virtual >= n - 1:  # numpy interpolates the last value with itself
+            below, lo, hi = -1, a[-1], a[-1]
+        else:
+            below = math.floor(virtual)
+            lo, hi = a[below], a[below + 1]
+        t = np.float64(virtual - below)
+        diff = hi - lo  # numpy's _lerp: from the nearer end, so a weight of 1 gives hi exactly
+        out.append(float(hi - diff * (1 - t) if t >= 0.5 else lo + diff * t))
+    return out
+
+
 def latency_summary(samples_ns: NDArray[np.int64], budget_s: float, measured: str, *,
                     cpu_ns: NDArray[np.int64] | None = None,
                     late_ticks: int | None = None) -> Latency:
@@ -189,11 +214,12 @@ def latency_summary(samples_ns: NDArray[np.int64], budget_s: float, measured: st
     extra: dict[str, float | int | None] = {"late_ticks": late_ticks}
     if cpu_ns is not None:
         cpu = np.asarray(cpu_ns, dtype=np.float64) * 1e-9
-        extra.update(p99_s=float(np.percentile(s, 99)), cpu_p50_s=float(np.percentile(cpu, 50)),
-                     cpu_p99_s=float(np.percentile(cpu, 99)))
+        cpu_p50, cpu_p99 = percentiles(cpu, (50, 99))
+        extra.update(p99_s=percentiles(s, (99,))[0], cpu_p50_s=cpu_p50, cpu_p99_s=cpu_p99)
+    p50, p95 = percentiles(s, (50, 95))
     return Latency(
         measured=measured, budget_s=budget_s, n_samples=int(s.size),
-        p50_s=float(np.percentile(s, 50)), p95_s=float(np.percentile(s, 95)),
+        p50_s=p50, p95_s=p95,
         max_s=float(s.max()), mean_s=float(s.mean()),
         over_budget=int(np.count_nonzero(s > budget_s)), **extra,
     )
