@@ -29,7 +29,7 @@ from jacolab.record.io import ArtifactWriter, load_one, load_record
 from jacolab.record.models import RECORD_FILE, Artifact, EvidenceRecord
 from jacolab.run.lab import DEFAULT_OUT
 from jacolab.run.lab import run_lab as _run_lab
-from jacolab.run.monitor import Progress
+from jacolab.run.monitor import Progress, heap_frozen
 from jacolab.spec.lab import DEFAULT_MAX_TICKS, LabSpec, ResolvedSpec
 
 if TYPE_CHECKING:
@@ -74,7 +74,7 @@ def run_lab(
     :mod:`jacolab.report.plot_worker`); the files are the same either way.
     """
     _check_animate(animate, out)
-    with _plot_worker(plots and out is not None and parallel_plots) as worker:
+    with heap_frozen(), _plot_worker(plots and out is not None and parallel_plots) as worker:
         writer = _artifact_writer(plots and out is not None, animate, animation_progress, worker)
         return _run_lab(lab, out=out, write_artifacts=writer, posture=posture, progress=progress,
                         command=command, servo=servo, max_ticks=max_ticks, **overrides)
@@ -102,7 +102,7 @@ def run_motion(
     from jacolab.run.motion_lab import run_motion as _run_motion
 
     _check_animate(animate, out)
-    with _plot_worker(plots and out is not None and parallel_plots) as worker:
+    with heap_frozen(), _plot_worker(plots and out is not None and parallel_plots) as worker:
         writer = _artifact_writer(plots and out is not None, animate, animation_progress, worker)
         return _run_motion(motion, out=out, write_artifacts=writer, **options)
 

@@ -123,6 +123,29 @@ def gc_paused() -> Iterator[None]:
             gc.enable()
 
 
+@contextlib.contextmanager
+def heap_frozen() -> Iterator[None]:
+    """Move every object alive now (the imported modules, classes, schemas: hundreds of
+    thousands) out of the cyclic collector's reach for the block (``gc.freeze``), and back on
+    the way out (``gc.unfreeze``); nothing changes when something is frozen already (its owner
+    unfreezes). Reference counting frees as usual.
+
+    A run allocates enough (the record's per-tick lists, its validation, the figures) to trigger
+    a few full collections, each of which walked all of those objects: measured on lab-ur5,
+    the collector cost 0.06 s of CPU with ``--no-plots`` and 0.1-0.15 s with the figures drawn in
+    the process, about half of it in full passes. Frozen before a fork (the plot worker), the
+    objects' pages are also never written by a collector pass in either process.
+    """
+    if gc.get_freeze_count():
+        yield
+        return
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
 def monitor(
     model: KinematicModel,
     source: MotionSource,
