@@ -56,7 +56,9 @@ def straight_elbow_setup(
     ``straight_elbow_deg`` is given, the angle is found on the model
     (:func:`~jacolab.robot.straight_elbow.find_straight_elbow`); an unset ``elbow_to_deg`` then
     defaults to it, and an unset ``elbow_from_deg`` to 90 deg from it (on the side inside the
-    limits), so the default sweep ends at full extension.
+    limits), so the default sweep ends at full extension; a given angle sets the same defaults
+    (the sweep ends at the angle the user says is straight, and the record says how far that
+    is from the model's own).
     """
     if spec.robot is not None or spec.elbow_joint is None:
         return spec, None
@@ -64,28 +66,31 @@ def straight_elbow_setup(
     check_elbow_joint(arm, elbow)
     found = find_straight_elbow(arm, elbow)
     straight = math.degrees(found.angle_rad)
-    if "straight_elbow_deg" in spec.model_fields_set and spec.straight_elbow_deg != straight:
-        # given (a rerun states the found value, and so stays "found")
+    given = "straight_elbow_deg" in spec.model_fields_set and spec.straight_elbow_deg != straight
+    # given (a rerun states the found value, and so stays "found"): the sweep's defaults follow
+    # the given angle, as they follow a found one
+    angle = spec.straight_elbow_deg if given else straight
+    update: dict[str, object] = {} if given else {"straight_elbow_deg": straight}
+    e = arm.joint_index(elbow)
+    lo, hi = (math.degrees(x) for x in (arm.limits.lower_rad[e], arm.limits.upper_rad[e]))
+    if "elbow_to_deg" not in spec.model_fields_set:
+        update["elbow_to_deg"] = angle
+    if "elbow_from_deg" not in spec.model_fields_set:
+        candidates = [angle + 90.0, angle - 90.0]
+        inside = [c for c in candidates if not lo < hi or lo <= c <= hi]
+        update["elbow_from_deg"] = inside[0] if inside else (hi if hi - angle > angle - lo
+                                                             else lo)
+    if given:
         info = StraightElbowInfo(
             angle_deg=spec.straight_elbow_deg, source="given", method="given by "
             f"--straight-elbow / straight_elbow_deg (the model's own: {straight:.6g} deg, "
             f"{found.method})", shoulder_frame=None, wrist_frame=None, distance_m=None,
             margin_deg=ELBOW_MARGIN_DEG, model_angle_deg=straight)
-        return spec, info
-    update: dict[str, object] = {"straight_elbow_deg": straight}
-    e = arm.joint_index(elbow)
-    lo, hi = (math.degrees(x) for x in (arm.limits.lower_rad[e], arm.limits.upper_rad[e]))
-    if "elbow_to_deg" not in spec.model_fields_set:
-        update["elbow_to_deg"] = straight
-    if "elbow_from_deg" not in spec.model_fields_set:
-        candidates = [straight + 90.0, straight - 90.0]
-        inside = [c for c in candidates if not lo < hi or lo <= c <= hi]
-        update["elbow_from_deg"] = inside[0] if inside else (hi if hi - straight > straight - lo
-                                                             else lo)
-    info = StraightElbowInfo(
-        angle_deg=straight, source="found", method=found.method,
-        shoulder_frame=found.shoulder_frame, wrist_frame=found.wrist_frame,
-        distance_m=found.distance_m, margin_deg=ELBOW_MARGIN_DEG)
+    else:
+        info = StraightElbowInfo(
+            angle_deg=straight, source="found", method=found.method,
+            shoulder_frame=found.shoulder_frame, wrist_frame=found.wrist_frame,
+            distance_m=found.distance_m, margin_deg=ELBOW_MARGIN_DEG)
     return spec.model_copy(update=update), info
 
 

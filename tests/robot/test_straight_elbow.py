@@ -263,6 +263,20 @@ def test_a_given_straight_elbow_far_from_the_geometry_is_a_warning() -> None:
     assert not [f for f in near.failures if f.code == "straight_elbow_off_geometry"]
 
 
+def test_a_given_straight_elbow_alone_sets_the_sweeps_defaults_from_it() -> None:
+    """The issue's own command, ``--straight-elbow 0`` and nothing else, on the xArm6: the
+    sweep's defaults follow the given angle (from 90 deg off it, inside the limits, to it) as
+    they follow a found one. It exited 2 ("elbow_from_deg = 90 deg (from the default) is
+    outside the limits") instead of running and warning."""
+    rec = run_lab(None, out=None, plots=False, urdf=XARM, tool_link="link6",
+                  elbow_joint="joint3", straight_elbow_deg=0.0, duration_s=0.1)
+    assert rec.config.elbow_to_deg == 0.0 and rec.config.elbow_from_deg == -90.0  # +90 > 11
+    assert [f for f in rec.failures if f.code == "straight_elbow_off_geometry"]
+    text = _cli("run", "--urdf", XARM, "--tool-link", "link6", "--elbow-joint", "joint3",
+                "--straight-elbow", "-100", "--duration", "0.1", "--no-save", "--no-plots")
+    assert "Warning: the given straight elbow is 56.6 deg from the model's geometry" in text
+
+
 def test_a_rank_loss_away_from_full_extension_is_said_separately() -> None:
     """Item 3: in a posture whose 6xN rank loss is not at full extension, the summary says
     where it is (the xArm6 with q4 = q5 = 0.5 rad: 0.87 deg beyond)."""
