@@ -540,8 +540,9 @@ def section_plan(args: argparse.Namespace) -> dict[str, Any]:
     t0 = time.perf_counter()
     evaluator.w(postures)
     raw_states_s = len(postures) / (time.perf_counter() - t0)
+    # a wall-clock budget here (iterations=None): this section times the planner against it
     record = run_plan("ur5", out=None, plots=False, start=start, goal=goal, seed=3,
-                      budget_s=budget)
+                      budget_s=budget, iterations=None)
     paths = record.plan.paths  # type: ignore[attr-defined]
     out: dict[str, Any] = {"budget_s": budget, "evaluator_states_per_s": raw_states_s,
                            "paths": {}}

@@ -31,6 +31,9 @@ PLAN_CASES = [
                                                 "--planner", "TRRT")),
     Case(PLAN, "plan-negative-budget", "`--time -1`", 2, "must be a positive number of seconds",
          plan_args("--start", ZERO, "--goal", "0.1,0,0,0,0,0", "--time", "-1")),
+    Case(PLAN, "plan-bad-iterations", "`--iterations -3`", 2,
+         "is not a valid iteration budget", plan_args("--start", ZERO, "--goal",
+                                                      "0.1,0,0,0,0,0", "--iterations", "-3")),
     Case(PLAN, "plan-not-a-number", "`--start 0,x,0,0,0,0`", 2, "'x' is not a number",
          plan_args("--start", "0,x,0,0,0,0", "--goal", ZERO)),
 ]

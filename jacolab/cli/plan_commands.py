@@ -43,7 +43,12 @@ def plan_command(
     planner: Annotated[str, typer.Option(help="OMPL geometric planner: BITstar, RRTstar, "
                                          "InformedRRTstar, SORRTstar, AORRTC, PRMstar, "
                                          "RRTConnect, PRM, RRT, FMT.")] = "BITstar",
-    time: Annotated[float, typer.Option("--time", help="Planning budget per path [s].")] = 1.0,
+    iterations: Annotated[int, typer.Option(
+        "--iterations", help="Iteration budget per path [planner iterations: numIterations "
+        "for BIT*/RRT*/InformedRRT*/SORRT*, termination polls for the others]: the same work on "
+        "every machine, so the seed reproduces the path. 0: budget of --time alone.")] = 500,
+    time: Annotated[float, typer.Option("--time", help="Wall-clock cap per path [s]; the "
+                                        "whole budget with --iterations 0.")] = 30.0,
     weight: Annotated[float, typer.Option(help="Weight of the singularity penalty: the "
                                           "manipulability cost is the integral of "
                                           "1 + weight * w_ref / w along the path.")] = 2.0,
@@ -71,6 +76,7 @@ def plan_command(
         robot, start=parse_vector(start, "--start"), goal=parse_vector(goal, "--goal"),
         urdf=urdf, tool_link=tool_link, elbow_joint=elbow_joint, degrees=degrees,
         planner=planner, budget_s=time, weight=weight, seed=seed,
+        iterations=None if iterations == 0 else iterations,
         out=out if save else None, command=shlex.join(["jacolab", *sys.argv[1:]]))
     path = out / record.lab / record.record_id / "record.json" if save else None
     plan = record.plan  # type: ignore[attr-defined]
@@ -78,13 +84,16 @@ def plan_command(
     for p in plan.paths:
         full = next(k for k in p.profile.kinds if k.kind == "full")
         rows.append({"name": p.name, "reached": p.reached, "length_rad": p.length_rad,
-                     "planning_time_s": p.planning_time_s, "mean_w": full.mean_w,
+                     "planning_time_s": p.planning_time_s, "iterations_run": p.iterations_run,
+                     "ended_by": p.ended_by, "mean_w": full.mean_w,
                      "min_w": full.min_w, "waypoints": len(p.waypoints_q_rad)})
     if as_json:
         from jacolab.report.json_summary import results
 
         print_json(results("plan", record=str(path) if path else None, lab=record.lab,
                            planner=plan.planner, seed=plan.seed, weight=plan.weight,
+                           budget_kind=plan.budget_kind, iterations=plan.iterations,
+                           time_cap_s=plan.budget_s,
                            straight_length_rad=plan.straight_length_rad, paths=rows,
                            failures=[f.code for f in record.failures]))
     if quiet:
@@ -92,14 +101,18 @@ def plan_command(
             print(path)
         return
     console = stdout_console()
-    console.print(f"{record.lab}: {plan.planner}, {plan.budget_s:g} s per path, seed "
+    budget = (f"{plan.budget_s:g} s per path" if plan.iterations is None else
+              f"{plan.iterations} iterations per path ({plan.budget_s:g} s cap)")
+    console.print(f"{record.lab}: {plan.planner}, {budget}, seed "
                   f"{plan.seed}, weight {plan.weight:g}; straight line "
                   f"{plan.straight_length_rad:.4g} rad", markup=False)
     for r in rows:
         console.print(f"  {r['name']:>14}: {'reached' if r['reached'] else 'NOT reached'}, "
                       f"length {r['length_rad']:.4g} rad, mean w {r['mean_w']:.4g}, min w "
                       f"{r['min_w']:.4g}, {r['waypoints']} waypoints, planned in "
-                      f"{r['planning_time_s']:.3g} s", markup=False)
+                      f"{r['planning_time_s']:.3g} s"
+                      + (f" ({r['iterations_run']} iterations, ended by {r['ended_by']})"
+                         if plan.iterations is not None else ""), markup=False)
     for f in record.failures:
         console.print(f"  failure {f.category}/{f.code}: {f.message}", markup=False)
     if path is not None:

@@ -28,7 +28,9 @@ from jacolab.plan.planner import (
     MANIP_COST,
     PLAIN_COST,
     PlanResult,
+    check_iterations,
     check_planner,
+    iteration_unit,
     plan,
 )
 from jacolab.plan.profile import DEFAULT_RATE_HZ, DEFAULT_SPEED_FRACTION, timed_path
@@ -50,7 +52,12 @@ from jacolab.spec.lab import LabSpec, ResolvedSpec, build_spec
 FloatArray = NDArray[np.float64]
 
 DEFAULT_OUT = Path("records")
-DEFAULT_BUDGET_S = 1.0
+DEFAULT_ITERATIONS = 500
+"""Default iteration budget per path: the same work, so the same path, on every machine (UR5,
+BIT*: about 0.4 s for the manipulability path on this project's 2-core machine)."""
+DEFAULT_BUDGET_S = 30.0
+"""Wall-clock cap per path (s): a safety net behind the iteration budget, or the whole budget
+when ``iterations`` is None."""
 DEFAULT_WEIGHT = 2.0
 """Weight of the singularity penalty: the manipulability cost is
 ``integral (1 + weight * w_ref / w) ds``; 0 makes it the plain length."""
@@ -103,6 +110,7 @@ def run_plan(
     degrees: bool = False,
     planner: str = DEFAULT_PLANNER,
     budget_s: float = DEFAULT_BUDGET_S,
+    iterations: int | None = DEFAULT_ITERATIONS,
     weight: float = DEFAULT_WEIGHT,
     seed: int = DEFAULT_SEED,
     name: str | None = None,
@@ -114,13 +122,15 @@ def run_plan(
     """Plan from ``start`` to ``goal`` (rad, or deg with ``degrees``) on a preset ``robot`` or
     ``urdf`` + ``tool_link`` + ``elbow_joint``; return (and with ``out``, save) the plan record.
 
-    ``budget_s`` is each planning run's time; ``weight`` the penalty weight
+    ``iterations`` is each planning run's iteration budget (None: ``budget_s`` alone),
+    ``budget_s`` its wall-clock cap (s); ``weight`` the penalty weight
     (:data:`DEFAULT_WEIGHT`); ``seed`` seeds OMPL's generator for each run; ``overrides`` are
     LabSpec fields (``thresholds=``, ``task_speed_mps=`` ...).
     """
     check_planner(planner)
     if not (math.isfinite(budget_s) and budget_s > 0):
         raise PlanError(f"--time {budget_s!r} must be a positive number of seconds.")
+    check_iterations(iterations)
     if not (math.isfinite(weight) and weight >= 0):
         raise PlanError(f"--weight {weight!r} must be a number >= 0 (0: the plain length).")
     label = name or f"plan-{robot or Path(str(urdf)).stem}"
@@ -129,6 +139,7 @@ def run_plan(
     scale = math.pi / 180.0 if degrees else 1.0
     options = {"start": [float(v) * scale for v in start], "goal": [float(v) * scale for v in goal],
                "degrees": degrees, "planner": planner, "budget_s": float(budget_s),
+               "iterations": None if iterations is None else int(iterations),
                "weight": float(weight), "seed": int(seed)}
     return execute("plan", spec, options=options, out=out, write_artifacts=write_artifacts,
                    command=command or f"jacolab.plan.run_plan({robot!r}, ...)")
@@ -180,8 +191,9 @@ class PlanMode:
                                 "continuous joint is planned within +-pi).")
         planner, budget, seed, weight = (str(opts["planner"]), float(opts["budget_s"]),
                                          int(opts["seed"]), float(opts["weight"]))
+        iterations = opts.get("iterations")
         results = {obj: plan(evaluator, q_start, q_goal, objective=obj, planner=planner,
-                             budget_s=budget, seed=seed, weight=weight)
+                             budget_s=budget, seed=seed, weight=weight, iterations=iterations)
                    for obj in ("plain", "manipulability")}
         runs = {name: self._monitor(session, spec, res, q_goal)
                 for name, res in results.items()}
@@ -193,7 +205,10 @@ class PlanMode:
             start_q_rad=q_start.tolist(), goal_q_rad=q_goal.tolist(), lower_rad=lower.tolist(),
             upper_rad=upper.tolist(),
             straight_length_rad=float(np.linalg.norm(q_goal - q_start)), planner=planner,
-            budget_s=budget, seed=seed, weight=weight, w_ref=evaluator.w_ref,
+            budget_s=budget, iterations=iterations,
+            iteration_unit=None if iterations is None else iteration_unit(planner),
+            budget_kind="time" if iterations is None else "iterations",
+            seed=seed, weight=weight, w_ref=evaluator.w_ref,
             penalty="p(q) = w_ref / max(w_full(q), 1e-9 w_ref), w_full = product of the full "
             "Jacobian's singular values (Pinocchio, LOCAL_WORLD_ALIGNED at the tool link)",
             validity=VALIDITY,
@@ -229,11 +244,15 @@ class PlanMode:
         failures = list(limit_labels(q_rad, arm.joint_names, arm.limits.lower_rad,
                                      arm.limits.upper_rad, t_s))
         gap = float(np.linalg.norm(result.waypoints_q_rad[-1] - q_goal))
+        opts = session.options
+        budget = (f"{opts['budget_s']:g} s budget" if opts.get("iterations") is None else
+                  f"{opts['iterations']} iterations, {opts['budget_s']:g} s cap; ended by "
+                  f"{result.ended_by}")
         if not result.exact:
             failures.insert(0, FailureLabel(
                 category="planning", code="goal_not_reached",
                 message=f"The {result.objective} planner ({session.options['planner']}, "
-                f"{session.options['budget_s']:g} s budget) did not reach the goal: its best "
+                f"{budget}) did not reach the goal: its best "
                 f"path ends {gap:.6g} rad from it (OMPL status: {result.status}).",
                 value=gap, quantity="goal_distance_rad"))
         for kind in resolved.kinds:
@@ -253,7 +272,8 @@ class PlanMode:
             objective=PLAIN_COST if name == "plain" else f"{MANIP_COST}; weight {weight:g}",
             waypoints_q_rad=wp.tolist(),
             length_rad=float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum()),
-            planning_time_s=result.planning_time_s, status=result.status, reached=result.exact,
+            planning_time_s=result.planning_time_s, iterations_run=result.iterations_run,
+            ended_by=result.ended_by, status=result.status, reached=result.exact,
             goal_distance_rad=float(np.linalg.norm(wp[-1] - q_goal)),
             cost_value=result.cost_value, cost_evaluations=result.cost_evaluations,
             states_checked=result.states_checked, profile=profile_of(evaluator, wp),

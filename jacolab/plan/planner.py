@@ -17,14 +17,24 @@ Two objectives:
 
 OMPL's random generator takes a seed only before it first draws (``ompl.util.RNG.setSeed``; a
 later call is refused), so each run is made in a forked child process that seeds it first:
-every plan of a process gets its own seed, and the parent never starts OMPL's generator. The
-budget is wall-clock time, so an anytime planner (BIT*, RRT*) may refine further on a faster
-machine: the record states planner, budget and seed.
+every plan of a process gets its own seed, and the parent never starts OMPL's generator (the
+child leaves with ``os._exit``, as multiprocessing's fork children do, so nanobind's leak report
+at interpreter exit never runs).
+
+The budget: with ``iterations`` N, the run stops once the planner has made N iterations (its own
+``numIterations()`` for BIT*, RRT*, Informed RRT* and SORRT*; for the other planners the number
+of times the planner polled its termination condition, which these planners do once per loop),
+or at the wall-clock cap ``budget_s``, whichever comes first (``plannerOrTerminationCondition``;
+the count is evaluated first, at every poll). An iteration budget is the same work on every
+machine, so the same seed gives the same path; a run the cap ended did less work on a slow
+machine, and :attr:`PlanResult.ended_by` says so. With ``iterations=None`` the budget is the
+wall-clock time alone, so an anytime planner refines further on a faster machine.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 import multiprocessing
 import time
 from dataclasses import dataclass
@@ -44,6 +54,13 @@ PLANNERS = ("BITstar", "RRTstar", "InformedRRTstar", "SORRTstar", "AORRTC", "PRM
 """OMPL's geometric planners jacolab offers (those ompl 2.0's bindings expose)."""
 
 DEFAULT_PLANNER = "BITstar"
+ITERATION_COUNTED = ("BITstar", "RRTstar", "InformedRRTstar", "SORRTstar")
+"""Planners whose own ``numIterations()`` the iteration budget counts; the others' termination
+polls are counted."""
+MAX_ITERATIONS = 10_000_000
+ENDED_BY = ("iterations", "time", "planner")
+"""What ended a run: the iteration budget, the wall-clock cap, or the planner itself (BIT* stops
+once its path is proven optimal; a non-anytime planner at its first solution)."""
 OBJECTIVES = ("plain", "manipulability")
 
 PLAIN_COST = "path length (Euclidean joint-space distance, rad), then simplified"
@@ -57,6 +74,26 @@ def check_planner(name: str) -> str:
         raise PlanError(f"Unknown planner {name!r}; the planners are: {', '.join(PLANNERS)} "
                         f"(default {DEFAULT_PLANNER}).")
     return name
+
+
+def check_iterations(iterations: int | None) -> int | None:
+    """``iterations`` if None or in ``1..MAX_ITERATIONS``, else a PlanError naming the range."""
+    if iterations is None:
+        return None
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or not (
+            1 <= iterations <= MAX_ITERATIONS):
+        raise PlanError(f"--iterations {iterations!r} is not a valid iteration budget: give a "
+                        f"whole number of planner iterations from 1 to {MAX_ITERATIONS:,} (the "
+                        "run also stops at the --time cap), or --iterations 0 for a budget of "
+                        "wall-clock time alone.")
+    return iterations
+
+
+def iteration_unit(planner: str) -> str:
+    """What one unit of the iteration budget is for ``planner``."""
+    if planner in ITERATION_COUNTED:
+        return "planner iterations (numIterations)"
+    return "termination-condition polls (one per planner loop)"
 
 
 @dataclass(frozen=True)
@@ -77,15 +114,24 @@ class PlanResult:
     """States the validity callback was asked about."""
     cost_value: float
     """The path's cost under its objective (rad for plain; weighted rad for manipulability)."""
+    iterations_run: int = 0
+    """Iterations made (or termination polls, for a planner not in :data:`ITERATION_COUNTED`)."""
+    ended_by: str = "time"
+    """One of :data:`ENDED_BY`."""
 
 
 def plan(evaluator: SingularityEvaluator, start: FloatArray, goal: FloatArray, *,
-         objective: str, planner: str, budget_s: float, seed: int, weight: float) -> PlanResult:
-    """One seeded planning run in a forked child (module docstring); OMPL imported there."""
+         objective: str, planner: str, budget_s: float, seed: int, weight: float,
+         iterations: int | None = None) -> PlanResult:
+    """One seeded planning run in a forked child (module docstring); OMPL imported there.
+
+    ``iterations`` N stops it after N planner iterations, ``budget_s`` s being the cap; None:
+    ``budget_s`` alone."""
     require("ompl.geometric", "jacolab plan (OMPL)")
     check_planner(planner)
+    check_iterations(iterations)
     args = (evaluator, np.asarray(start, float), np.asarray(goal, float), objective, planner,
-            float(budget_s), int(seed), float(weight))
+            float(budget_s), int(seed), float(weight), iterations)
     try:
         ctx = multiprocessing.get_context("fork")
     except ValueError:  # no fork (not Linux/macOS): plan here; the seed holds once per process
@@ -118,7 +164,7 @@ def _child(conn: Any, args: tuple[Any, ...]) -> None:
 
 def _plan_here(evaluator: SingularityEvaluator, start: FloatArray, goal: FloatArray,
                objective: str, planner: str, budget_s: float, seed: int,
-               weight: float) -> PlanResult:
+               weight: float, iterations: int | None = None) -> PlanResult:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -169,9 +215,30 @@ def _plan_here(evaluator: SingularityEvaluator, start: FloatArray, goal: FloatAr
         raise PlanError(f"Unknown objective {objective!r}; the objectives are "
                         f"{', '.join(OBJECTIVES)}.")
     setup.setOptimizationObjective(obj)
-    setup.setPlanner(getattr(og, planner)(si))
+    algorithm = getattr(og, planner)(si)
+    setup.setPlanner(algorithm)
+    polls = [0]
+    if planner in ITERATION_COUNTED:
+        def made() -> int:
+            return int(algorithm.numIterations())
+    else:
+        def made() -> int:
+            return polls[0]
+
+    cap = iterations if iterations is not None else math.inf
+
+    def enough() -> bool:
+        if made() >= cap:
+            return True
+        polls[0] += 1
+        return False
+
     started = time.perf_counter()
-    status = setup.solve(budget_s)
+    status = setup.solve(ob.plannerOrTerminationCondition(
+        ob.PlannerTerminationCondition(enough), ob.timedPlannerTerminationCondition(budget_s)))
+    solve_s = time.perf_counter() - started
+    count = made()
+    ended_by = ("iterations" if count >= cap else "time" if solve_s >= budget_s else "planner")
     exact = bool(setup.haveExactSolutionPath())
     if objective == "plain" and setup.haveSolutionPath():
         setup.simplifySolution()
@@ -188,4 +255,5 @@ def _plan_here(evaluator: SingularityEvaluator, start: FloatArray, goal: FloatAr
         value = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum())
     return PlanResult(objective=objective, waypoints_q_rad=waypoints, status=str(status),
                       exact=exact, planning_time_s=elapsed, cost_evaluations=evaluations[0],
-                      states_checked=checked[0], cost_value=float(value))
+                      states_checked=checked[0], cost_value=float(value),
+                      iterations_run=count, ended_by=ended_by)

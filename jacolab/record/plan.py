@@ -62,6 +62,13 @@ class PlannedPath(StrictModel):
         "when reached.")
     length_rad: Finite = Field(description="Euclidean joint-space length of the polyline (rad).")
     planning_time_s: Finite = Field(description="Wall-clock time of solve (+ simplify) (s).")
+    iterations_run: int | None = Field(None, description="Iterations the planner made (the "
+                                       "unit is plan.iteration_unit); null in a record made "
+                                       "before the iteration budget.")
+    ended_by: Literal["iterations", "time", "planner"] | None = Field(
+        None, description="What ended the run: the iteration budget, the wall-clock cap (then "
+        "the path depends on the machine's speed), or the planner itself (BIT* proved its path "
+        "optimal); null in a record made before the iteration budget.")
     status: str = Field(description="OMPL's planner status (Exact solution, Approximate ...).")
     reached: bool = Field(description="The path ends at the goal (an exact solution).")
     goal_distance_rad: Finite = Field(description="Distance from the path's end to the goal.")
@@ -87,7 +94,15 @@ class PlanSection(StrictModel):
     upper_rad: list[Finite]
     straight_length_rad: Finite = Field(description="|goal - start| (rad).")
     planner: str = Field(description="OMPL geometric planner (both paths).")
-    budget_s: Finite = Field(description="Planning time budget per path (s).")
+    budget_s: Finite = Field(description="Wall-clock cap per path (s); the whole budget when "
+                             "budget_kind is 'time'.")
+    budget_kind: Literal["iterations", "time"] = Field(
+        "time", description="'iterations': each run stops after `iterations` (or at the budget_s "
+        "cap), the same work on every machine, so the seed reproduces the path; 'time': the "
+        "wall-clock budget_s alone (a record made before the iteration budget).")
+    iterations: int | None = Field(None, description="Iteration budget per path (null: time).")
+    iteration_unit: str | None = Field(None, description="What one iteration is for this "
+                                       "planner (its numIterations, or termination polls).")
     seed: int = Field(description="ompl.util.RNG.setSeed before each planning run.")
     weight: Finite = Field(description="Weight of the singularity penalty in the "
                            "manipulability cost.")

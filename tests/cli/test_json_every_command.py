@@ -82,8 +82,8 @@ CASES: dict[str, list[str]] = {
     "reproduce": ["reproduce", "RECORD0", "--no-save"],
     "check": ["check", "planar"],
     "labs": ["labs"],
-    "plan": ["plan", "ur5", "--start", "0,-1,1,0,1,0", "--goal", "0.4,-1,0.6,0,1,0", "--time",
-             "0.1", "--no-save"],
+    "plan": ["plan", "ur5", "--start", "0,-1,1,0,1,0", "--goal", "0.4,-1,0.6,0,1,0",
+             "--iterations", "50", "--no-save"],
 }
 RESULT_KEYS = {"run": "record_id", "monitor": "motion", "compare": "verdicts",
                "validate": "files", "golden": "checks", "sweep": "runs", "atlas": "arrays",

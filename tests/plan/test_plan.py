@@ -33,7 +33,8 @@ def ur5(tmp_path_factory: pytest.TempPathFactory) -> tuple[PlanRecord, Path]:
     out = tmp_path_factory.mktemp("plan")
     from jacolab.api import run_plan as api_run_plan
 
-    record = api_run_plan("ur5", start=UR5_START, goal=UR5_GOAL, seed=3, budget_s=0.5, out=out)
+    # the default budget: 500 iterations per path (deterministic), not wall-clock time
+    record = api_run_plan("ur5", start=UR5_START, goal=UR5_GOAL, seed=3, out=out)
     path = out / record.lab / record.record_id / "record.json"
     loaded = load_record(path)
     assert isinstance(loaded, PlanRecord)
@@ -106,6 +107,10 @@ def test_the_plan_record_traces_the_manipulability_path_as_a_timed_motion(
     record, path = ur5
     assert record.kind == "plan" and record.plan.traced == "manipulability"
     assert record.plan.planner == "BITstar" and record.plan.seed == 3
+    assert record.plan.budget_kind == "iterations" and record.plan.iterations == 500
+    ended = {p.name: (p.ended_by, p.iterations_run) for p in record.plan.paths}
+    assert ended["manipulability"] == ("iterations", 500), ended
+    assert ended["plain"][0] == "planner", ended  # BIT* proves the straight line optimal
     q = np.asarray(record.traces.q_rad)
     np.testing.assert_allclose(q[0], UR5_START)
     np.testing.assert_allclose(q[-1], UR5_GOAL)
@@ -148,6 +153,8 @@ def test_a_goal_not_reached_is_a_labelled_record_not_a_traceback(
     (["--start", "1,x,0,0,0,0"], "'x' is not a number"),
     (["--planner", "TRRT"], "the planners are: BITstar"),
     (["--time", "0"], "--time 0.0 must be a positive"),
+    (["--iterations", "-3"], "--iterations -3 is not a valid iteration budget: give a whole "
+     "number of planner iterations from 1 to 10,000,000"),
 ])
 def test_bad_plan_input_exits_2_naming_the_value(args: list[str], words: str) -> None:
     base = {"--start": ",".join(map(str, UR5_START)), "--goal": ",".join(map(str, UR5_GOAL))}
@@ -165,12 +172,33 @@ def test_degrees_are_accepted_with_the_flag() -> None:
 
 
 def test_plan_json_on_the_cli() -> None:
-    argv = ["plan", "ur5", "--no-save", "--json", "--time", "0.2", "--seed", "2",
+    argv = ["plan", "ur5", "--no-save", "--json", "--iterations", "50", "--seed", "2",
             "--start", ",".join(map(str, UR5_START)), "--goal", ",".join(map(str, UR5_GOAL))]
     result = CliRunner().invoke(app, argv)
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     assert [p["name"] for p in data["paths"]] == ["plain", "manipulability"]
+    assert data["budget_kind"] == "iterations" and data["iterations"] == 50
+
+
+def test_the_same_seed_and_iteration_budget_give_bit_identical_paths() -> None:
+    """Two runs, each in its own forked child: the same waypoints to the bit, and each ended
+    by its iteration budget (not by the clock). A different seed gives another path."""
+    from jacolab.plan.evaluator import SingularityEvaluator
+    from jacolab.plan.planner import plan
+
+    preset = get_preset("ur5")
+    evaluator = SingularityEvaluator(resolve_urdf(preset.urdf), preset.tool_link, seed=3)
+    try:
+        runs = [plan(evaluator, np.array(UR5_START), np.array(UR5_GOAL),
+                     objective="manipulability", planner="BITstar", budget_s=60.0, seed=seed,
+                     weight=2.0, iterations=150) for seed in (3, 3, 4)]
+    finally:
+        evaluator.close()
+    assert [(r.ended_by, r.iterations_run) for r in runs] == [("iterations", 150)] * 3
+    assert runs[0].waypoints_q_rad.tobytes() == runs[1].waypoints_q_rad.tobytes()
+    assert runs[0].cost_value == runs[1].cost_value
+    assert runs[2].waypoints_q_rad.tobytes() != runs[0].waypoints_q_rad.tobytes()
 
 
 def test_a_missing_plan_extra_is_one_line_naming_the_pip_install() -> None:
