@@ -145,6 +145,34 @@ def run_plan(
                    command=command or f"jacolab.plan.run_plan({robot!r}, ...)")
 
 
+RERUN_FIELDS = ("thresholds", "jacobian", "task_speed_mps", "rank_rtol",
+                "characteristic_length_m", "description", "straight_elbow_deg", "rows")
+"""LabSpec fields of a plan record's config passed again by :func:`rerun_plan` (the timing
+fields come from the path, as in the original run)."""
+
+
+def rerun_plan(record: EvidenceRecord, *, out: str | Path | None = None,
+               write_artifacts: ArtifactWriter | None = None,
+               command: str | None = None) -> EvidenceRecord:
+    """Plan again what a plan record planned (``jacolab reproduce``): its start, goal, planner,
+    budget, weight and seed from its ``plan`` section, its arm and monitor fields from its
+    config. With an iteration budget (``plan.budget_kind == "iterations"``) the paths come out
+    the same; with a time budget they may not."""
+    section = getattr(record, "plan", None)
+    if not isinstance(section, PlanSection):
+        raise PlanError(f"{record.record_id} is not a plan record.")
+    cfg = record.config
+    kept = {k: getattr(cfg, k) for k in RERUN_FIELDS}
+    return run_plan(
+        cfg.robot, start=section.start_q_rad, goal=section.goal_q_rad,
+        urdf=None if cfg.robot else cfg.urdf, tool_link=None if cfg.robot else cfg.tool_link,
+        elbow_joint=None if cfg.robot else cfg.elbow_joint, planner=section.planner,
+        budget_s=section.budget_s,
+        iterations=section.iterations if section.budget_kind == "iterations" else None,
+        weight=section.weight, seed=section.seed, name=cfg.name, out=out,
+        write_artifacts=write_artifacts, command=command, **kept)
+
+
 class PlanMode:
     """Two OMPL paths (plain, manipulability) profiled and monitored as timed motions."""
 

@@ -1,7 +1,8 @@
 """``jacolab reproduce``: rerun a record's resolved config and compare the new record with it.
 
 The stored ``config`` is a :class:`~jacolab.spec.lab.ResolvedSpec` (URDF, tool link,
-posture, elbow range, seed), so :func:`jacolab.run.lab.run_lab` reruns it without the TOML file.
+posture, elbow range, seed), so :func:`jacolab.run.lab.run_lab` reruns it without the TOML file;
+a plan record is planned again from its ``plan`` section (:func:`jacolab.plan.mode.rerun_plan`).
 The new record is compared with the stored one as the reference (:mod:`jacolab.compare.pair`). The
 environment it ran in (Python, numpy, pybullet, platform, URDF file) is compared too and reported
 before the verdict; it never decides it.
@@ -90,6 +91,10 @@ def reproduce(
             from jacolab.run.motion_lab import rerun_motion
 
             new = rerun_motion(rerun, out=None, command=command, record_file=stored.path)
+        elif rerun.kind == "plan":  # plan again: start, goal and budget from its plan section
+            from jacolab.plan.mode import rerun_plan
+
+            new = rerun_plan(rerun, out=None, command=command)
         else:
             new = run_lab(rerun.config, out=None, command=command)
         if urdf is not None:  # the record states the source as given, not the extracted copy

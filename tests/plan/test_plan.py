@@ -216,3 +216,19 @@ def test_a_missing_plan_extra_is_one_line_naming_the_pip_install() -> None:
     text = done.stdout + done.stderr
     assert done.returncode == 2, text
     assert "pip install 'jacolab[plan]'" in text and "Traceback" not in text, text
+
+
+def test_reproduce_plans_a_plan_record_again_to_the_same_paths(
+    ur5: tuple[PlanRecord, Path],
+) -> None:
+    """``jacolab reproduce`` of a plan record plans again from its plan section (iteration
+    budget, seed): the same waypoints, and the traces equivalent."""
+    from jacolab.rerun.reproduce import reproduce
+
+    record, path = ur5
+    result = reproduce(path, save=False)
+    assert result.exit_code == 0, result.comparison
+    again = result.new
+    assert isinstance(again, PlanRecord)
+    assert [p.waypoints_q_rad for p in again.plan.paths] == [
+        p.waypoints_q_rad for p in record.plan.paths]
