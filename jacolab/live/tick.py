@@ -44,12 +44,28 @@ from jacolab.servo.control import (
 FloatArray = NDArray[np.float64]
 
 
+def _public_svd(a: FloatArray, *, out: tuple[FloatArray, FloatArray, FloatArray],
+                signature: str) -> None:
+    """``np.linalg.svd(a, full_matrices=False)`` into ``out`` (the same LAPACK call)."""
+    u, s, vt = np.linalg.svd(a, full_matrices=False)
+    out[0][...], out[1][...], out[2][...] = u, s, vt
+
+
+def _public_solve(a: FloatArray, b: FloatArray, *, out: FloatArray, signature: str) -> None:
+    """``np.linalg.solve(a, b)`` into ``out`` (the same LAPACK call)."""
+    out[...] = np.linalg.solve(a, b)
+
+
 def _gufuncs() -> tuple[Any, Any]:
     """numpy's thin-SVD and one-right-hand-side solve gufuncs (what ``np.linalg.svd`` and
-    ``np.linalg.solve`` call), from its private ``_umath_linalg``."""
-    from numpy.linalg import _umath_linalg
+    ``np.linalg.solve`` call), from its private ``_umath_linalg``; the public wrappers (same
+    results, a few microseconds more a tick) where a numpy release no longer has them."""
+    try:
+        from numpy.linalg import _umath_linalg
 
-    return _umath_linalg.svd_s, _umath_linalg.solve1
+        return _umath_linalg.svd_s, _umath_linalg.solve1
+    except (ImportError, AttributeError):
+        return _public_svd, _public_solve
 
 
 class ControllerTick:

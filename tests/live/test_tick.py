@@ -50,8 +50,17 @@ def test_jacobian_into_without_consecutive_addresses(arms) -> None:  # type: ign
         assert np.array_equal(out, reference.jacobian())
 
 
+@pytest.mark.parametrize("linalg", ["private gufuncs", "public fallback"])
 @pytest.mark.parametrize("name", CONTROLLERS)
-def test_every_controller_matches_control_bit_for_bit(arms, name: str) -> None:  # type: ignore[no-untyped-def]
+def test_every_controller_matches_control_bit_for_bit(  # type: ignore[no-untyped-def]
+        arms, name: str, linalg: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Both of the tick's linear-algebra paths: numpy's private gufuncs and the public wrappers
+    it falls back to where a numpy release lacks them."""
+    import jacolab.live.tick as tick_module
+
+    if linalg == "public fallback":
+        monkeypatch.setattr(tick_module, "_gufuncs", lambda: (tick_module._public_svd,
+                                                              tick_module._public_solve))
     plant, model, reference = arms
     params = control_params()
     tick = ControllerTick(plant, model, name, params, plant.limits.velocity_rad_s)
