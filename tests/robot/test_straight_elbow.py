@@ -12,6 +12,7 @@ import pytest
 from jacolab.api import run_lab
 from jacolab.errors import RobotModelError
 from jacolab.robot.kinematic import KinematicArm
+from jacolab.robot.sources import resolve_urdf
 
 _INERTIA = ('<inertial><mass value="1"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" '
             'iyz="0" izz="1e-3"/></inertial>')
@@ -270,11 +271,25 @@ def test_a_given_straight_elbow_alone_sets_the_sweeps_defaults_from_it() -> None
     outside the limits") instead of running and warning."""
     rec = run_lab(None, out=None, plots=False, urdf=XARM, tool_link="link6",
                   elbow_joint="joint3", straight_elbow_deg=0.0, duration_s=0.1)
-    assert rec.config.elbow_to_deg == 0.0 and rec.config.elbow_from_deg == -90.0  # +90 > 11
+    limits = _xarm_elbow_limits_deg()
+    assert limits[0] <= -90.0 <= limits[1] < 90.0  # -90 deg from 0 is inside, +90 deg outside
+    assert rec.config.elbow_to_deg == 0.0 and rec.config.elbow_from_deg == -90.0
     assert [f for f in rec.failures if f.code == "straight_elbow_off_geometry"]
+    assert rec.straight_elbow is not None and rec.straight_elbow.model_angle_deg is not None
+    off = abs(-100.0 - rec.straight_elbow.model_angle_deg)
     text = _cli("run", "--urdf", XARM, "--tool-link", "link6", "--elbow-joint", "joint3",
                 "--straight-elbow", "-100", "--duration", "0.1", "--no-save", "--no-plots")
-    assert "Warning: the given straight elbow is 56.6 deg from the model's geometry" in text
+    assert f"Warning: the given straight elbow is {off:.1f} deg from the model's geometry" in text
+
+
+def _xarm_elbow_limits_deg() -> tuple[float, float]:
+    """joint3's URDF limits (deg), from the model."""
+    arm = KinematicArm(resolve_urdf(XARM), "link6")
+    try:
+        i = arm.joint_index("joint3")
+        return (math.degrees(arm.limits.lower_rad[i]), math.degrees(arm.limits.upper_rad[i]))
+    finally:
+        arm.close()
 
 
 def test_a_rank_loss_away_from_full_extension_is_said_separately() -> None:
