@@ -299,7 +299,7 @@ class ResolvedSpec(SpecBase):
 def _origins(data: Mapping[str, Any], given: Mapping[str, Any], source: str,
              given_source: str | None = None) -> dict[str, str]:
     origins = {key: source for key, value in data.items() if value is not None}
-    origins.update({key: given_source.format(key=key) if given_source is not None
+    origins.update({key: given_source.replace("{key}", key) if given_source is not None
                     else f"{FLAG_NAMES.get(key, key)} on the command line" for key in given})
     return origins
 

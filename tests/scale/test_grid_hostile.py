@@ -14,7 +14,8 @@ from tests.text import prose
 
 
 def test_a_million_runs_is_refused_before_any_value_is_made() -> None:
-    with pytest.raises(SpecError, match=r"1,000,000 runs, above the cap of 1,000.*--max-runs"):
+    with pytest.raises(SpecError,
+                       match=rf"1,000,000 runs, above the cap of {DEFAULT_MAX_RUNS:,}.*--max-runs"):
         parse_grid(["seed=0:1000000"])
     with pytest.raises(SpecError, match="above the cap"):
         parse_grid(["seed=0:1000000000000000000"])  # would not fit in memory as a list
@@ -25,6 +26,15 @@ def test_the_product_of_keys_is_capped_and_the_cap_can_be_raised() -> None:
         parse_grid(["seed=0:100", "elbow_to_deg=0:20"])
     grid = parse_grid(["seed=0:100", "elbow_to_deg=0:20"], max_runs=2000)
     assert len(grid["seed"]) * len(grid["elbow_to_deg"]) == 2000 > DEFAULT_MAX_RUNS
+
+
+def test_a_grid_value_with_braces_is_named_not_formatted() -> None:
+    """A value is user text: ``{0}`` in it once raised IndexError from ``str.format`` on the
+    message naming where the value came from."""
+    from jacolab.scale.grid import resolve_grid
+
+    with pytest.raises(SpecError, match=r"from --grid profile at grid point profile=cos\{0\}ine"):
+        resolve_grid("lab-planar", parse_grid(["profile=cos{0}ine,linear"]))
 
 
 def test_an_empty_grid_is_refused() -> None:
