@@ -366,7 +366,7 @@ def _run_node(
                     s_min = tick.s_min
                     min_sigma = min(min_sigma, s_min)
                     sigma = tick.sigma.tolist()
-                    kappa = sigma[0] / s_min if s_min > 0 else math.inf
+                    kappa = math.inf if tick.kappa is None else tick.kappa  # rcond cut
                     stamp_ns = t0_ns + round(k * dt * 1e9)
                     status = diagnostic_status_cdr(
                         0 if tick.status == "pinv" else 1, "jacolab/singularity",

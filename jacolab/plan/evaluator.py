@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from jacolab.kinematics.metrics import DEFAULT_RANK_RTOL
 from jacolab.robot.engines import open_model
 from jacolab.robot.pinocchio_model import PinocchioArm
 
@@ -87,7 +88,7 @@ class SingularityEvaluator:
     """The arm's Pinocchio model and the batched metrics and penalty of the module docstring."""
 
     def __init__(self, urdf_path: Path, tool_link: str, *, seed: int = 0,
-                 rank_rtol: float = 1e-10) -> None:
+                 rank_rtol: float = DEFAULT_RANK_RTOL) -> None:
         self.model: PinocchioArm = open_model("pinocchio", Path(urdf_path), tool_link)
         self.joint_names = list(self.model.joint_names)
         self.rank_rtol = rank_rtol

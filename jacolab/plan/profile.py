@@ -22,6 +22,7 @@ from jacolab.errors import PlanError
 from jacolab.plan.evaluator import PROFILE_STEP_RAD, SingularityEvaluator, path_points
 from jacolab.record.models import finite_or_none
 from jacolab.record.plan import KindProfile, PathProfile
+from jacolab.spec.choices import DEFAULT_MAX_TICKS
 
 FloatArray = NDArray[np.float64]
 
@@ -59,7 +60,7 @@ def path_profile(evaluator: SingularityEvaluator, waypoints: FloatArray,
 
 def timed_path(waypoints: FloatArray, velocity_rad_s: FloatArray, *,
                speed_fraction: float = DEFAULT_SPEED_FRACTION, rate_hz: float = DEFAULT_RATE_HZ,
-               max_ticks: int = 300_000) -> tuple[FloatArray, FloatArray]:
+               max_ticks: int = DEFAULT_MAX_TICKS) -> tuple[FloatArray, FloatArray]:
     """``(t_s, q_rad)`` of the polyline as a timed motion (module docstring)."""
     wp = np.asarray(waypoints, dtype=np.float64)
     speed = np.where(np.isfinite(velocity_rad_s), speed_fraction * velocity_rad_s, np.inf)

@@ -240,18 +240,6 @@ def contiguous_view(array: Any, index: NDArray[np.intp]) -> Any:
     return None if run is None else array[run]
 
 
-def site_jacobian(c: Compiled, data: Any) -> FloatArray:
-    """``mj_jacSite`` at the tool site for ``data``'s positions (kinematics recomputed): the
-    6 x dof Jacobian, rows [v; omega], world axes, arm columns."""
-    mj = c.mujoco
-    mj.mj_kinematics(c.model, data)
-    mj.mj_comPos(c.model, data)
-    jacp = np.zeros((3, c.model.nv))
-    jacr = np.zeros((3, c.model.nv))
-    mj.mj_jacSite(c.model, data, jacp, jacr, c.site_id)
-    return np.vstack([jacp[:, c.dof_adr], jacr[:, c.dof_adr]])
-
-
 class MujocoArm:
     """A URDF arm in MuJoCo with :class:`~jacolab.robot.kinematic.KinematicArm`'s interface;
     its Jacobian is ``mj_jacSite`` at a site on the tool link's frame origin (module docs)."""
@@ -295,7 +283,8 @@ class MujocoArm:
 
     def jacobian(self) -> FloatArray:
         """The 6 x dof ``mj_jacSite`` Jacobian at the state set by :meth:`set_q` (a new array;
-        as :func:`site_jacobian`, with its work buffers kept between calls)."""
+        kinematics recomputed, rows [v; omega], world axes, arm columns; the work buffers are
+        kept between calls)."""
         c, data = self._c, self._data
         c.mujoco.mj_kinematics(c.model, data)
         c.mujoco.mj_comPos(c.model, data)

@@ -107,9 +107,10 @@ def test_the_plan_record_traces_the_manipulability_path_as_a_timed_motion(
     record, path = ur5
     assert record.kind == "plan" and record.plan.traced == "manipulability"
     assert record.plan.planner == "BITstar" and record.plan.seed == 3
-    assert record.plan.budget_kind == "iterations" and record.plan.iterations == 500
+    assert record.plan.budget_kind == "iterations"
+    assert record.plan.iterations == plan_mode.DEFAULT_ITERATIONS
     ended = {p.name: (p.ended_by, p.iterations_run) for p in record.plan.paths}
-    assert ended["manipulability"] == ("iterations", 500), ended
+    assert ended["manipulability"] == ("iterations", plan_mode.DEFAULT_ITERATIONS), ended
     assert ended["plain"][0] == "planner", ended  # BIT* proves the straight line optimal
     q = np.asarray(record.traces.q_rad)
     np.testing.assert_allclose(q[0], UR5_START)
