@@ -137,7 +137,7 @@ CLASHES_KEPT = (
      "`jacolab.run.monitor.MotionSource` (the protocol a source of joint positions follows)"),
     ("`kind`", "a Jacobian kind (`full`, `position`, `record.models.Kind`) vs a file type in "
      "`jacolab validate --json` (`record`, `golden`, `atlas`, `sweep`) vs the record kind "
-     "(`sweep`, `motion`, `servo`) being added"),
+     "(`sweep`, `motion`, `servo`, `plan`)"),
     ("`stacked_metrics`", "`jacolab.kinematics.metrics` (every metric column) vs "
      "`jacolab.kinematics.batch` (sigma_min, w, det only; used by `jacolab.scale.atlas`)"),
 )

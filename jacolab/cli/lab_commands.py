@@ -271,9 +271,10 @@ def schema_command() -> None:
 
     from pydantic import TypeAdapter
 
-    from jacolab.record.models import AnyRecord
+    import jacolab.record.plan  # noqa: F401  (registers the plan kind)
+    from jacolab.record.models import record_union
 
     schema = {"title": "EvidenceRecord",
               "description": "One run of a lab: one model per record kind, chosen by 'kind'.",
-              **TypeAdapter(AnyRecord).json_schema()}
+              **TypeAdapter(record_union()).json_schema()}
     print(json.dumps(schema, indent=2))

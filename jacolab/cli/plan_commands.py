@@ -71,6 +71,8 @@ def plan_command(
     pip install 'jacolab[plan]'.
     """
     from jacolab.api import run_plan
+    from jacolab.record.io import record_dir
+    from jacolab.record.models import RECORD_FILE
 
     record = run_plan(
         robot, start=parse_vector(start, "--start"), goal=parse_vector(goal, "--goal"),
@@ -78,7 +80,7 @@ def plan_command(
         planner=planner, budget_s=time, weight=weight, seed=seed,
         iterations=None if iterations == 0 else iterations,
         out=out if save else None, command=shlex.join(["jacolab", *sys.argv[1:]]))
-    path = out / record.lab / record.record_id / "record.json" if save else None
+    path = record_dir(out, record) / RECORD_FILE if save else None
     plan = record.plan  # type: ignore[attr-defined]
     rows = []
     for p in plan.paths:

@@ -11,7 +11,7 @@ import math
 import secrets
 from collections.abc import Iterator
 from datetime import UTC, datetime
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 from pydantic import ConfigDict, Field, field_validator
 
@@ -542,8 +542,10 @@ RECORD_KINDS: dict[str, type[EvidenceRecord]] = {
     "sweep": SweepRecord, "motion": MotionRecord, "servo": ServoRecord}
 """The record model of each kind: the discriminated union the loader resolves ``kind`` by."""
 
-AnyRecord = Annotated[SweepRecord | MotionRecord | ServoRecord, Field(discriminator="kind")]
-"""The shipped kinds as one pydantic discriminated union (the JSON schema's ``oneOf``)."""
+def record_union() -> Any:
+    """Every registered kind (:data:`RECORD_KINDS`, as registered when called) as one pydantic
+    discriminated union on ``kind``: the JSON schema's ``oneOf``."""
+    return Annotated[Union[tuple(RECORD_KINDS.values())], Field(discriminator="kind")]  # noqa: UP007
 
 
 def register_record_kind(model: type[EvidenceRecord]) -> type[EvidenceRecord]:

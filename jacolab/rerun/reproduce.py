@@ -23,7 +23,7 @@ from jacolab.compare.pair import PairComparison, Tolerance, compare_pair
 from jacolab.errors import RecordError
 from jacolab.record.discover import GOLDEN_FOLDER
 from jacolab.record.golden import is_golden_reference
-from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, record_dir, write_record
+from jacolab.record.io import ArtifactWriter, LoadedRecord, load_one, write_record
 from jacolab.record.models import RECORD_FILE, EvidenceRecord
 
 
@@ -101,16 +101,16 @@ def reproduce(
             new = new.model_copy(update={"config": new.config.model_copy(
                 update={"urdf": stored.record.config.urdf})})
             new.robot.urdf_source = stored.record.robot.urdf_source
+        saved: Path | None = None
         if target is not None:
             used = urdf
             if used is None and is_file_source(new.robot.urdf_source):
                 used = resolve_urdf(new.robot.urdf_source)
             if used is not None:
                 writer = attach_urdf_copy(new, used, writer)
-            new, _ = write_record(new, target, writer)
+            new, saved = write_record(new, target, writer)
     comparison = compare_pair(stored, LoadedRecord(path=Path("(rerun)"), record=new),
                               tol or Tolerance())
-    saved = None if target is None else record_dir(target, new) / RECORD_FILE
     if saved is not None:
         comparison.other.path = saved
     environment = environment_differences(stored.record, new)

@@ -96,7 +96,12 @@ def test_schema_prints_json_schema() -> None:
     schema = json.loads(result.output)
     assert schema["title"] == "EvidenceRecord"
     assert schema["discriminator"]["propertyName"] == "kind"
-    assert set(schema["discriminator"]["mapping"]) == {"sweep", "motion", "servo"}
+    # every shipped kind, the plan records too (they were missing: the union was typed out)
+    import jacolab.record.plan  # noqa: F401  (registers the plan kind)
+    from jacolab.record.models import RECORD_KINDS
+
+    assert set(schema["discriminator"]["mapping"]) == {"sweep", "motion", "servo", "plan"}
+    assert set(RECORD_KINDS) == {"sweep", "motion", "servo", "plan"}
 
 
 def test_help_does_not_import_pybullet_or_matplotlib() -> None:
