@@ -19,7 +19,8 @@ one :func:`jacolab.record.models.register_record_kind`)::
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import contextlib
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from importlib import import_module
@@ -29,7 +30,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from jacolab.errors import SpecError
+from jacolab.errors import RobotModelError, SpecError
 from jacolab.kinematics.metrics import MetricColumns
 from jacolab.record.io import ArtifactWriter, check_record_fits, write_record
 from jacolab.record.models import (
@@ -52,6 +53,22 @@ from jacolab.run.portable import attach_urdf_copy
 from jacolab.spec.lab import LabSpec, ResolvedSpec, robot_source
 
 FloatArray = NDArray[np.float64]
+
+
+@contextlib.contextmanager
+def engine_model(engine_name: str, arm: KinematicArm) -> Iterator[KinematicModel]:
+    """The model a mode measures or controls: the session's PyBullet ``arm`` itself for
+    ``"pybullet"``, else ``engine_name``'s own model of the same URDF and tool link (closed on
+    exit), whose arm joints must be PyBullet's (a RobotModelError naming both lists)."""
+    if engine_name == "pybullet":
+        yield arm
+        return
+    with open_model(engine_name, arm.urdf_path, arm.tool_link) as model:
+        if model.joint_names != arm.joint_names:
+            raise RobotModelError(
+                f"{engine_name} and PyBullet find different arm joints in {arm.urdf_path}: "
+                f"{model.joint_names} vs {arm.joint_names}; use engine = 'pybullet'.")
+        yield model
 
 
 @dataclass(frozen=True)

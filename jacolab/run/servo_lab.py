@@ -15,15 +15,14 @@ and ``servo`` the closed-loop trace, controller events, force duals and measured
 
 from __future__ import annotations
 
-import contextlib
 import importlib.metadata
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from jacolab.errors import RobotModelError, SpecError
+from jacolab.errors import SpecError
 from jacolab.record.models import (
     FailureLabel,
     MetricDefinition,
@@ -31,14 +30,14 @@ from jacolab.record.models import (
     finite_or_none,
 )
 from jacolab.record.servo import ServoSection
-from jacolab.robot.engines import engine, open_model
+from jacolab.robot.engines import engine
 from jacolab.robot.plant import open_plant
 from jacolab.run.assemble import (
     latency_summary,
     threshold_sections,
     use_lab_velocity_limits,
 )
-from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, register_mode
+from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, engine_model, register_mode
 from jacolab.run.monitor import LOOP_NOTE, monitor
 from jacolab.servo.analysis import (
     controller_events,
@@ -139,7 +138,7 @@ class ServoMode:
         dt = 1.0 / spec.rate_hz
         with open_plant(servo.physics, session.urdf_path, session.arm.tool_link, time_step_s=dt,
                         gravity_mps2=servo.gravity_mps2) as phys, \
-                _controller_model(servo.physics, session) as model:
+                engine_model(servo.physics, session.arm) as model:
             resolved = resolve_spec(spec, phys.joint_names, phys.limits.lower_rad.tolist(),
                                     phys.limits.upper_rad.tolist(), session.posture)
             use_lab_velocity_limits(resolved, phys, model)
@@ -183,22 +182,6 @@ class ServoMode:
                 out.model, out.model_name = model, engine(servo.physics).jacobian_call
                 out.crosscheck_models = {servo.physics: model}
         return out
-
-
-@contextlib.contextmanager
-def _controller_model(physics: str, session: LabSession) -> Iterator[Any]:
-    """The kinematic model the controller sees: the session's PyBullet arm, or the physics
-    engine's own model of the same URDF (its joints must be PyBullet's)."""
-    if physics == "pybullet":
-        yield session.arm
-        return
-    arm = session.arm
-    with open_model(physics, session.urdf_path, arm.tool_link) as model:
-        if model.joint_names != arm.joint_names:
-            raise RobotModelError(
-                f"{physics} and PyBullet find different arm joints in {session.urdf_path}: "
-                f"{model.joint_names} vs {arm.joint_names}.")
-        yield model
 
 
 def _physics_note(servo: ServoSpec, dt: float, phys: Any) -> str:

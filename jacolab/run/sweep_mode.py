@@ -14,7 +14,7 @@ from typing import Any
 
 from jacolab.errors import SpecError
 from jacolab.record.models import FailureLabel, finite_or_none
-from jacolab.robot.engines import KinematicModel, engine, open_model
+from jacolab.robot.engines import engine
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.assemble import (
     latency_summary,
@@ -24,7 +24,7 @@ from jacolab.run.assemble import (
 )
 from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
-from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, register_mode
+from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, engine_model, register_mode
 from jacolab.run.monitor import LOOP_NOTE, run_sweep
 from jacolab.run.sweep import sweep_positions
 from jacolab.run.task_rows import check_rows_spec, select_rows
@@ -48,21 +48,6 @@ def _limit_failure(spec: ResolvedSpec, arm: KinematicArm) -> list[FailureLabel]:
             value=finite_or_none(abs(straight - end)), quantity="elbow_gap_deg",
         )]
     return []
-
-
-def _engine_model(engine_name: str, arm: KinematicArm) -> KinematicModel:
-    """The ``engine_name`` model of the arm PyBullet loaded (``engine = "pinocchio"``), which
-    the monitor loop evaluates; its joints must be PyBullet's."""
-    from jacolab.errors import RobotModelError
-
-    model = open_model(engine_name, arm.urdf_path, arm.tool_link)
-    if model.joint_names != arm.joint_names:
-        raise RobotModelError(
-            f"{engine_name.capitalize()} and PyBullet find different arm joints in "
-            f"{arm.urdf_path}: "
-            f"{model.joint_names} vs {arm.joint_names}; use engine = 'pybullet'."
-        )
-    return model
 
 
 class SweepMode:
@@ -89,11 +74,11 @@ class SweepMode:
         check_rows_spec(resolved)
         use_lab_velocity_limits(resolved, arm)
         t_s, q_rad = sweep_positions(resolved, arm.joint_names)
-        monitored = arm if spec.engine == "pybullet" else _engine_model(spec.engine, arm)
-        monitored.limits = arm.limits  # the lab's cited velocity limits, on either engine
-        sweep = run_sweep(monitored, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
-                          rank_rtol=spec.rank_rtol, progress=session.progress,
-                          characteristic_length_m=spec.characteristic_length_m)
+        with engine_model(spec.engine, arm) as monitored:
+            monitored.limits = arm.limits  # the lab's cited velocity limits, on either engine
+            sweep = run_sweep(monitored, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
+                              rank_rtol=spec.rank_rtol, progress=session.progress,
+                              characteristic_length_m=spec.characteristic_length_m)
         select_rows(sweep, resolved, arm)  # --rows: the selected rows' metrics
         elbow_deg = session.elbow_deg(resolved, q_rad)
         failures = _limit_failure(resolved, arm)
