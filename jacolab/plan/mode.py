@@ -44,7 +44,7 @@ from jacolab.run.custom_arm import straight_elbow_findings, straight_elbow_setup
 from jacolab.run.events import kind_failures
 from jacolab.run.modes import MONITOR_FIGURES, LabSession, Measured, execute, register_mode
 from jacolab.run.monitor import LOOP_NOTE, Measurements, run_sweep
-from jacolab.run.motion_files import limit_labels
+from jacolab.run.motion_files import limit_labels, looks_like_degrees
 from jacolab.run.motion_lab import timed_motion_spec
 from jacolab.run.task_rows import check_rows_spec
 from jacolab.spec.lab import LabSpec, ResolvedSpec, build_spec
@@ -90,9 +90,7 @@ def check_joint_vector(what: str, values: Sequence[float], joint_names: Sequence
     shown = math.degrees(q[i]) if degrees else q[i]
     lo, hi = (math.degrees(lower[i]), math.degrees(upper[i])) if degrees else (lower[i], upper[i])
     hint = ""
-    as_deg = np.radians(q)
-    if (not degrees and bool((np.abs(q[limited]) > 2 * math.pi).any())
-            and bool(((as_deg >= lower) & (as_deg <= upper) | ~limited).all())):
+    if not degrees and looks_like_degrees(q[None, :], lower, upper):
         hint = (" The values look like degrees (read as degrees every joint is inside its "
                 "limits): jacolab plan reads radians; add --degrees.")
     raise PlanError(f"{flag}: {joint_names[i]} = {shown:g} {unit} is outside its limits "
