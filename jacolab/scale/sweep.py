@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 from jacolab.files import file_sha256
-from jacolab.record.io import ArtifactWriter, record_dir, save_record
-from jacolab.record.models import RECORD_FILE, EvidenceRecord
+from jacolab.record.io import ArtifactWriter, save_record
+from jacolab.record.models import EvidenceRecord
 from jacolab.record.sweep import (
     SWEEP_FILE,
     FirstCrossing,
@@ -219,10 +219,10 @@ def _collect(tasks: Any, todo: list[GridPoint], entries: dict[int, SweepRun], ou
         if error is not None or record is None:
             entries[point.index] = _run_entry(point, "failed", None, None, error)
         else:
-            save_record(record, out, write_artifacts)
-            saved = str((record_dir(out, record) / RECORD_FILE).relative_to(out))
-            entries[point.index] = _run_entry(point, "ran", record, saved,
-                                              record_sha256=file_sha256(out / saved))
+            json_path = save_record(record, out, write_artifacts)
+            entries[point.index] = _run_entry(point, "ran", record,
+                                              str(json_path.relative_to(out)),
+                                              record_sha256=file_sha256(json_path))
         save_summary(summary(), path)
         state.summary = path
         if progress:
