@@ -198,12 +198,18 @@ def test_the_summary_hashes_every_listed_record(local_sweep, tmp_path: Path) -> 
     from jacolab.files import file_sha256
     from jacolab.record.validate import validate_sweep
 
-    out, _summary, path = local_sweep
-    summary = load_summary(path)  # as on disk (the resume rewrote it)
+    first_out, first, first_path = local_sweep
+    for run in first.runs:  # as the sweep ran them
+        assert run.status == "ran" and run.record_sha256 == file_sha256(first_out / str(run.record))
+    out = tmp_path / "resumed"  # resumed here, on a copy: no reliance on another test's resume
+    shutil.copytree(first_out, out)
+    _again, path = run_grid("lab-ur5", GRID, out=out, workers=1)
+    summary = load_summary(path)
     listed = [run for run in summary.runs if run.record is not None]
-    assert listed and {run.status for run in listed} >= {"skipped"}
+    assert listed and {run.status for run in listed} == {"skipped"}
     for run in listed:
         assert run.record_sha256 == file_sha256(out / str(run.record))
+    assert path.relative_to(out) == first_path.relative_to(first_out)
     copy = tmp_path / "records"
     shutil.copytree(out, copy)
     target = copy / str(listed[0].record)
