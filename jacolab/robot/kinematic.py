@@ -64,6 +64,15 @@ class JointLimits:
     velocity_rad_s: FloatArray
     effort_nm: FloatArray
 
+    def with_velocity(self, velocity_rad_s: FloatArray) -> JointLimits:
+        """These limits with ``velocity_rad_s`` (one per arm joint, finite, > 0; a lab's cited
+        data-sheet values) instead of the URDF's velocities; a ValueError otherwise."""
+        v = np.array(velocity_rad_s, dtype=np.float64)
+        if v.shape != self.lower_rad.shape or not np.all(np.isfinite(v) & (v > 0.0)):
+            raise ValueError(f"need {self.lower_rad.shape[0]} finite positive velocity limits, "
+                             f"got {v.tolist()}")
+        return JointLimits(self.lower_rad, self.upper_rad, v, self.effort_nm)
+
 
 class KinematicArm:
     """A URDF arm in its own PyBullet DIRECT client; state is set kinematically, never simulated.
@@ -191,11 +200,7 @@ class KinematicArm:
     def set_velocity_limits(self, velocity_rad_s: FloatArray) -> None:
         """Use ``velocity_rad_s`` (one per arm joint, > 0) instead of the URDF's velocity limits
         (a lab's cited data-sheet values); :attr:`limits` changes, the URDF does not."""
-        v = np.asarray(velocity_rad_s, dtype=np.float64)
-        if v.shape != (self.dof,) or not np.all(np.isfinite(v) & (v > 0.0)):
-            raise ValueError(f"need {self.dof} finite positive velocity limits, got {v.tolist()}")
-        self.limits = JointLimits(self.limits.lower_rad, self.limits.upper_rad, v.copy(),
-                                  self.limits.effort_nm)
+        self.limits = self.limits.with_velocity(velocity_rad_s)
 
     @property
     def pybullet(self) -> Any:

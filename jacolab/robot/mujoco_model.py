@@ -272,9 +272,7 @@ class MujocoArm:
 
     def set_velocity_limits(self, velocity_rad_s: FloatArray) -> None:
         """Use these velocity limits (rad/s) instead of the URDF's."""
-        self.limits = JointLimits(self.limits.lower_rad, self.limits.upper_rad,
-                                  np.asarray(velocity_rad_s, dtype=np.float64),
-                                  self.limits.effort_nm)
+        self.limits = self.limits.with_velocity(velocity_rad_s)
 
     def set_q(self, q_rad: FloatArray) -> None:
         """Set the arm joints to ``q_rad`` (rad, :attr:`joint_names` order); others at zero."""

@@ -93,9 +93,7 @@ class MujocoPlant:
 
     def set_velocity_limits(self, velocity_rad_s: FloatArray) -> None:
         """Use these velocity limits (rad/s) instead of the URDF's, for the drives' check too."""
-        self.limits = JointLimits(self.limits.lower_rad, self.limits.upper_rad,
-                                  np.asarray(velocity_rad_s, dtype=np.float64),
-                                  self.limits.effort_nm)
+        self.limits = self.limits.with_velocity(velocity_rad_s)
         self._vmax = self.limits.velocity_rad_s * (1.0 + 1e-12)
 
     @property
