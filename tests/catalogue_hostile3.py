@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import atexit
 import functools
-import hashlib
 import json
 import shutil
 import signal
@@ -21,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from jacolab.files import file_sha256
 from tests.catalogue_cases import HANG_GUARD_S, Case, _paused_save, chain_urdf
 from tests.catalogue_hostile import MOTION, _good_copy_rerun, _sweep
 
@@ -65,7 +65,7 @@ def _arrays_rewritten(write: Callable[[Path], None]) -> Callable[[Path, dict[str
     """Replace atlas.npz by ``write(path)`` and update the atlas's hash to match it."""
     def edit(folder: Path, data: dict[str, Any]) -> None:
         write(folder / "atlas.npz")
-        data["arrays_sha256"] = hashlib.sha256((folder / "atlas.npz").read_bytes()).hexdigest()
+        data["arrays_sha256"] = file_sha256(folder / "atlas.npz")
     return edit
 
 
