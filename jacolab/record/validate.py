@@ -61,6 +61,9 @@ class ValidationResult:
     notes: list[str] = field(default_factory=list)
     """What was not checked and why, for a file that is still valid (an older sweep summary
     without record hashes)."""
+    validated: Mapping[Path, ValidationResult] = field(default_factory=dict, repr=False)
+    """Records already validated in the same ``jacolab validate`` (resolved path -> result): a
+    sweep summary reuses them for the records it lists instead of validating each again."""
 
     @property
     def ok(self) -> bool:
@@ -259,7 +262,9 @@ def check_sweep_listed_valid(result: ValidationResult) -> list[str]:
     """Every listed record is itself a valid record (schema, consistency, artifacts)."""
     problems = []
     for run, target in _listed_runs(result):
-        listed = run_checks(ValidationResult(target), RECORD_CHECKS)
+        listed = result.validated.get(target.resolve())
+        if listed is None:
+            listed = run_checks(ValidationResult(target), RECORD_CHECKS)
         if listed.problems:
             problems.append(f"{_run_name(run, target)} is not a valid record: "
                             + "; ".join(listed.problems))
@@ -316,7 +321,14 @@ def validate_paths(paths: Sequence[str | Path]) -> list[ValidationResult]:
     """Validate every record file under ``paths`` (files or folders, searched recursively)."""
     files, missing = find_record_files(paths, names=VALIDATED_FILES)
     results = [ValidationResult(m.path, None, [m.message]) for m in missing]
-    results += [validate_file(p) for p in files]
+    kinds = {p: validator_for(p) for p in files}
+    records: dict[Path, ValidationResult] = {}  # the records, validated once
+    by_file: dict[Path, ValidationResult] = {}
+    for p in sorted(files, key=lambda f: kinds[f].name == "sweep"):  # sweeps last: they reuse
+        by_file[p] = run_checks(ValidationResult(p, validated=records), kinds[p].checks)
+        if kinds[p].name == "record":
+            records[p.resolve()] = by_file[p]
+    results += [by_file[p] for p in files]
     if not files and not missing:
         shown = ", ".join(str(p) for p in paths)
         results.append(ValidationResult(Path(shown), None, [

@@ -218,3 +218,24 @@ def test_the_summary_hashes_every_listed_record(local_sweep, tmp_path: Path) -> 
     assert not result.ok
     assert f"run {listed[0].index} ({listed[0].status})'s record ({target}) was modified" in (
         result.problems[0])
+
+
+def test_validate_reuses_the_records_it_already_validated(local_sweep) -> None:
+    """``jacolab validate records/`` finds each listed record.json itself; the sweep summary's
+    check takes those results instead of validating every record a second time."""
+    from jacolab.record.validate import (
+        SWEEP_CHECKS,
+        ValidationResult,
+        run_checks,
+        validate_paths,
+    )
+
+    out, summary, path = local_sweep
+    listed = out / str(summary.runs[0].record)
+    marked = ValidationResult(listed, None, ["marked as already checked"])
+    result = run_checks(ValidationResult(path, validated={listed.resolve(): marked}),
+                        SWEEP_CHECKS)
+    assert any("marked as already checked" in p for p in result.problems), result.problems
+    results = validate_paths([out])  # the records and the summary, each record validated once
+    assert all(r.ok for r in results) and {r.path.name for r in results} == {
+        "record.json", "sweep.json"}
