@@ -222,17 +222,21 @@ def _signals_stop(stop: threading.Event) -> Iterator[list[int]]:
             signal.signal(s, signal.SIG_DFL if h is None else h)
 
 
-def control_params() -> Any:
-    """lab-panda-mujoco-servo's controller parameters (the node's)."""
-    from jacolab.servo.control import ControlParams
+def node_lab() -> Any:
+    """lab-panda-mujoco-servo, whose posture, controller parameters and physics the node uses."""
     from jacolab.spec.lab import load_lab
 
     lab = load_lab("lab-panda-mujoco-servo")
     assert lab.servo is not None
-    s = lab.servo
-    return ControlParams(damping=s.damping, margin=s.margin, damping_max=s.damping_max,
-                         lower_kappa=s.lower_kappa, hard_stop_kappa=s.hard_stop_kappa,
-                         leaving_multiplier=s.leaving_multiplier, rcond=s.rcond)
+    return lab
+
+
+def control_params(lab: Any = None) -> Any:
+    """The node's controller parameters: its lab's ``[servo]`` table (``lab``: :func:`node_lab`,
+    loaded when not given)."""
+    from jacolab.servo.control import ControlParams
+
+    return ControlParams.from_servo((lab or node_lab()).servo)
 
 
 GC_EVERY_TICKS = 250
@@ -276,7 +280,6 @@ def _run_node(
     from jacolab.robot.engines import open_model
     from jacolab.robot.plant import open_plant
     from jacolab.robot.sources import PRESETS, resolve_urdf
-    from jacolab.spec.lab import load_lab
     from jacolab.spec.servo import check_controller
 
     if sim != "panda":
@@ -293,9 +296,8 @@ def _run_node(
     check_port_free(port)
     preset = PRESETS["panda"]
     urdf = resolve_urdf(preset.urdf)
-    lab = load_lab("lab-panda-mujoco-servo")
-    assert lab.servo is not None
-    params = control_params()
+    lab = node_lab()
+    params = control_params(lab)
     dt = 1.0 / rate_hz
     ts = typestore()
     inbox = _Inbox()
@@ -307,7 +309,7 @@ def _run_node(
             open_model("mujoco", urdf, preset.tool_link) as model, \
             Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         names = plant.joint_names
-        plant.reset(start_posture(names))
+        plant.reset(start_posture(names, lab))
         tick = ControllerTick(plant, model, controller, params, plant.limits.velocity_rad_s)
         js_cdr = JointStateCdr(ts, names, "panda_link0")
         cmd_cdr = Float64ArrayCdr(ts, len(names))
@@ -507,24 +509,30 @@ def drive_line(
     return sent
 
 
-def start_posture(names: list[str]) -> np.ndarray:
-    """The node's start: lab-panda-mujoco-servo's posture, joint 4 at its elbow_from_deg."""
-    from jacolab.spec.lab import load_lab
+def start_posture(names: list[str], lab: Any = None) -> np.ndarray:
+    """The node's start: its lab's posture (``lab``: :func:`node_lab`, loaded when not given),
+    the lab's elbow joint at its elbow_from_deg."""
+    from jacolab.robot.sources import PRESETS
 
-    lab = load_lab("lab-panda-mujoco-servo")
+    lab = lab or node_lab()
+    elbow = lab.elbow_joint or PRESETS[lab.robot].elbow_joint  # a preset lab names none itself
     posture = lab.posture_rad if isinstance(lab.posture_rad, dict) else {}
-    return np.array([math.radians(lab.elbow_from_deg or 0.0) if n == "panda_joint4"
+    return np.array([math.radians(lab.elbow_from_deg or 0.0) if n == elbow
                      else float(posture.get(n, 0.0)) for n in names])
 
 
 def outward_direction() -> tuple[float, float, float]:
-    """Shoulder pivot (panda_link2's origin) -> tool at the node's start posture (world)."""
+    """Shoulder pivot -> tool at the node's start posture (world): the servo lab's own outward
+    line (:func:`jacolab.run.servo_lab.outward_line`)."""
     from jacolab.robot.plant import open_plant
     from jacolab.robot.sources import PRESETS, resolve_urdf
+    from jacolab.run.servo_lab import outward_line
 
+    lab = node_lab()
     preset = PRESETS["panda"]
-    with open_plant("mujoco", resolve_urdf(preset.urdf), preset.tool_link, time_step_s=0.002,
-                    gravity_mps2=9.81) as plant:
-        plant.reset(start_posture(plant.joint_names))
-        d = plant.tool_pose()[0] - plant.joint_link_origin(1)
+    with open_plant("mujoco", resolve_urdf(preset.urdf), preset.tool_link,
+                    time_step_s=1.0 / DEFAULT_RATE_HZ,
+                    gravity_mps2=lab.servo.gravity_mps2) as plant:
+        plant.reset(start_posture(plant.joint_names, lab))
+        d = outward_line(plant)
     return (float(d[0]), float(d[1]), float(d[2]))

@@ -89,12 +89,18 @@ def servo_lab_names() -> list[str]:
     return [n for n in lab_names() if load_lab(n).mode == "servo"]
 
 
+def outward_line(physics: Any) -> np.ndarray:
+    """Shoulder pivot (the origin of the second joint's link) -> tool at ``physics``'s current
+    state (world, m; not normalised): the line a servo lab drives along by default."""
+    return np.asarray(physics.tool_pose()[0] - physics.joint_link_origin(min(1, physics.dof - 1)))
+
+
 def _resolve_direction(servo: ServoSpec, physics: Any) -> np.ndarray:
     """Unit direction: the spec's vector, or shoulder pivot -> tool at the start state."""
     if isinstance(servo.direction, list):
         d = np.array(servo.direction, dtype=np.float64)
     else:
-        d = physics.tool_pose()[0] - physics.joint_link_origin(min(1, physics.dof - 1))
+        d = outward_line(physics)
     return d / np.linalg.norm(d)
 
 
@@ -159,10 +165,7 @@ class ServoMode:
             limits = phys.limits.velocity_rad_s * servo.perturb.velocity_limit_scale
             cfg = LoopConfig(
                 controller=servo.controller,
-                params=ControlParams(
-                    damping=servo.damping, margin=servo.margin, damping_max=servo.damping_max,
-                    lower_kappa=servo.lower_kappa, hard_stop_kappa=servo.hard_stop_kappa,
-                    leaving_multiplier=servo.leaving_multiplier, rcond=servo.rcond),
+                params=ControlParams.from_servo(servo),
                 control_kind=servo.control_jacobian, direction=direction,
                 speed_mps=spec.task_speed_mps, n_ticks=spec.n_ticks, dt_s=dt,
                 velocity_limits=limits,

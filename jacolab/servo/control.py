@@ -34,10 +34,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from jacolab.spec.servo import ServoSpec
 
 FloatArray = NDArray[np.float64]
 
@@ -67,6 +70,13 @@ class ControlParams:
     hard_stop_kappa: float = 30.0
     leaving_multiplier: float = 2.0
     rcond: float = DEFAULT_RCOND
+
+    @classmethod
+    def from_servo(cls, servo: ServoSpec) -> ControlParams:
+        """The parameters a servo lab's ``[servo]`` table states."""
+        return cls(damping=servo.damping, margin=servo.margin, damping_max=servo.damping_max,
+                   lower_kappa=servo.lower_kappa, hard_stop_kappa=servo.hard_stop_kappa,
+                   leaving_multiplier=servo.leaving_multiplier, rcond=servo.rcond)
 
 
 @dataclass(frozen=True)
