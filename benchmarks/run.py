@@ -728,6 +728,76 @@ def _node_tick_loops(tiny: bool) -> dict[str, Any]:
             for name, row in out.items()}
 
 
+def _node_tick_gaps(tiny: bool) -> dict[str, Any]:
+    """Why a tick costs more CPU inside the node than back to back: the same
+    :class:`~jacolab.live.tick.ControllerTick` (``dls-adaptive``, a ``mj_step`` after each) with
+    a different gap before each tick, interleaved rounds: none (back to back), a 1.7 ms
+    ``time.sleep`` (the node's wait), a 1.7 ms busy-wait on ``perf_counter`` (the thread keeps
+    its core unless the scheduler takes it), and a 4 MB array sum (evicts the data caches, no
+    wait). Per gap: the tick's CPU time (``thread_time_ns``) p50 / p99 in us, and its p50 split
+    by whether the thread was switched out during the gap (``RUSAGE_THREAD`` voluntary +
+    involuntary context switches; the sleep's own switch not counted)."""
+    import resource
+
+    from jacolab.live.node import control_params, start_posture
+    from jacolab.live.tick import ControllerTick
+    from jacolab.robot.engines import open_model
+    from jacolab.robot.plant import open_plant
+    from jacolab.robot.sources import get_preset, resolve_urdf
+
+    preset = get_preset("panda")
+    urdf = resolve_urdf(preset.urdf)
+    n, rounds = (20, 1) if tiny else (300, 4)
+    clock, cpu = time.perf_counter, time.thread_time_ns
+    junk = np.ones(4_000_000 // 8)
+
+    def switches() -> int:
+        r = resource.getrusage(resource.RUSAGE_THREAD)
+        return r.ru_nvcsw + r.ru_nivcsw
+
+    def spin() -> None:
+        end = clock() + 0.0017
+        while clock() < end:
+            pass
+
+    gaps: dict[str, tuple[Any, int]] = {  # the gap, and the switches it makes by itself
+        "back to back": (lambda: None, 0), "sleep 1.7 ms": (lambda: time.sleep(0.0017), 1),
+        "busy-wait 1.7 ms": (spin, 0), "sum 4 MB": (junk.sum, 0)}
+    rows: dict[str, list[tuple[int, bool]]] = {name: [] for name in gaps}
+    with open_plant("mujoco", urdf, preset.tool_link, time_step_s=0.002,
+                    gravity_mps2=9.81) as plant, \
+            open_model("mujoco", urdf, preset.tool_link) as model:
+        tick = ControllerTick(plant, model, "dls-adaptive", control_params(),
+                              plant.limits.velocity_rad_s)
+        tick.twist[:] = [0.05, 0.0, 0.05, 0.0, 0.0, 0.0]
+        names = list(gaps)
+        with tick.errstate():
+            for r in range(rounds):
+                for name in names[r % len(names):] + names[:r % len(names)]:
+                    gap, own = gaps[name]
+                    plant.reset(start_posture(plant.joint_names))
+                    for _ in range(n):
+                        s0 = switches()
+                        gap()
+                        s1 = switches()
+                        c0 = cpu()
+                        tick.run()
+                        c1 = cpu()
+                        rows[name].append((c1 - c0, s1 - s0 > own))
+                        plant.step()
+    out: dict[str, Any] = {}
+    for name, row in rows.items():
+        kept = [c for c, switched in row if not switched]
+        lost = [c for c, switched in row if switched]
+        out[name] = {"cpu_p50_us": _p([c for c, _ in row], 50) / 1e3,
+                     "cpu_p99_us": _p([c for c, _ in row], 99) / 1e3,
+                     "kept_core": len(kept),
+                     "kept_core_cpu_p50_us": _p(kept, 50) / 1e3 if kept else None,
+                     "switched_out": len(lost),
+                     "switched_out_cpu_p50_us": _p(lost, 50) / 1e3 if lost else None}
+    return out
+
+
 def section_node(args: argparse.Namespace) -> dict[str, Any]:
     """The live node's controller tick on the MuJoCo Panda (Jacobian, SVD, command): first in a
     tight loop (:func:`_node_tick_loops`), then ``jacolab node`` at 500 Hz driven by its own
@@ -740,6 +810,7 @@ def section_node(args: argparse.Namespace) -> dict[str, Any]:
     from jacolab.live.node import drive_line, run_node
 
     loops = _node_tick_loops(args.tiny)
+    gaps = _node_tick_gaps(args.tiny)
     seconds = 1.0 if args.tiny else args.node_seconds
     rss: list[tuple[float, int]] = []
     done = threading.Event()
@@ -765,6 +836,7 @@ def section_node(args: argparse.Namespace) -> dict[str, Any]:
     raw = loops["raw mj_jacSite + SVD values"]
     out: dict[str, Any] = {
         "tick_loops": loops,
+        "tick_gaps": gaps,
         "node": {"seconds": seconds, "rate_hz": result.rate_hz, "ticks": result.ticks,
                  "late_ticks": result.late_ticks, "late_fraction": late,
                  "tick_p50_us": result.tick_p50_us, "tick_p99_us": result.tick_p99_us,
@@ -827,7 +899,7 @@ def _print_section(name: str, result: dict[str, Any]) -> None:
     if "node" in result and isinstance(result["node"], dict):
         print("node " + ", ".join(f"{k} {v:.4g}" for k, v in result["node"].items()
                                   if isinstance(v, int | float)))
-    for key in ("engines", "grids", "paths", "tick_loops"):
+    for key in ("engines", "grids", "paths", "tick_loops", "tick_gaps"):
         for what, row in result.get(key, {}).items():
             print(f"{what:<36} " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()
                                              if isinstance(v, int | float)))
