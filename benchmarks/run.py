@@ -751,8 +751,10 @@ def _node_tick_gaps(tiny: bool) -> dict[str, Any]:
     clock, cpu = time.perf_counter, time.thread_time_ns
     junk = np.ones(4_000_000 // 8)
 
+    who = getattr(resource, "RUSAGE_THREAD", resource.RUSAGE_SELF)  # the thread: Linux only
+
     def switches() -> int:
-        r = resource.getrusage(resource.RUSAGE_THREAD)
+        r = resource.getrusage(who)
         return r.ru_nvcsw + r.ru_nivcsw
 
     def spin() -> None:
