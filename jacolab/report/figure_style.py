@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
@@ -57,6 +58,17 @@ half the time of Pillow's default 6 (25 vs 43 ms for velocity_ellipse.png), the 
 within 5% of their size at level 6 (velocity_ellipse 140 vs 146 KB, kappa 53 vs 51 KB), and the
 decoded pixels are identical."""
 
+TEXT_HINTING = "no_hinting"
+"""FreeType hinting of the figures' text (matplotlib's ``text.hinting``) while they are drawn.
+matplotlib 3.11 draws text glyph by glyph and sets the font size before each glyph; with the
+default (the font's own TrueType hinting, ``"default"``) every size change re-runs DejaVu Sans's
+hinting program, and laying text out runs each glyph's. Unhinted, measured on lab-ur5's four
+figures (six interleaved fresh processes each, CPU time): 1.13 -> 0.94 s, a sixth of their
+drawing cost; text is laid out and rasterised at about half the cost per character. The text,
+its place and its size are the same; glyph edges are anti-aliased at their exact outline
+instead of snapped to the pixel grid (a difference seen only when zoomed in; PNG files about 12%
+larger)."""
+
 
 def new_figure(
     width_in: float,
@@ -86,9 +98,11 @@ def new_figure(
 def save_figure(fig: Figure, folder: Path, name: str, description: str,
                 dpi: int = 110) -> Artifact:
     """Write ``fig`` as ``folder/name`` and return its artifact entry (PNG at zlib level
-    :data:`PNG_COMPRESS_LEVEL`: the same pixels as matplotlib's default level 6)."""
+    :data:`PNG_COMPRESS_LEVEL`: the same pixels as matplotlib's default level 6), its text
+    unhinted (:data:`TEXT_HINTING`)."""
     path = folder / name
-    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+    with rc_context({"text.hinting": TEXT_HINTING}):
+        fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     return Artifact(name=name.removesuffix(".png"), path=name, sha256=file_sha256(path),
                     description=description)
 
