@@ -24,11 +24,13 @@ from jacolab.cli import (  # noqa: F401  (registers the commands)
 from jacolab.cli.app import (
     OS_OUTPUT_ERRNOS,
     app,
+    exit_without_teardown,
     install_signal_handlers,
     interrupt_exit,
     interrupted_by_signal,
     os_error_message,
     stderr_console,
+    teardown_skipped,
 )
 
 __all__ = ["app", "main"]
@@ -39,7 +41,9 @@ def main() -> None:
 
     SIGTERM is handled like Ctrl-C (exit 143, Ctrl-C 130; also outside a command, e.g. during
     start-up). A stdout that cannot take the output (``> /dev/full``: disk full; a closed pipe)
-    is one paragraph on stderr and exit 2, not a traceback at interpreter shutdown.
+    is one paragraph on stderr and exit 2, not a traceback at interpreter shutdown. A command
+    that asked for it (:func:`~jacolab.cli.app.skip_teardown`: ``run``) and succeeded ends
+    without the interpreter's teardown (:func:`~jacolab.cli.app.exit_without_teardown`).
     """
     install_signal_handlers()
     code: int | str | None = 0
@@ -70,6 +74,8 @@ def main() -> None:
             code = 2
     except KeyboardInterrupt as exc:
         code = interrupt_exit(exc)
+    if code in (0, None) and teardown_skipped() and not interrupted_by_signal():
+        exit_without_teardown(0)
     raise SystemExit(code)
 
 

@@ -293,6 +293,44 @@ class Terminated(KeyboardInterrupt):
     (staging folders removed by ``finally`` blocks), then exits 143."""
 
 
+_skip_teardown: list[bool] = []
+
+
+def skip_teardown() -> None:
+    """Have :func:`jacolab.cli.main` end this process with ``os._exit`` once the command has
+    succeeded (:func:`exit_without_teardown`) instead of the interpreter's teardown.
+
+    For commands whose process holds nothing that teardown still has to write: ``run`` (the
+    record and its figures are written and closed, the plot workers reaped, before it
+    returns). Measured on ``jacolab run lab-ur5 --no-plots`` (6 interleaved processes each,
+    CPU time of the process): 0.955 -> 0.870 s; the teardown frees the record, its 3001-tick
+    traces and every imported module one object at a time, a tenth of the run's CPU time.
+    """
+    _skip_teardown.append(True)
+
+
+def teardown_skipped() -> bool:
+    """True once :func:`skip_teardown` was called in this process (``main`` reads it)."""
+    return bool(_skip_teardown)
+
+
+def exit_without_teardown(code: int) -> NoReturn:
+    """End the process now, as the interpreter would but without freeing its objects: wait for
+    non-daemon threads, run the ``atexit`` handlers, flush stdout and stderr, ``os._exit``."""
+    import atexit
+    import os
+    import threading
+
+    for thread in threading.enumerate():
+        if thread is not threading.current_thread() and not thread.daemon:
+            thread.join()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            stream.flush()
+    os._exit(code)
+
+
 _signals_received: list[int] = []
 
 

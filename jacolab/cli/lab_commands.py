@@ -15,6 +15,7 @@ from jacolab.cli.app import (
     JSON_HELP,
     app,
     print_json,
+    skip_teardown,
     stderr_console,
     stdout_console,
     tick_progress,
@@ -154,6 +155,7 @@ def run_command(
     """Run a lab: sweep the elbow, monitor the Jacobian every tick, save an EvidenceRecord."""
     from jacolab.errors import OutputError, SpecError
 
+    skip_teardown()
     if lab is None and flags.get("urdf") is None:
         from jacolab.spec.catalog import lab_names
 
