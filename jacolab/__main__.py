@@ -5,16 +5,29 @@ is still importing (Typer, rich and the commands take about 0.2 s) prints the sa
 message as later, and exits 130 or 143, instead of a ``KeyboardInterrupt`` traceback or a silent
 death by signal. Only the standard library is imported here. Once :func:`jacolab.cli.main`
 runs, its own handlers (:func:`jacolab.cli.app.install_signal_handlers`) take over.
+
+Before numpy loads, the process gets one BLAS thread (:data:`ONE_BLAS_THREAD`) unless the
+environment already says how many.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from types import FrameType
 from typing import NoReturn
 
 _received: list[int] = []
+
+ONE_BLAS_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                          "MKL_NUM_THREADS")}
+"""Set (where unset) before the first import: jacolab's linear algebra is on 6 x n matrices,
+which OpenBLAS never splits between threads, yet at import it starts one thread per further
+core and its buffers. Measured on ``jacolab run lab-ur5`` on 2 cores (5 interleaved processes
+each, CPU time): 0.924 -> 0.868 s with ``--no-plots``, 2.33 -> 2.29 s with the figures; the
+record is the same (the sweep workers of :mod:`jacolab.scale.engines` run with one thread
+already). Child processes inherit it."""
 
 
 def _on_early_signal(signum: int, frame: FrameType | None) -> None:
@@ -24,6 +37,8 @@ def _on_early_signal(signum: int, frame: FrameType | None) -> None:
 
 def main() -> None:
     """Import the command line with SIGINT and SIGTERM handled, then run it."""
+    for name, value in ONE_BLAS_THREAD.items():
+        os.environ.setdefault(name, value)
     signal.signal(signal.SIGINT, _on_early_signal)
     signal.signal(signal.SIGTERM, _on_early_signal)
     try:
