@@ -161,12 +161,45 @@ def _draw_split(record: EvidenceRecord, folder: Path) -> tuple[str, Any]:
     return "ok", [a for _, arts in sorted(own + other, key=lambda p: p[0]) for a in arts]
 
 
+def _skip_artist_docstrings() -> None:
+    """Before matplotlib's artist classes are defined: have them skip building their ``set()``
+    signature and docstring, and ``kwdoc`` (the property tables in matplotlib's docstrings)
+    return an empty table.
+
+    matplotlib builds both for every :class:`~matplotlib.artist.Artist` subclass as it is
+    defined (inspecting each class's setters and their docstrings), and its modules register
+    ``kwdoc`` tables for their docstrings at import: 40% of importing it. Nothing drawn reads
+    them; only this worker and its drawing process, which only draw and then exit, are
+    affected. Measured (3 fresh processes each): :func:`warm_up` 0.40 -> 0.25 s CPU, the PNG
+    files byte-identical. Where matplotlib is already imported (forked from a process that had
+    imported it) or its internals differ, nothing changes."""
+    if "matplotlib.lines" in sys.modules:  # the artist classes exist already
+        return
+    import matplotlib.artist as artist
+
+    if not (hasattr(artist, "kwdoc") and hasattr(artist.Artist,
+                                                 "_update_set_signature_and_docstring")):
+        return
+    artist.kwdoc = _empty_kwdoc
+    artist.Artist._update_set_signature_and_docstring = classmethod(_no_set_docstring)
+
+
+def _empty_kwdoc(artist: Any) -> str:
+    return ""
+
+
+def _no_set_docstring(cls: Any) -> None:
+    return None
+
+
 def warm_up() -> None:
     """Import everything drawing needs (matplotlib, the figure modules, the Agg canvas, Pillow's
     PNG writer) and load the fonts the figures use, so neither drawing process pays for it
-    when the record arrives. No figure is drawn: measured on lab-ur5, drawing a small one here
-    cost about 0.1 s of CPU and made the four figures no faster (text layout and glyph caches
-    are per size and resolution)."""
+    when the record arrives (without the docstrings matplotlib builds at import:
+    :func:`_skip_artist_docstrings`). No figure is drawn: measured on lab-ur5, drawing a small
+    one here cost about 0.1 s of CPU and made the four figures no faster (text layout and glyph
+    caches are per size and resolution)."""
+    _skip_artist_docstrings()
     import PIL.PngImagePlugin  # noqa: F401  (savefig imports it on first use)
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
     from matplotlib.font_manager import FontProperties, findfont, get_font
