@@ -45,7 +45,7 @@ from jacolab.run.custom_arm import full_extension, prismatic_note
 from jacolab.run.events import failures_note, find_events, summarize
 from jacolab.run.limits import add_limit_distance
 from jacolab.run.monitor import Measurements
-from jacolab.run.provenance import collect_provenance
+from jacolab.run.provenance import GitQuery, collect_provenance
 from jacolab.run.refine import between_ticks_failures, refine_summaries
 from jacolab.run.task_rows import apply_task_rows
 from jacolab.spec.lab import ResolvedSpec
@@ -70,6 +70,8 @@ class RunContext:
     model_name: str = "PyBullet calculateJacobian"
     crosscheck_models: Mapping[str, KinematicModel] = field(default_factory=dict)
     """Other engines' models the cross-check compares with Pinocchio (``{"mujoco": ...}``)."""
+    git: GitQuery | None = None
+    """The checkout's git state, asked when the run started (None: asked at assembly)."""
 
     def elbow_deg(self, q_rad: FloatArray) -> FloatArray:
         """Elbow angle (deg) per tick of ``q_rad`` (ticks x joints)."""
@@ -367,7 +369,7 @@ def assemble_record(
         lab=spec.name,
         created_at=ctx.started,
         seed=spec.seed,
-        provenance=collect_provenance(ctx.command),
+        provenance=collect_provenance(ctx.command, ctx.git),
         robot=robot_info(ctx),
         config=spec,
         metrics=info,

@@ -50,6 +50,7 @@ from jacolab.robot.sources import resolve_urdf
 from jacolab.run.assemble import RunContext, assemble_record
 from jacolab.run.monitor import Progress
 from jacolab.run.portable import attach_urdf_copy
+from jacolab.run.provenance import GitQuery
 from jacolab.spec.lab import LabSpec, ResolvedSpec, robot_source
 
 FloatArray = NDArray[np.float64]
@@ -209,16 +210,21 @@ def execute(
             check_record_fits(spec.name, spec.n_ticks, len(arm.joint_names), spec.kinds)
         session = LabSession(spec, urdf_source, urdf_path, arm, options, posture, progress,
                              command, started)
-        measured = mode.measure(session)
-        ctx = RunContext(measured.spec, arm, urdf_source, urdf_path, started, command,
-                         model=measured.model, model_name=measured.model_name,
-                         crosscheck_models=measured.crosscheck_models)
-        record = assemble_record(
-            ctx, kind=mode.record_kind, t_s=measured.t_s, q_rad=measured.q_rad,
-            metrics=measured.metrics, crossings=measured.crossings, latency=measured.latency,
-            ellipses=measured.ellipses, failures=measured.failures,
-            definitions=measured.definitions, jacobians=measured.jacobians, rows=measured.rows,
-            straight_elbow=measured.straight_elbow, **measured.sections)
+        git = GitQuery.start()  # runs beside the measurement; read at assembly
+        try:
+            measured = mode.measure(session)
+            ctx = RunContext(measured.spec, arm, urdf_source, urdf_path, started, command,
+                             model=measured.model, model_name=measured.model_name,
+                             crosscheck_models=measured.crosscheck_models, git=git)
+            record = assemble_record(
+                ctx, kind=mode.record_kind, t_s=measured.t_s, q_rad=measured.q_rad,
+                metrics=measured.metrics, crossings=measured.crossings,
+                latency=measured.latency, ellipses=measured.ellipses,
+                failures=measured.failures, definitions=measured.definitions,
+                jacobians=measured.jacobians, rows=measured.rows,
+                straight_elbow=measured.straight_elbow, **measured.sections)
+        finally:
+            git.close()
         write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)  # custom URDFs
     if out is not None:
         record, _ = write_record(record, Path(out), write_artifacts)

@@ -41,6 +41,73 @@ def _git(*args: str) -> str | None:
     return done.stdout.strip() if done.returncode == 0 else None
 
 
+_GIT_COMMIT = ("rev-parse", "HEAD")
+_GIT_STATUS = ("status", "--porcelain", "--untracked-files=no")
+
+
+class GitQuery:
+    """The checkout's commit and dirty state, asked of git in the background.
+
+    :meth:`start` launches ``git rev-parse HEAD`` and ``git status`` at once and returns at
+    once (no thread: the two git processes run beside the caller, e.g. while a lab sweeps);
+    :meth:`result` waits for them (5 s each at most, as :func:`_git`) and gives what
+    :func:`collect_provenance` records: (commit, dirty), None where git could not say.
+    :meth:`close` stops and reaps them (idempotent; :meth:`result` closes too). Measured on
+    ``jacolab run lab-ur5 --no-plots`` on 2 loaded cores: the two git calls took 10-25 ms of
+    the run's wall time when run in turn at assembly.
+    """
+
+    def __init__(self) -> None:
+        self._procs: list[subprocess.Popen[str] | None] = []
+
+    @classmethod
+    def start(cls) -> GitQuery:
+        query = cls()
+        if not (_CHECKOUT / ".git").exists():
+            return query
+        for args in (_GIT_COMMIT, _GIT_STATUS):
+            try:
+                query._procs.append(subprocess.Popen(
+                    ["git", "-C", str(_CHECKOUT), *args], stdin=subprocess.DEVNULL,
+                    stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True))
+            except OSError:
+                query._procs.append(None)
+        return query
+
+    def result(self) -> tuple[str | None, bool | None]:
+        """(commit, dirty) as :func:`collect_provenance` records them."""
+        try:
+            if not self._procs:
+                return None, None
+            outputs = [self._output(p) for p in self._procs]
+        finally:
+            self.close()
+        commit, status = outputs
+        if commit is None:
+            return None, None
+        return commit, None if status is None else bool(status)
+
+    @staticmethod
+    def _output(proc: subprocess.Popen[str] | None) -> str | None:
+        if proc is None:
+            return None
+        try:
+            out, _ = proc.communicate(timeout=5)
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return out.strip() if proc.returncode == 0 else None
+
+    def close(self) -> None:
+        """Stop (if still running) and reap the git processes."""
+        procs, self._procs = self._procs, []
+        for proc in procs:
+            if proc is None:
+                continue
+            if proc.poll() is None:
+                proc.kill()
+            proc.communicate()
+
+
 def _cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str | None:
     """The first 'model name' of ``cpuinfo``, else ``platform.processor()``, else None."""
     try:
@@ -105,14 +172,11 @@ def machine_provenance() -> dict[str, Any]:
     }
 
 
-def collect_provenance(command: str) -> Provenance:
+def collect_provenance(command: str, git: GitQuery | None = None) -> Provenance:
     """Versions of jacolab, Python, numpy, pybullet, Pinocchio, pydantic; platform; the CPU and
-    its vector extensions; numpy's BLAS and its kernel; git commit and dirty."""
-    commit = _git("rev-parse", "HEAD") if (_CHECKOUT / ".git").exists() else None
-    dirty = None
-    if commit is not None:
-        status = _git("status", "--porcelain", "--untracked-files=no")
-        dirty = None if status is None else bool(status)
+    its vector extensions; numpy's BLAS and its kernel; git commit and dirty (from ``git``,
+    started earlier, else asked now)."""
+    commit, dirty = (git or GitQuery.start()).result()
     return Provenance(
         jacolab=_version("jacolab"),
         python=sys.version.split()[0],
