@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import importlib
 import importlib.metadata
+import os
 import platform
 import subprocess
 import sys
@@ -30,17 +31,6 @@ def _version(dist: str) -> str:
         return "not installed"
 
 
-def _git(*args: str) -> str | None:
-    try:
-        done = subprocess.run(
-            ["git", "-C", str(_CHECKOUT), *args], capture_output=True, text=True, timeout=5,
-            check=False,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return done.stdout.strip() if done.returncode == 0 else None
-
-
 _GIT_COMMIT = ("rev-parse", "HEAD")
 _GIT_STATUS = ("status", "--porcelain", "--untracked-files=no")
 
@@ -50,9 +40,11 @@ class GitQuery:
 
     :meth:`start` launches ``git rev-parse HEAD`` and ``git status`` at once and returns at
     once (no thread: the two git processes run beside the caller, e.g. while a lab sweeps);
-    :meth:`result` waits for them (5 s each at most, as :func:`_git`) and gives what
+    :meth:`result` waits for them (5 s each at most) and gives what
     :func:`collect_provenance` records: (commit, dirty), None where git could not say.
-    :meth:`close` stops and reaps them (idempotent; :meth:`result` closes too). Measured on
+    :meth:`close` stops and reaps them (idempotent; :meth:`result` closes too). ``git status``
+    runs with ``GIT_OPTIONAL_LOCKS=0``: it never takes the index lock, so a ``git commit`` in
+    the checkout at the same time is not refused. Measured on
     ``jacolab run lab-ur5 --no-plots`` on 2 loaded cores: the two git calls took 10-25 ms of
     the run's wall time when run in turn at assembly.
     """
@@ -69,7 +61,8 @@ class GitQuery:
             try:
                 query._procs.append(subprocess.Popen(
                     ["git", "-C", str(_CHECKOUT), *args], stdin=subprocess.DEVNULL,
-                    stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True))
+                    stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                    env={**os.environ, "GIT_OPTIONAL_LOCKS": "0"}))
             except OSError:
                 query._procs.append(None)
         return query
@@ -98,14 +91,19 @@ class GitQuery:
         return out.strip() if proc.returncode == 0 else None
 
     def close(self) -> None:
-        """Stop (if still running) and reap the git processes."""
+        """Stop (if still running: SIGTERM, which git answers by removing its lock files; SIGKILL
+        after 5 s) and reap the git processes."""
         procs, self._procs = self._procs, []
         for proc in procs:
             if proc is None:
                 continue
             if proc.poll() is None:
+                proc.terminate()
+            try:
+                proc.communicate(timeout=5)
+            except subprocess.TimeoutExpired:
                 proc.kill()
-            proc.communicate()
+                proc.communicate()
 
 
 def _cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str | None:
