@@ -22,10 +22,22 @@ def _on_early_signal(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
+def _local_sweep(args: list[str]) -> bool:
+    """``jacolab sweep ...`` on local workers (no ``--scheduler``, no ``--help``): the one
+    command whose worker pool is worth starting before the command line is imported."""
+    if not args or args[0] != "sweep":
+        return False
+    return not any(a in ("--help", "-h") or a.startswith("--scheduler") for a in args[1:])
+
+
 def main() -> None:
     """Import the command line with SIGINT and SIGTERM handled, then run it."""
     signal.signal(signal.SIGINT, _on_early_signal)
     signal.signal(signal.SIGTERM, _on_early_signal)
+    if _local_sweep(sys.argv[1:]):
+        from jacolab.scale.engines import start_forkserver
+
+        start_forkserver()  # it warms its workers while the command line imports
     try:
         from jacolab.cli import main as cli_main
     except BaseException:  # the interrupt itself, or an ImportError it caused in an extension
@@ -36,6 +48,20 @@ def main() -> None:
         cli_main()  # installs its own handlers first, and always ends in SystemExit
     except KeyboardInterrupt:  # a signal in the instant before those handlers were installed
         _exit_interrupted()
+    finally:
+        _freeze_heap()
+
+
+def _freeze_heap() -> None:
+    """Move every object alive now into the cyclic collector's permanent generation
+    (``gc.freeze``) once the command is done, so the interpreter's collections at exit skip the
+    heap numpy, PyBullet, pydantic and matplotlib built. Measured at the exit of a process that
+    imported ``jacolab sweep``'s modules and resolved a grid: 0.13 s of CPU without, 0.02 s
+    with (medians of 5). Every exit handler still runs; only this process, never a test that
+    calls the Typer app in-process, is affected."""
+    import gc
+
+    gc.freeze()
 
 
 def _exit_interrupted() -> NoReturn:

@@ -66,7 +66,13 @@ def sweep_command(
     from jacolab.scale.sweep import SweepState, run_grid
 
     parsed = parse_grid(grid, max_runs)
-    plot_sweep = _imported_meanwhile("jacolab.report.sweep_plot", "plot_sweep")
+    # Local workers: the forkserver warms on the other core while this process resolves the
+    # grid, so matplotlib loads now. Dask: the cluster's workers are up already and this
+    # process's own start-up (distributed's import, the connection) is what they wait for, so
+    # matplotlib loads once the runs are submitted (an import thread holds the GIL half of
+    # the time).
+    plot_sweep, load_plots = _imported_meanwhile("jacolab.report.sweep_plot", "plot_sweep",
+                                                 start=scheduler is None)
     if out.exists() and not out.is_dir():
         from jacolab.errors import OutputError
 
@@ -92,7 +98,7 @@ def sweep_command(
     try:
         summary, path = run_grid(lab, parsed, out=out, workers=workers, scheduler=scheduler,
                                  progress=progress, write_artifacts=writer, write_plot=plot_sweep,
-                                 state=state)
+                                 state=state, submitted=load_plots)
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM through the CLI's handler
         if task:
             bar.stop()
@@ -118,22 +124,33 @@ def sweep_command(
         raise typer.Exit(1)
 
 
-def _imported_meanwhile(module: str, name: str) -> Any:
-    """``module.name``, imported in a background thread started now, so matplotlib loads while
-    the workers start and run (the summary plot is drawn at the end); calling the result waits
-    for the import (re-done here, raising its error, if the thread failed)."""
+def _imported_meanwhile(module: str, name: str, *, start: bool = True) -> tuple[Any, Any]:
+    """``(call, start_import)``: ``module.name`` imported in a background thread, so matplotlib
+    loads while the workers start and run (the summary plot is drawn at the end). The thread
+    starts now (``start``) or when ``start_import()`` is first called; calling ``call`` starts
+    it if nobody did, waits for the import (re-done here, raising its error, if the thread
+    failed) and calls ``module.name``."""
     import importlib
     import threading
 
     loader = threading.Thread(target=importlib.import_module, args=(module,), daemon=True,
                               name=f"import {module}")
-    loader.start()
+    lock = threading.Lock()
+
+    def start_import() -> None:
+        with lock:
+            if loader.ident is None:
+                loader.start()
+
+    if start:
+        start_import()
 
     def call(*args: Any, **kwargs: Any) -> Any:
+        start_import()
         loader.join()
         return getattr(importlib.import_module(module), name)(*args, **kwargs)
 
-    return call
+    return call, start_import
 
 
 def sweep_interrupted(exc: KeyboardInterrupt, state: Any) -> int:

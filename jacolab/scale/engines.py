@@ -50,6 +50,24 @@ def _environment(values: dict[str, str]) -> Iterator[None]:
                 os.environ[k] = v
 
 
+def start_forkserver() -> None:
+    """Start the local pool's forkserver now, with its preload (:data:`PRELOAD`) and one BLAS
+    thread (:data:`ONE_THREAD`), and return at once (about 5 ms: two processes spawned, nothing
+    waited for).
+
+    ``jacolab sweep`` calls it first thing, so the forkserver imports the runner and runs its
+    warm-up lab (about 0.65 s of CPU) on the second core while this process imports the command
+    line and resolves the grid (about 0.5 s), instead of after them. :func:`_local` then finds it
+    running (``ensure_running`` starts one only if none is alive). A forkserver started for a
+    sweep that then fails on bad input exits when this process does (it watches a pipe whose
+    write end this process holds)."""
+    from multiprocessing import forkserver
+
+    multiprocessing.get_context("forkserver").set_forkserver_preload(PRELOAD)
+    with _environment(ONE_THREAD):
+        forkserver.ensure_running()
+
+
 def default_workers() -> int:
     """The number of usable cores (``os.sched_getaffinity`` where available)."""
     try:
@@ -65,15 +83,18 @@ def describe_error(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
-def _local(fn: Callable[[Any], Any], items: Sequence[Any],
-           workers: int) -> Iterator[tuple[int, Any, str | None]]:
+def _local(fn: Callable[[Any], Any], items: Sequence[Any], workers: int,
+           submitted: Callable[[], None] | None = None
+           ) -> Iterator[tuple[int, Any, str | None]]:
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(PRELOAD)
+    context.set_forkserver_preload(PRELOAD)  # used only if no forkserver runs yet
     with ProcessPoolExecutor(max_workers=min(workers, max(len(items), 1)),
                              mp_context=context) as pool:
         with _environment(ONE_THREAD):  # the forkserver and its workers start on first submit
             pending: dict[Future[Any], int] = {pool.submit(fn, item): i for i, item in
                                                enumerate(items)}
+        if submitted is not None:
+            submitted()
         try:
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -117,19 +138,25 @@ def dask_client(scheduler: str) -> Any:
         ) from None
 
 
-def _dask(fn: Callable[[Any], Any], items: Sequence[Any],
-          client: Any) -> Iterator[tuple[int, Any, str | None]]:
+def _dask(fn: Callable[[Any], Any], items: Sequence[Any], client: Any,
+          submitted: Callable[[], None] | None = None
+          ) -> Iterator[tuple[int, Any, str | None]]:
+    """Map ``fn`` over ``items`` on the cluster. Each result is fetched as soon as its task
+    finishes (``as_completed(..., with_results=True)``: the client's IO thread gathers it while
+    the caller is still writing the previous one), not on request after the caller asks."""
     from distributed import as_completed
 
     futures = client.map(fn, list(items), pure=False)
     index = {f.key: i for i, f in enumerate(futures)}
+    if submitted is not None:
+        submitted()
     try:
-        for future in as_completed(futures):
+        for future, result in as_completed(futures, with_results=True, raise_errors=False):
             i = index[future.key]
             if future.status == "error":
                 yield i, None, describe_error(future.exception())
             else:
-                yield i, future.result(), None
+                yield i, result, None
             future.release()
     except BaseException:
         client.cancel(futures)
@@ -142,11 +169,14 @@ def run_tasks(
     *,
     workers: int | None = None,
     scheduler: str | Any | None = None,
+    submitted: Callable[[], None] | None = None,
 ) -> Iterator[tuple[int, Any, str | None]]:
     """Yield ``(index, result, error)`` for ``fn(items[index])`` as each task finishes.
 
     ``scheduler`` (an address or a ``distributed.Client``) selects Dask; otherwise ``workers``
     local processes (default :func:`default_workers`). ``error`` is None on success.
+    ``submitted()``, when given, is called once every task has been handed to the workers
+    (before the first result), from the thread iterating the result.
     """
     if not items:
         return iter(())
@@ -154,17 +184,18 @@ def run_tasks(
         n = default_workers() if workers is None else workers
         if n < 1:
             raise SpecError(f"--workers {n}: give at least 1 worker process.")
-        return _local(fn, items, n)
+        return _local(fn, items, n, submitted)
     if not isinstance(scheduler, str):
-        return _dask(fn, items, scheduler)
-    return _dask_own_client(fn, items, scheduler)
+        return _dask(fn, items, scheduler, submitted)
+    return _dask_own_client(fn, items, scheduler, submitted)
 
 
-def _dask_own_client(fn: Callable[[Any], Any], items: Sequence[Any],
-                     scheduler: str) -> Iterator[tuple[int, Any, str | None]]:
+def _dask_own_client(fn: Callable[[Any], Any], items: Sequence[Any], scheduler: str,
+                     submitted: Callable[[], None] | None = None
+                     ) -> Iterator[tuple[int, Any, str | None]]:
     client = dask_client(scheduler)
     try:
-        yield from _dask(fn, items, client)
+        yield from _dask(fn, items, client, submitted)
     finally:
         client.close()
 

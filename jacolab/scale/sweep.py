@@ -133,6 +133,7 @@ def run_grid(
     write_artifacts: ArtifactWriter | None = None,
     write_plot: Callable[[SweepSummary, Path], Path] | None = None,
     state: SweepState | None = None,
+    submitted: Callable[[], None] | None = None,
 ) -> tuple[SweepSummary, Path]:
     """Run every point of ``grid`` on lab ``lab``; return the summary and its path.
 
@@ -140,18 +141,20 @@ def run_grid(
     or ``distributed.Client``) is given. ``progress(done, total, entry)`` is called after each
     point (skipped ones first). ``write_artifacts`` writes each record's plots (on the client);
     ``write_plot(summary, path)`` draws the summary plot. ``state``, when given, is kept up to
-    date as points finish (what an interrupted sweep reports).
+    date as points finish (what an interrupted sweep reports). ``submitted()`` is called once
+    the runs are handed to the workers (not at all when every point is already recorded): the
+    moment this process starts waiting, when other work of its own costs no start-up time.
     """
     points = resolve_grid(lab, grid)  # bad input fails before any connection is made
     if isinstance(scheduler, str):  # one client for the whole sweep, so the summary can count
         client = dask_client(scheduler)  # the cluster's workers
         try:
             return _run_points(lab, grid, points, out, workers, client, progress,
-                               write_artifacts, write_plot, state)
+                               write_artifacts, write_plot, state, submitted)
         finally:
             client.close()
     return _run_points(lab, grid, points, out, workers, scheduler, progress, write_artifacts,
-                       write_plot, state)
+                       write_plot, state, submitted)
 
 
 def _run_points(
@@ -165,6 +168,7 @@ def _run_points(
     write_artifacts: ArtifactWriter | None,
     write_plot: Callable[[SweepSummary, Path], Path] | None,
     state: SweepState | None = None,
+    submitted: Callable[[], None] | None = None,
 ) -> tuple[SweepSummary, Path]:
     started = time.perf_counter()
     created = datetime.now(UTC)
@@ -194,7 +198,8 @@ def _run_points(
             runs=[entries[i] for i in sorted(entries)],
         )
 
-    tasks = run_tasks(record_of, [p.spec for p in todo], workers=workers, scheduler=scheduler)
+    tasks = run_tasks(record_of, [p.spec for p in todo], workers=workers, scheduler=scheduler,
+                      submitted=submitted)
     try:
         _collect(tasks, todo, entries, out, path, summary, state, progress, len(points),
                  write_artifacts)

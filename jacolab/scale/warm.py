@@ -7,11 +7,17 @@ which imports the runner's lazily imported modules (the cross-check, Pinocchio, 
 provenance's package metadata, numpy's random and masked-array modules) and builds the record
 models' validators, in the forkserver, once, instead of in each worker's first run. A failure
 here only leaves the workers cold: each run raises its own errors as before.
+
+Then everything alive in the forkserver is frozen (``gc.freeze``): the forked workers' cyclic
+collections never walk the inherited heap (imports, schemas, the warm-up's caches), so those
+pages are not copied into each worker by a collector pass, and a run's own
+:func:`~jacolab.run.monitor.heap_frozen` finds the heap frozen already and leaves it so.
 """
 
 from __future__ import annotations
 
 import contextlib
+import gc
 
 WARM_LAB = "lab-ur5"
 WARM_DURATION_S = 0.05
@@ -31,3 +37,4 @@ def warm_up() -> bool:
 
 
 warm_up()
+gc.freeze()

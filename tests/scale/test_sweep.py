@@ -97,8 +97,19 @@ def test_dask_local_cluster_gives_the_same_records(local_sweep, tmp_path: Path) 
                                      dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         client.wait_for_workers(2)  # both workers registered before the count is read
-        summary, path = run_grid("lab-ur5", GRID, out=tmp_path / "dask", scheduler=client)
+        submitted: list[int] = []
+        summary, path = run_grid("lab-ur5", GRID, out=tmp_path / "dask", scheduler=client,
+                                 progress=lambda done, total, entry: submitted.append(done),
+                                 submitted=lambda: submitted.append(0))
+        # the command over the same cluster: its summary plot's import waits for submission
+        result = CliRunner().invoke(app, ["sweep", "lab-ur5", "--grid", "duration_s=0.05",
+                                          "--scheduler", cluster.scheduler_address, "-q",
+                                          "--out", str(tmp_path / "cli")])
+    assert submitted == [0, 1, 2, 3, 4]  # once, before the first result
     assert summary.engine.startswith("dask tcp://") and summary.workers == 2
+    assert result.exit_code == 0, result.output
+    cli_path = Path(result.output.strip())
+    assert load_summary(cli_path).counts["ran"] == 1 and (cli_path.parent / "sweep.png").is_file()
     assert [r.status for r in summary.runs] == ["ran"] * 4
     out, local, _ = local_sweep
     assert [r.config_sha256 for r in local.runs] == [r.config_sha256 for r in summary.runs]
@@ -239,3 +250,39 @@ def test_validate_reuses_the_records_it_already_validated(local_sweep) -> None:
     results = validate_paths([out])  # the records and the summary, each record validated once
     assert all(r.ok for r in results) and {r.path.name for r in results} == {
         "record.json", "sweep.json"}
+
+
+def _freeze_count(_: object) -> int:
+    """In a pool worker: how many objects the forkserver froze before forking it."""
+    import gc
+
+    return gc.get_freeze_count()
+
+
+def test_local_workers_fork_from_a_frozen_warm_heap() -> None:
+    from jacolab.scale.engines import run_tasks
+
+    events: list[object] = []
+    for _, result, error in run_tasks(_freeze_count, [0, 1], workers=1,
+                                      submitted=lambda: events.append("submitted")):
+        assert error is None
+        events.append(result)
+    assert events[0] == "submitted" and len(events) == 3  # once, before the first result
+    # jacolab.scale.warm froze the forkserver's heap (imports and the warm-up lab's caches)
+    assert all(isinstance(n, int) and n > 10_000 for n in events[1:]), events
+
+
+@pytest.mark.parametrize(("argv", "early"), [
+    (["sweep", "lab-ur5", "--grid", "seed=0:8"], True),
+    (["sweep", "lab-ur5", "--grid", "seed=0:8", "--workers", "2"], True),
+    (["sweep", "lab-ur5", "--grid", "seed=0:8", "--scheduler", "tcp://127.0.0.1:8786"], False),
+    (["sweep", "lab-ur5", "--scheduler=tcp://127.0.0.1:8786", "--grid", "seed=0:8"], False),
+    (["sweep", "--help"], False),
+    (["run", "lab-ur5"], False),
+    ([], False),
+])
+def test_only_a_local_sweep_starts_its_forkserver_before_the_cli_imports(
+        argv: list[str], early: bool) -> None:
+    from jacolab.__main__ import _local_sweep
+
+    assert _local_sweep(argv) is early
