@@ -513,9 +513,12 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
     if not args.tiny:
         from distributed import Client, LocalCluster
 
+        start = time.perf_counter()
         cluster = LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
                                dashboard_address=None)
         client = Client(cluster)
+        client.wait_for_workers(2)
+        started_s = time.perf_counter() - start
         engines["dask LocalCluster, 2 worker processes"] = {"scheduler": client}
     times: dict[str, list[float]] = {k: [] for k in engines}
     cpus: dict[str, list[float]] = {k: [] for k in engines}
@@ -562,6 +565,8 @@ def section_sweep(args: argparse.Namespace) -> dict[str, Any]:
         ratios.append(("sweep: Dask LocalCluster / local pool, 2 workers each",
                        med["dask LocalCluster, 2 worker processes"] / med["local, 2 workers"],
                        1.2))
+    if cluster is not None:  # context, in no ratio: the timed sweeps use the standing cluster
+        out["startup"] = {"dask LocalCluster start": {"scheduler_and_2_workers_s": started_s}}
     if cli_med:
         out["processes"] = cli_rows
         out["reps"] = args.reps
@@ -827,7 +832,7 @@ def _print_section(name: str, result: dict[str, Any]) -> None:
     if "node" in result and isinstance(result["node"], dict):
         print("node " + ", ".join(f"{k} {v:.4g}" for k, v in result["node"].items()
                                   if isinstance(v, int | float)))
-    for key in ("engines", "grids", "paths", "tick_loops"):
+    for key in ("engines", "startup", "grids", "paths", "tick_loops"):
         for what, row in result.get(key, {}).items():
             print(f"{what:<36} " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()
                                              if isinstance(v, int | float)))
