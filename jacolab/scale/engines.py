@@ -52,8 +52,8 @@ def _environment(values: dict[str, str]) -> Iterator[None]:
 
 def start_forkserver() -> None:
     """Start the local pool's forkserver now, with its preload (:data:`PRELOAD`) and one BLAS
-    thread (:data:`ONE_THREAD`), and return at once (about 5 ms: two processes spawned, nothing
-    waited for).
+    thread (:data:`ONE_THREAD`), and return at once (about 2 ms of CPU: the forkserver and
+    multiprocessing's resource tracker are spawned, nothing is waited for).
 
     ``jacolab sweep`` calls it first thing, so the forkserver imports the runner and runs its
     warm-up lab (about 0.65 s of CPU) on the second core while this process imports the command
