@@ -34,7 +34,8 @@ def main() -> None:
     """Import the command line with SIGINT and SIGTERM handled, then run it."""
     signal.signal(signal.SIGINT, _on_early_signal)
     signal.signal(signal.SIGTERM, _on_early_signal)
-    if _local_sweep(sys.argv[1:]):
+    early = _local_sweep(sys.argv[1:])
+    if early:
         from jacolab.scale.engines import start_forkserver
 
         start_forkserver()  # it warms its workers while the command line imports
@@ -49,6 +50,10 @@ def main() -> None:
     except KeyboardInterrupt:  # a signal in the instant before those handlers were installed
         _exit_interrupted()
     finally:
+        if early:
+            from jacolab.scale.engines import stop_forkserver
+
+            stop_forkserver()
         _freeze_heap()
 
 

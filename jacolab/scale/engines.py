@@ -68,6 +68,26 @@ def start_forkserver() -> None:
         forkserver.ensure_running()
 
 
+def stop_forkserver() -> None:
+    """Stop the forkserver this process started (SIGTERM, then reap it), if one runs.
+
+    ``jacolab sweep`` calls it on its way out. Left alone, a forkserver started for a sweep
+    that failed on bad input would go on with its warm-up after this process exited, holding
+    this process's stdout and stderr open: a caller reading them through pipes
+    (``subprocess.run(..., capture_output=True)``) waited for that warm-up, measured 0.5 s
+    after the exit. After a sweep its workers are already gone, and it would exit on its own."""
+    import signal
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    pid = getattr(server, "_forkserver_pid", None)
+    if not pid:
+        return
+    with contextlib.suppress(OSError):  # gone already, or not this process's child
+        os.kill(pid, signal.SIGTERM)
+        os.waitpid(pid, 0)
+
+
 def default_workers() -> int:
     """The number of usable cores (``os.sched_getaffinity`` where available)."""
     try:
