@@ -32,6 +32,7 @@ from typing import Any, BinaryIO
 
 from jacolab.record.io import PAUSE_ENV
 from jacolab.record.staging import MARKER as STAGING_MARKER
+from tests import warm
 from tests.processes import read_stderr_until
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -345,6 +346,17 @@ def _popen(args: list[str], cwd: Path, extra_env: dict[str, str] | None = None, 
     return subprocess.Popen([PYTHON, "-m", "jacolab", *args], cwd=cwd, env=env, **kw)
 
 
+def warm_cli(args: list[str], cwd: Path, extra_env: dict[str, str] | None = None
+             ) -> tuple[int, str]:
+    """``python -m jacolab ARGS`` in a warm child (:mod:`tests.warm`: its own process, cwd,
+    environment and fds 0-2, without the interpreter start): for the cases whose process
+    boundary is not what is tested (a signal or import-time behaviour is, and stays cold)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "COLUMNS": "200", **(extra_env or {})}
+    env.pop("JACOLAB_LABS", None)
+    proc = warm.run(args, cwd=cwd, env=env, timeout=HANG_GUARD_S)
+    return proc.returncode, (proc.stdout + proc.stderr).decode(errors="replace")
+
+
 def signal_mid_run(sig: int) -> Callable[[Path], tuple[int, str]]:
     """A long lab-ur5 run, signalled once its progress bar shows it ticking (rich draws the bar
     on a pipe when TTY_COMPATIBLE=1 and TTY_INTERACTIVE=1). No race: the bar is drawn after the
@@ -494,11 +506,8 @@ def signal_during_sweep(sig: int) -> Callable[[Path], tuple[int, str]]:
         assert "Summary so far: out/sweeps/lab-planar-" in text, text
         resume = text.split("Resume with: ", 1)[1].splitlines()[0]
         assert resume == shlex.join(["jacolab", *SWEEP]), resume
-        again = _popen(shlex.split(resume)[1:], tmp, stdout=subprocess.PIPE,
-                       stderr=subprocess.PIPE)
-        so2, se2 = again.communicate(timeout=HANG_GUARD_S)
-        text2 = (so2 + se2).decode(errors="replace")
-        assert again.returncode == 0 and "2 ran, 1 already recorded, 0 failed" in text2, text2
+        code2, text2 = warm_cli(shlex.split(resume)[1:], tmp)  # a plain rerun: warm
+        assert code2 == 0 and "2 ran, 1 already recorded, 0 failed" in text2, text2
         return proc.returncode, text
     return runner
 
@@ -507,11 +516,8 @@ def pause_hook_not_a_fifo(tmp: Path) -> tuple[int, str]:
     """The save's test hook set to a regular file: refused inside the staging window, which is
     then removed (``after``)."""
     (tmp / "not-a-fifo").write_text("")
-    proc = _popen(["run", "lab-planar", *TINY, "--no-plots", "--out", str(tmp / "out")], tmp,
-                  extra_env={PAUSE_ENV: str(tmp / "not-a-fifo")},
-                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    so, se = proc.communicate(timeout=HANG_GUARD_S)
-    return proc.returncode, (so + se).decode(errors="replace")
+    return warm_cli(["run", "lab-planar", *TINY, "--no-plots", "--out", str(tmp / "out")], tmp,
+                    extra_env={PAUSE_ENV: str(tmp / "not-a-fifo")})
 
 
 def _killed_save(out: Path, tmp: Path) -> None:
@@ -552,20 +558,18 @@ def sigkill_then(*args: str) -> Callable[[Path], tuple[int, str]]:
         out = tmp / "out"
         shutil.copytree(stale_template(), out, symlinks=True)
         assert _partials(out), "no stale staging folder to test with"
-        argv = [a.replace("{out}", str(out)) for a in args]
-        proc = _popen(argv, tmp, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        so, se = proc.communicate(timeout=HANG_GUARD_S)
-        return proc.returncode, (so + se).decode(errors="replace")
+        return warm_cli([a.replace("{out}", str(out)) for a in args], tmp)  # the kill was cold
     return runner
 
 
 def stdout_full(*args: str) -> Callable[[Path], tuple[int, str]]:
+    """``jacolab ARGS > /dev/full`` (a warm child whose fd 1 is the device): stderr's text."""
     def runner(tmp: Path) -> tuple[int, str]:
         argv = [a.replace("{tmp}", str(tmp)) for a in args]
-        with open("/dev/full", "w") as full:
-            proc = _popen(argv, tmp, stdout=full, stderr=subprocess.PIPE)
-            _, se = proc.communicate(timeout=HANG_GUARD_S)
-        return proc.returncode, se.decode(errors="replace")
+        env = {**os.environ, "PYTHONPATH": str(ROOT), "COLUMNS": "200"}
+        env.pop("JACOLAB_LABS", None)
+        proc = warm.run(argv, cwd=tmp, env=env, timeout=HANG_GUARD_S, stdout="/dev/full")
+        return proc.returncode, proc.stderr.decode(errors="replace")
     return runner
 
 

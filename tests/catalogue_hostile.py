@@ -13,14 +13,13 @@ from pathlib import Path
 import numpy as np
 
 from tests.catalogue_cases import (
-    HANG_GUARD_S,
-    PYTHON,
     ROOT,
     Case,
     chain_urdf,
     copied_record,
     lab_case,
     urdf_case,
+    warm_cli,
 )
 
 MONITOR = "Monitor inputs, custom records and staging folders (issue 21)"
@@ -107,16 +106,13 @@ def _urdf_copy_not_gzip(tmp: Path) -> list[str]:
 
 def _with_private_tmpdir(setup: Callable[[Path], list[str]]
                          ) -> Callable[[Path], tuple[int, str]]:
-    """Run ``python -m jacolab`` on ``setup``'s arguments in a child whose $TMPDIR is
+    """Run ``python -m jacolab`` (a warm child) on ``setup``'s arguments in a child whose $TMPDIR is
     ``<tmp>/tmpdir``, so ``after`` can see what it left there."""
     def runner(tmp: Path) -> tuple[int, str]:
         args = setup(tmp)
         (tmp / "tmpdir").mkdir()
-        env = {**os.environ, "PYTHONPATH": str(ROOT), "COLUMNS": "200",
-               "TMPDIR": str(tmp / "tmpdir")}
-        proc = subprocess.run([PYTHON, "-m", "jacolab", *args], cwd=tmp, env=env,
-                              capture_output=True, timeout=HANG_GUARD_S)
-        return proc.returncode, (proc.stdout + proc.stderr).decode(errors="replace")
+        # a warm child: it picks its temporary folder from this environment's TMPDIR
+        return warm_cli(args, tmp, extra_env={"TMPDIR": str(tmp / "tmpdir")})
     return runner
 
 

@@ -85,13 +85,18 @@ def _stop() -> None:
 
 def run(args: Sequence[str], *, cwd: str | Path | None = None,
         env: Mapping[str, str] | None = None, text: bool = False, timeout: float = 600.0,
-        input: bytes | str | None = None) -> subprocess.CompletedProcess[Any]:
+        input: bytes | str | None = None, stdout: str | Path | None = None
+        ) -> subprocess.CompletedProcess[Any]:
     """``subprocess.run([sys.executable, "-m", "jacolab", *args], capture_output=True, ...)``
     in a warm child (module docstring). ``timeout`` is a guard against a hang (the child is
-    killed and :class:`subprocess.TimeoutExpired` raised), never a timed assertion."""
+    killed and :class:`subprocess.TimeoutExpired` raised), never a timed assertion.
+    ``stdout``: a file or device opened as the child's fd 1 instead of the captured file
+    (``"/dev/full"``: every write fails with ENOSPC); the result's stdout is then empty."""
     sock_path = _start()
     with tempfile.TemporaryDirectory(prefix="warm-child-") as tmp:
         files = {name: os.path.join(tmp, name) for name in ("in", "out", "err")}
+        if stdout is not None:
+            files["out"] = str(stdout)
         data = input.encode() if isinstance(input, str) else (input or b"")
         Path(files["in"]).write_bytes(data)
         request = {"args": [str(a) for a in args], "cwd": str(cwd or os.getcwd()),
@@ -110,7 +115,8 @@ def run(args: Sequence[str], *, cwd: str | Path | None = None,
                 raise subprocess.TimeoutExpired(["jacolab", *args], timeout) from None
             reader.close()
         code = int(line)
-        out, err = Path(files["out"]).read_bytes(), Path(files["err"]).read_bytes()
+        out = b"" if stdout is not None else Path(files["out"]).read_bytes()
+        err = Path(files["err"]).read_bytes()
     if text:
         return subprocess.CompletedProcess(list(args), code, out.decode(), err.decode())
     return subprocess.CompletedProcess(list(args), code, out, err)

@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import io
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +19,7 @@ from jacolab.cli.app import WordWrapConsole, app
 from jacolab.record.models import EvidenceRecord
 from jacolab.report.fit import mark_wide, pack_phrases
 from jacolab.report.run_summary import crossings_table, print_run_summary
+from tests import warm
 
 REPO = Path(__file__).resolve().parents[2]
 UR5_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
@@ -79,9 +78,8 @@ def test_compare_piped_without_a_terminal_fits_80_columns(
     env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")}
     env["PYTHONPATH"] = str(REPO)
     for wide, check in (([], lambda n: n <= 80), (["--wide"], lambda n: n > 100)):
-        done = subprocess.run([sys.executable, "-m", "jacolab", "compare", *pairs["motion"],
-                               *wide], env=env, capture_output=True, text=True, timeout=300,
-                              check=False, stdin=subprocess.DEVNULL)
+        # a warm child (tests/warm.py): fds 0, 1 and 2 are files, no terminal anywhere
+        done = warm.run(["compare", *pairs["motion"], *wide], env=env, text=True)
         print(done.stdout)
         assert done.returncode == 1
         assert check(_longest(done.stdout)), (wide, _longest(done.stdout))

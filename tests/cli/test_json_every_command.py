@@ -4,8 +4,12 @@ JSON object (``json.loads`` of the whole of it) whose first keys are ``command``
 progress and notes go to stderr. A bad input under ``--json`` is still the one-paragraph error on
 stderr with exit 2, and its object on stdout carries ``error``.
 
-The results run in subprocesses, so stdout is the real file descriptor 1 (a C library printing
-there, a worker process, a stray ``print`` would show); the errors run in-process.
+The results run in child processes, so stdout is the real file descriptor 1 (a C library printing
+there, a worker process, a stray ``print`` would show): warm children (:mod:`tests.warm`, real fds
+1 and 2, forked from a process that has imported jacolab and PyBullet). What only a cold
+interpreter shows, PyBullet's banner on fd 1 at its first import (``jacolab.robot._quiet`` is
+the one place that imports it), is tested cold in ``tests/cli/test_json.py`` (``run`` and
+``check``). The errors run in-process.
 """
 
 from __future__ import annotations
@@ -14,7 +18,6 @@ import importlib.util
 import json
 import os
 import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +29,7 @@ from jacolab import __version__
 from jacolab.api import run_lab
 from jacolab.cli.app import app
 from jacolab.report.json_summary import HEAD_KEYS, JSON_SCHEMA
+from tests import warm
 
 REPO = Path(__file__).resolve().parents[2]
 UR5_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
@@ -62,9 +66,7 @@ def _records(folder: Path) -> list[str]:
 
 def _run(folder: Path, *args: str) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    done = subprocess.run([sys.executable, "-m", "jacolab", *args, "--json"], cwd=folder,
-                          env=env, capture_output=True, text=True, timeout=600, check=False,
-                          stdin=subprocess.DEVNULL)
+    done = warm.run([*args, "--json"], cwd=folder, env=env, text=True)  # stdin: empty file
     print(done.stdout, done.stderr)
     return done
 
