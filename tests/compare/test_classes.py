@@ -157,13 +157,14 @@ def test_a_closed_loop_is_compared_up_to_its_first_ill_conditioned_tick(
         singular_from(d)
         row = d["servo"]["trace"]["qd_measured_rad_s"][before]
         row[0] = row[0] * 1.01 + 1e-3
+        # and, in another column, an outcome moved by 1%
+        d["servo"]["outcome"]["peak_joint_speed_ratio"] *= 1.01
 
-    first = _edited(servo_pinv, early)
-    assert [c.path for c in first.differing] == ["servo.trace.qd_measured_rad_s"]
-    assert first.differing[0].tclass == "closed_loop" and first.differing[0].index == (before, 0)
-    outcome = _edited(servo_pinv, lambda d: d["servo"]["outcome"].update(
-        peak_joint_speed_ratio=d["servo"]["outcome"]["peak_joint_speed_ratio"] * 1.01))
-    assert [c.path for c in outcome.differing] == ["servo.outcome.peak_joint_speed_ratio"]
+    first = {c.path: c for c in _edited(servo_pinv, early).differing}
+    assert sorted(first) == ["servo.outcome.peak_joint_speed_ratio",
+                             "servo.trace.qd_measured_rad_s"], sorted(first)
+    qd = first["servo.trace.qd_measured_rad_s"]
+    assert qd.tclass == "closed_loop" and qd.index == (before, 0)
 
 
 def test_last_bits_of_every_class_pass_and_one_percent_of_every_tight_value_fails(
@@ -187,8 +188,12 @@ def test_last_bits_of_every_class_pass_and_one_percent_of_every_tight_value_fail
             assert allowed < 0.01 * abs(value), (path, value, allowed)
             checked += 1
     assert checked > 20
-    for column in ("traces.kinds.position.sigma_min", "traces.kinds.full.w", "traces.q_rad"):
-        def nudge(d: Data, c: str = column, f: float = 1 + 1e-15) -> None:
+    # each column is judged on its own (its class, its allowance): the three columns are edited
+    # in one copy, and each one is looked for among the differing columns by name
+    columns = ("traces.kinds.position.sigma_min", "traces.kinds.full.w", "traces.q_rad")
+
+    def nudge(d: Data, f: float) -> None:
+        for c in columns:
             node: Any = d
             *parents, leaf = c.split(".")
             for key in parents:
@@ -196,8 +201,11 @@ def test_last_bits_of_every_class_pass_and_one_percent_of_every_tight_value_fail
             row = node[leaf][tick]
             node[leaf][tick] = [x * f for x in row] if isinstance(row, list) else row * f
 
-        assert _edited(sweep, nudge).equivalent, column
-        assert not _edited(sweep, lambda d, c=column: nudge(d, c, 1.01)).equivalent, column
+    rounding = _edited(sweep, lambda d: nudge(d, 1 + 1e-15))
+    assert rounding.equivalent, [(c.path, c.detail) for c in rounding.differing]
+    real = {c.path for c in _edited(sweep, lambda d: nudge(d, 1.01)).differing}
+    for column in columns:
+        assert column in real, (column, sorted(real))
 
 
 def test_every_rule_of_the_registry_names_a_class_an_allowance_and_a_reason() -> None:
