@@ -89,8 +89,12 @@ def test_a_missing_record_or_a_golden_reference_is_refused(tmp_path: Path) -> No
 def test_an_out_that_is_a_folder_or_the_record_itself_is_refused(saved: Path) -> None:
     _assert_user_error(_invoke("animate", str(saved), "--out", str(saved)), "is a folder")
     record = saved / RECORD_FILE
-    renamed = _invoke("animate", str(saved), "--out", str(record.with_suffix(".gif")))
+    # few small frames: the name is what is tested (the default frames and dpi are drawn by
+    # `monitor --animate` and `run --animate`, and are the CLI's defaults, tested above)
+    renamed = _invoke("animate", str(saved), "--out", str(record.with_suffix(".gif")),
+                      "--frames", "3", "--dpi", "20")
     assert renamed.exit_code == 0  # a new name beside the record is fine
+    assert record.with_suffix(".gif").is_file()
 
 
 def test_run_animate_needs_a_saved_record() -> None:
