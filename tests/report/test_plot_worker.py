@@ -82,26 +82,31 @@ def test_jobs_split_into_two_even_sides_in_job_order() -> None:
 _RUN = """
 import json, sys
 from jacolab.api import run_lab
-record = run_lab("lab-planar", out=sys.argv[1], rate_hz=200.0, parallel_plots=sys.argv[2] == "1")
-print(json.dumps({"matplotlib": "matplotlib" in sys.modules,
-                  "artifacts": [[a.name, a.path, a.sha256] for a in record.artifacts]}))
+seen = {}
+for parallel in ("1", "0"):  # the worker first: then nothing here has imported matplotlib yet
+    record = run_lab("lab-planar", out=f"{sys.argv[1]}/{parallel}", rate_hz=200.0,
+                     parallel_plots=parallel == "1")
+    seen[parallel] = {"matplotlib": "matplotlib" in sys.modules,
+                      "artifacts": [[a.name, a.path, a.sha256] for a in record.artifacts]}
+print(json.dumps(seen))
 """
 
 
 def test_a_saved_run_draws_in_the_worker_and_lists_the_same_artifacts(tmp_path: Path) -> None:
     """The run's own process never imports matplotlib when the worker draws; the artifacts
-    (names, paths, hashes) are those of a run that draws in its own process."""
+    (names, paths, hashes) are those of a run that draws in its own process. Both runs are made
+    in one fresh interpreter, the worker's first: ``matplotlib`` is read from ``sys.modules``
+    after each run, so after the worker's run it shows that nothing in the run's process
+    imported it, and after the in-process run that drawing here does."""
     import json
     import subprocess
     import sys
 
     root = Path(__file__).resolve().parents[2]
-    seen = {}
-    for parallel in ("1", "0"):
-        done = subprocess.run([sys.executable, "-c", _RUN, str(tmp_path / parallel), parallel],
-                              capture_output=True, text=True, cwd=root, check=False, timeout=300)
-        assert done.returncode == 0, done.stderr
-        seen[parallel] = json.loads(done.stdout.strip().splitlines()[-1])
+    done = subprocess.run([sys.executable, "-c", _RUN, str(tmp_path)],
+                          capture_output=True, text=True, cwd=root, check=False, timeout=300)
+    assert done.returncode == 0, done.stderr
+    seen = json.loads(done.stdout.strip().splitlines()[-1])
     assert seen["1"]["matplotlib"] is False  # drawn in the forked worker
     assert seen["0"]["matplotlib"] is True
     assert seen["1"]["artifacts"] == seen["0"]["artifacts"] and len(seen["1"]["artifacts"]) >= 3
