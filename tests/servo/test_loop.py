@@ -23,8 +23,9 @@ def _run(controller: str, duration_s: float = 1.3, **servo: object) -> EvidenceR
 
 
 @pytest.fixture(scope="module")
-def pinv() -> EvidenceRecord:
-    return _run("pinv")
+def pinv(ur5_pinv: EvidenceRecord) -> EvidenceRecord:
+    """``_run("pinv")``: the session's run (tests/servo/conftest.py), the same arguments."""
+    return ur5_pinv
 
 
 @pytest.fixture(scope="module")

@@ -21,9 +21,10 @@ UR5 = "lab-ur5-servo"
 
 
 @pytest.fixture(scope="module")
-def pinv() -> EvidenceRecord:
-    """A short pinv run: it trips the safety monitor and comes to rest before the end."""
-    return run_lab(UR5, out=None, duration_s=1.3, servo={"controller": "pinv"})
+def pinv(ur5_pinv: EvidenceRecord) -> EvidenceRecord:
+    """A short pinv run: it trips the safety monitor and comes to rest before the end (the
+    session's run, tests/servo/conftest.py)."""
+    return ur5_pinv
 
 
 @pytest.fixture(scope="module")

@@ -20,6 +20,7 @@ from tests import warm
 
 UR5 = "lab-ur5-servo"
 DURATION_S = 1.3  # pinv trips near 1.13 s and the arm is at rest before 1.3 s
+DEFAULT_STOP = "coordinated"
 
 
 def _pinv(stop: str) -> EvidenceRecord:
@@ -28,8 +29,11 @@ def _pinv(stop: str) -> EvidenceRecord:
 
 
 @pytest.fixture(scope="module")
-def runs() -> dict[str, EvidenceRecord]:
-    return {mode: _pinv(mode) for mode in STOP_MODES}
+def runs(ur5_pinv: EvidenceRecord) -> dict[str, EvidenceRecord]:
+    """One run per stop mode; the default mode's is the session's run without a ``stop``
+    (tests/servo/conftest.py), so it also shows which mode is the default."""
+    assert ur5_pinv.config.duration_s == DURATION_S
+    return {mode: ur5_pinv if mode == DEFAULT_STOP else _pinv(mode) for mode in STOP_MODES}
 
 
 def _stop(record: EvidenceRecord) -> SafetyStop:
@@ -40,11 +44,13 @@ def _stop(record: EvidenceRecord) -> SafetyStop:
 
 
 def test_stop_mode_is_recorded_and_default_is_coordinated(runs) -> None:
+    # runs[DEFAULT_STOP] was run without a stop mode: its recorded mode is the default
     for mode, record in runs.items():
         assert record.config.servo is not None and record.config.servo.stop == mode
         assert _stop(record).mode == mode
-    default = run_lab(UR5, out=None, duration_s=0.05, servo={"controller": "pinv"})
-    assert default.config.servo is not None and default.config.servo.stop == "coordinated"
+    named = run_lab(UR5, out=None, duration_s=0.05,
+                    servo={"controller": "pinv", "stop": DEFAULT_STOP})
+    assert named.config.servo is not None and named.config.servo.stop == DEFAULT_STOP
 
 
 def test_both_runs_are_identical_until_the_stop(runs) -> None:
