@@ -17,3 +17,10 @@ def ur5_pinv() -> EvidenceRecord:
     record is a frozen model, and no test here changes its lists)."""
     return run_lab("lab-ur5-servo", out=None, duration_s=UR5_PINV_DURATION_S,
                    servo={"controller": "pinv"})
+
+
+@pytest.fixture(scope="session")
+def ur5_pinv_per_joint() -> EvidenceRecord:
+    """:func:`ur5_pinv` with per-joint braking at the safety stop (read-only, as there)."""
+    return run_lab("lab-ur5-servo", out=None, duration_s=UR5_PINV_DURATION_S,
+                   servo={"controller": "pinv", "stop": "per-joint"})

@@ -151,8 +151,8 @@ def test_overlay_marks_each_stop_on_its_line(pinv: EvidenceRecord,
     assert (a.get_linestyle(), a.get_marker()) != (b.get_linestyle(), b.get_marker())
 
 
-def test_stop_comparison_figure(pinv: EvidenceRecord) -> None:
-    per = run_lab(UR5, out=None, duration_s=1.3, servo={"controller": "pinv", "stop": "per-joint"})
+def test_stop_comparison_figure(pinv: EvidenceRecord, ur5_pinv_per_joint: EvidenceRecord) -> None:
+    per = ur5_pinv_per_joint  # pinv 1.3 s with stop = "per-joint" (tests/servo/conftest.py)
     fig = sp.draw_stop_comparison([per, pinv])
     for c, record in enumerate((per, pinv)):
         _, stop = _servo(record)

@@ -29,11 +29,14 @@ def _pinv(stop: str) -> EvidenceRecord:
 
 
 @pytest.fixture(scope="module")
-def runs(ur5_pinv: EvidenceRecord) -> dict[str, EvidenceRecord]:
-    """One run per stop mode; the default mode's is the session's run without a ``stop``
-    (tests/servo/conftest.py), so it also shows which mode is the default."""
-    assert ur5_pinv.config.duration_s == DURATION_S
-    return {mode: ur5_pinv if mode == DEFAULT_STOP else _pinv(mode) for mode in STOP_MODES}
+def runs(ur5_pinv: EvidenceRecord, ur5_pinv_per_joint: EvidenceRecord,
+         ) -> dict[str, EvidenceRecord]:
+    """One run per stop mode, made once per session (tests/servo/conftest.py): the default
+    mode's without a ``stop``, so it also shows which mode is the default; any other mode's
+    here, with the same arguments."""
+    shared = {DEFAULT_STOP: ur5_pinv, "per-joint": ur5_pinv_per_joint}
+    assert all(r.config.duration_s == DURATION_S for r in shared.values())
+    return {mode: shared[mode] if mode in shared else _pinv(mode) for mode in STOP_MODES}
 
 
 def _stop(record: EvidenceRecord) -> SafetyStop:
