@@ -108,8 +108,8 @@ def saved(tmp_path_factory: pytest.TempPathFactory) -> dict[str, EvidenceRecord]
 
     out = tmp_path_factory.mktemp("records")
     found = {}
-    for lab in ("lab-ur5", "lab-ur5-servo"):
-        record = run_lab(lab, out=out)
+    for lab in ("lab-ur5", "lab-ur5-servo"):  # their kinds and models are read, not their ticks
+        record = run_lab(lab, out=out, duration_s=0.05)
         found[lab] = load_record(out / lab / record.record_id / "record.json")
     return found
 
