@@ -21,9 +21,10 @@ UR5 = "lab-ur5-servo"
 
 
 @pytest.fixture(scope="module")
-def pinv() -> EvidenceRecord:
-    """A short pinv run: it trips the safety monitor and comes to rest before the end."""
-    return run_lab(UR5, out=None, duration_s=1.3, servo={"controller": "pinv"})
+def pinv(ur5_pinv: EvidenceRecord) -> EvidenceRecord:
+    """A short pinv run: it trips the safety monitor and comes to rest before the end (the
+    session's run, tests/servo/conftest.py)."""
+    return ur5_pinv
 
 
 @pytest.fixture(scope="module")
@@ -150,8 +151,8 @@ def test_overlay_marks_each_stop_on_its_line(pinv: EvidenceRecord,
     assert (a.get_linestyle(), a.get_marker()) != (b.get_linestyle(), b.get_marker())
 
 
-def test_stop_comparison_figure(pinv: EvidenceRecord) -> None:
-    per = run_lab(UR5, out=None, duration_s=1.3, servo={"controller": "pinv", "stop": "per-joint"})
+def test_stop_comparison_figure(pinv: EvidenceRecord, ur5_pinv_per_joint: EvidenceRecord) -> None:
+    per = ur5_pinv_per_joint  # pinv 1.3 s with stop = "per-joint" (tests/servo/conftest.py)
     fig = sp.draw_stop_comparison([per, pinv])
     for c, record in enumerate((per, pinv)):
         _, stop = _servo(record)
