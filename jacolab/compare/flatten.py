@@ -18,6 +18,8 @@ Sections added later (a ``crosscheck`` or ``servo`` section) are therefore compa
 from __future__ import annotations
 
 from collections.abc import Mapping
+from functools import lru_cache
+from itertools import chain
 from typing import Any
 
 IDENTITY_KEYS: tuple[str, ...] = ("kind", "threshold", "direction", "name", "label", "code",
@@ -30,8 +32,29 @@ def _is_scalar(value: Any) -> bool:
     return value is None or isinstance(value, bool | int | float | str)
 
 
+_SCALAR_TYPES = frozenset({type(None), bool, int, float, str})
+
+
 def _is_column(values: list[Any]) -> bool:
-    """True for a list of scalars or of lists that are themselves columns."""
+    """True for a list of scalars or of lists that are themselves columns.
+
+    One level of nesting at a time: the set of element types of a level decides it when they
+    are all plain JSON scalars (the common case, no per-element Python call); plain lists
+    descend to the next level; any other type (a subclass) is judged element by element.
+    """
+    level = values
+    while True:
+        kinds = set(map(type, level))
+        if kinds <= _SCALAR_TYPES:
+            return True
+        if list in kinds and kinds <= _SCALAR_TYPES | {list}:
+            level = list(chain.from_iterable(
+                level if len(kinds) == 1 else (v for v in level if type(v) is list)))
+            continue
+        return _is_column_slow(level)
+
+
+def _is_column_slow(values: list[Any]) -> bool:
     return all(_is_scalar(v) or (isinstance(v, list) and _is_column(v)) for v in values)
 
 
@@ -82,8 +105,18 @@ def flatten(data: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+PATH_CACHE_SIZE = 1 << 16
+"""Column names whose parts are remembered (:func:`split_path`, :func:`leaf_key`): a record has
+a few thousand, and the same names recur in every comparison of the same lab."""
+
+
 def split_path(path: str) -> list[str]:
     """Split a column name at dots outside brackets: ``a[x,0.05].b`` -> ``["a[x,0.05]", "b"]``."""
+    return list(_split_parts(path))
+
+
+@lru_cache(maxsize=PATH_CACHE_SIZE)
+def _split_parts(path: str) -> tuple[str, ...]:
     parts, depth, start = [], 0, 0
     for i, ch in enumerate(path):
         if ch == "[":
@@ -94,18 +127,19 @@ def split_path(path: str) -> list[str]:
             parts.append(path[start:i])
             start = i + 1
     parts.append(path[start:])
-    return parts
+    return tuple(parts)
 
 
+@lru_cache(maxsize=PATH_CACHE_SIZE)
 def leaf_key(path: str) -> str:
     """The last field name of a column: ``summary[full].min_w`` -> ``min_w``."""
-    return split_path(path)[-1].split("[", 1)[0]
+    return _split_parts(path)[-1].split("[", 1)[0]
 
 
+@lru_cache(maxsize=PATH_CACHE_SIZE)
 def parent(path: str) -> str:
     """The column name without its last field: ``outcomes[full,0.05].kind`` -> ``outcomes[...]``."""
-    parts = split_path(path)
-    return ".".join(parts[:-1])
+    return ".".join(_split_parts(path)[:-1])
 
 
 def section(path: str) -> str:

@@ -168,6 +168,9 @@ def column_stats(values: list[Any]) -> dict[str, Any]:
     """
     rows = [v if isinstance(v, list) else [v] for v in values]
     flat = [x for row in rows for x in row]
+    fast = _numeric_stats(rows, flat)
+    if fast is not None:
+        return fast
     if flat and all(isinstance(x, str) for x in flat):
         counts: dict[str, int] = {}
         for x in flat:
@@ -177,6 +180,35 @@ def column_stats(values: list[Any]) -> dict[str, Any]:
         return {"true_count": [int(c) for c in np.array(rows, dtype=bool).sum(axis=0)]}
     nulls = sum(1 for row in rows if any(x is None for x in row))
     good = np.array([row for row in rows if all(x is not None for x in row)], dtype=np.float64)
+    if good.size == 0:
+        return {"nulls": nulls}
+    return {"nulls": nulls, "min": good.min(axis=0).tolist(), "max": good.max(axis=0).tolist(),
+            "mean": good.mean(axis=0).tolist()}
+
+
+_PLAIN_NUMERIC = frozenset({int, float, type(None)})
+
+
+def _numeric_stats(rows: list[list[Any]], flat: list[Any]) -> dict[str, Any] | None:
+    """:func:`column_stats` of plain ints, floats and nulls in rows of equal width, as arrays
+    (the same values: the rows without a null, reduced over axis 0); None for anything else
+    (strings, booleans, ragged rows, a NaN value, no number at all), which the element-by-element
+    path judges."""
+    kinds = set(map(type, flat))
+    if not flat or not kinds <= _PLAIN_NUMERIC or kinds == {type(None)}:
+        return None
+    try:
+        values = np.array(rows, dtype=np.float64)
+    except ValueError:  # ragged
+        return None
+    if values.ndim != 2:
+        return None
+    null = np.isnan(values)
+    if int(null.sum()) != flat.count(None):  # a NaN that is not a null
+        return None
+    null_rows = null.any(axis=1)
+    good = values[~null_rows]
+    nulls = int(null_rows.sum())
     if good.size == 0:
         return {"nulls": nulls}
     return {"nulls": nulls, "min": good.min(axis=0).tolist(), "max": good.max(axis=0).tolist(),
@@ -193,13 +225,15 @@ def trace_digest(record: EvidenceRecord) -> str:
 
 
 def golden_data(
-    record: EvidenceRecord, sample_ticks: Sequence[int] | None = None
+    record: EvidenceRecord, sample_ticks: Sequence[int] | None = None, *,
+    digest: str | None = None,
 ) -> dict[str, Any]:
     """The golden view of a record as JSON data: what :func:`golden_from_record` stores.
 
     ``ticks`` is always the rule's choice on this record; the samples are taken at
     ``sample_ticks`` (default: those ticks). A check samples a rerun at the stored ticks, so the
     samples line up even if the stored tick list was edited (that edit shows in ``ticks``).
+    ``digest``: the record's :func:`trace_digest` when the caller has it already.
     """
     n = len(record.traces.t_s)
     ticks = select_ticks(record)
@@ -246,7 +280,7 @@ def golden_data(
         "n_ticks": n,
         "tick_rule": TICK_RULE,
         "ticks": ticks,
-        "full_trace_sha256": trace_digest(record),
+        "full_trace_sha256": trace_digest(record) if digest is None else digest,
         "whole_run": {name: column_stats(values)
                       for name, values in per_tick_columns(record).items()},
         "samples": samples,
@@ -310,6 +344,9 @@ class GoldenComparison(Verdict):
     new: EvidenceRecord
     tol: Tolerance
     columns: list[ColumnResult]
+    new_digest: str | None = None
+    """The rerun's :func:`trace_digest`, computed once by :func:`compare_golden` (None: computed
+    when asked)."""
 
     def tick_of(self, column: ColumnResult) -> int | None:
         """The run tick of a sample column's first difference (row ``i`` is ``ticks[i]``)."""
@@ -327,7 +364,8 @@ class GoldenComparison(Verdict):
     @property
     def bit_exact(self) -> bool:
         """True when the rerun's whole per-tick trace hashes as the stored digest."""
-        return trace_digest(self.new) == self.golden.full_trace_sha256
+        digest = trace_digest(self.new) if self.new_digest is None else self.new_digest
+        return digest == self.golden.full_trace_sha256
 
     def closest_call(self) -> ColumnResult | None:
         """The deciding numeric column nearest to its allowance (largest error / allowance)."""
@@ -341,13 +379,13 @@ class GoldenComparison(Verdict):
                 max((c.max_rel or 0.0 for c in numeric), default=0.0))
 
 
-def _rerun_view(new: EvidenceRecord, at: list[int]) -> dict[str, Any]:
+def _rerun_view(new: EvidenceRecord, at: list[int], digest: str | None = None) -> dict[str, Any]:
     """The golden view of a rerun sampled at ``at``, normalised by the model as a stored file is.
 
     The model is validated with ``ticks = at`` (so the sample lengths agree), then ``ticks`` is
     set back to the rule's choice on the rerun, which is what the stored list is compared with.
     """
-    data = golden_data(new, at)
+    data = golden_data(new, at, digest=digest)
     rule_ticks = data["ticks"]
     try:
         view = GoldenReference.model_validate({**data, "ticks": at}).model_dump(mode="json")
@@ -364,7 +402,8 @@ def compare_golden(
     tol = tol or Tolerance(golden.tolerance.rtol, golden.tolerance.atol)
     n_new = len(new.traces.t_s)
     ref = flatten(golden.model_dump(mode="json"))
-    other = flatten(_rerun_view(new, [t for t in golden.ticks if t < n_new]))
+    digest = trace_digest(new)
+    other = flatten(_rerun_view(new, [t for t in golden.ticks if t < n_new], digest))
     ctx = context_from_flat(ref, golden=True,
                             other_ill_tick=ill_conditioned_tick(other, golden=True))
     n_stored = len(golden.ticks)
@@ -381,7 +420,7 @@ def compare_golden(
         result.per_tick = (path.startswith("samples.") and isinstance(x, list)
                            and len(x) == n_stored)
         columns.append(result)
-    comparison = GoldenComparison(golden, new, tol, columns)
+    comparison = GoldenComparison(golden, new, tol, columns, digest)
     for c in columns:
         tick = comparison.tick_of(c)
         if tick is not None and c.differs:

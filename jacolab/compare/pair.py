@@ -32,6 +32,8 @@ import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
+from itertools import chain
 from typing import Any, Literal
 
 import numpy as np
@@ -46,7 +48,7 @@ from jacolab.compare.align import (
 )
 from jacolab.compare.classes import NOT_COMPARED, ClassContext, allowance, context_from_flat
 from jacolab.compare.classes import ill_conditioned_tick as _ill_tick
-from jacolab.compare.flatten import flatten, leaf_key, section, split_path
+from jacolab.compare.flatten import PATH_CACHE_SIZE, flatten, leaf_key, section, split_path
 from jacolab.errors import RecordError
 from jacolab.record.columns import is_number_column, rule_for
 from jacolab.record.discover import InvalidRecord
@@ -93,6 +95,7 @@ class Tolerance:
         return f"rtol={self.rtol:g}, atol={self.atol:g} (|x - ref| <= atol + rtol*|ref|)"
 
 
+@lru_cache(maxsize=PATH_CACHE_SIZE)
 def is_informational(path: str) -> bool:
     """Columns shown but never deciding: ids, times, provenance, latency, artifacts, prose.
 
@@ -162,10 +165,34 @@ def _is_number(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
+_NUMBER_TYPES = frozenset({int, float})
+_PLAIN_NUMERIC = frozenset({int, float, type(None)})
+
+
 def _numeric(values: list[Any]) -> bool:
-    """True when every leaf of a (nested) list is a number or null, and at least one is a number."""
-    stack = [values]
+    """True when every leaf of a (nested) list is a number or null, and at least one is a number.
+
+    One nesting level at a time: a level whose element types are all plain ``int``, ``float``
+    or None is decided by its set of types; plain lists descend a level; a level holding any
+    other type is judged element by element (:func:`_numeric_slow`).
+    """
+    level = values
     any_number = False
+    while True:
+        kinds = set(map(type, level))
+        any_number = any_number or not kinds.isdisjoint(_NUMBER_TYPES)
+        if kinds <= _PLAIN_NUMERIC:
+            return any_number
+        if list in kinds and kinds <= _PLAIN_NUMERIC | {list}:
+            level = list(chain.from_iterable(
+                level if len(kinds) == 1 else (v for v in level if type(v) is list)))
+            continue
+        return _numeric_slow(level, any_number)
+
+
+def _numeric_slow(values: list[Any], any_number: bool = False) -> bool:
+    """:func:`_numeric` element by element (``any_number``: a number was already seen)."""
+    stack = [values]
     while stack:
         for v in stack.pop():
             if isinstance(v, list):
@@ -252,18 +279,35 @@ def judge_column(
         (_is_number(other) or (isinstance(other, list) and _numeric(other)))
     allow = None
     not_compared = rule.how == "text"
+    # two numeric lists become arrays once, for the allowance and the comparison alike
+    arrays = _as_arrays(ref, other) if numeric else None
     if numeric and not not_compared:
         try:
-            allow = allowance(path, ref, ctx, tol.rtol, tol.atol, rule)
+            allow = allowance(path, ref if arrays is None else arrays[0], ctx, tol.rtol,
+                              tol.atol, rule)
         except ValueError:  # ragged lists: compared element by element, uniformly
             allow = None
         else:
             not_compared = allow is NOT_COMPARED
-    result = compare_values(ref, other, tol, path, None if not_compared else allow)
+    if arrays is not None:  # what compare_values does with two numeric lists
+        result = _compare_arrays(*arrays, tol, path, None if not_compared else allow)
+    else:
+        result = compare_values(ref, other, tol, path, None if not_compared else allow)
     result.tclass = rule.tclass.value if numeric or not_compared else "exact"
     if not_compared:
         result.informational = True
     return result
+
+
+def _as_arrays(ref: Any, other: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """Two lists already known numeric (:func:`_numeric`) as float arrays, null as NaN; None
+    when either is not a list or is ragged (compared element by element instead)."""
+    if not (isinstance(ref, list) and isinstance(other, list)):
+        return None
+    try:
+        return np.array(ref, dtype=np.float64), np.array(other, dtype=np.float64)
+    except ValueError:
+        return None
 
 
 def _string_diff(a: str, b: str) -> str:

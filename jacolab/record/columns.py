@@ -29,6 +29,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import lru_cache
 
 from jacolab.kinematics.noise_floor import SIGMA_NOISE_FLOOR_RTOL
 
@@ -221,6 +222,7 @@ def canonical(path: str) -> tuple[str, str | None]:
     return path, None
 
 
+@lru_cache(maxsize=1 << 16)
 def rule_for(path: str) -> Rule:
     """The registry entry of a column (its canonical name); :data:`DEFAULT_RULE` otherwise."""
     name, _ = canonical(path)
@@ -258,6 +260,7 @@ NUMBER_PREFIXES = ("servo.trace.", "servo.events", "servo.outcome.", "servo.forc
 """The measured parts of the servo and plan sections (their other fields are settings)."""
 
 
+@lru_cache(maxsize=1 << 16)
 def is_number_column(path: str) -> bool:
     """True when column ``path`` is one of the record's numbers (:data:`NUMBER_SECTIONS`,
     :data:`NUMBER_PREFIXES`): what ``jacolab compare --numbers-only`` compares. Golden columns
