@@ -169,8 +169,11 @@ def column_stats(values: list[Any]) -> dict[str, Any]:
     rows = [v if isinstance(v, list) else [v] for v in values]
     flat = [x for row in rows for x in row]
     fast = _numeric_stats(rows, flat)
-    if fast is not None:
-        return fast
+    return fast if fast is not None else _column_stats_slow(rows, flat)
+
+
+def _column_stats_slow(rows: list[list[Any]], flat: list[Any]) -> dict[str, Any]:
+    """:func:`column_stats` element by element (any types)."""
     if flat and all(isinstance(x, str) for x in flat):
         counts: dict[str, int] = {}
         for x in flat:
