@@ -28,6 +28,7 @@ import json
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -166,10 +167,17 @@ def column_stats(values: list[Any]) -> dict[str, Any]:
     Numbers: per component min, max and mean over the ticks that are not null, and the count of
     null ticks; booleans: per component the count of true ticks; strings: ticks per value.
     """
+    outer = set(map(type, values))
+    if outer == {list}:  # a vector per tick
+        fast = _numeric_stats(values, list(chain.from_iterable(values)))
+    elif list not in outer:  # a scalar per tick: one component
+        fast = _numeric_stats(values, values)
+    else:
+        fast = None
+    if fast is not None:
+        return fast
     rows = [v if isinstance(v, list) else [v] for v in values]
-    flat = [x for row in rows for x in row]
-    fast = _numeric_stats(rows, flat)
-    return fast if fast is not None else _column_stats_slow(rows, flat)
+    return _column_stats_slow(rows, [x for row in rows for x in row])
 
 
 def _column_stats_slow(rows: list[list[Any]], flat: list[Any]) -> dict[str, Any]:
@@ -192,11 +200,12 @@ def _column_stats_slow(rows: list[list[Any]], flat: list[Any]) -> dict[str, Any]
 _PLAIN_NUMERIC = frozenset({int, float, type(None)})
 
 
-def _numeric_stats(rows: list[list[Any]], flat: list[Any]) -> dict[str, Any] | None:
+def _numeric_stats(rows: list[Any], flat: list[Any]) -> dict[str, Any] | None:
     """:func:`column_stats` of plain ints, floats and nulls in rows of equal width, as arrays
     (the same values: the rows without a null, reduced over axis 0); None for anything else
     (strings, booleans, ragged rows, a NaN value, no number at all), which the element-by-element
-    path judges."""
+    path judges. ``rows``: one list per tick, or one scalar per tick (``flat`` is then ``rows``).
+    """
     kinds = set(map(type, flat))
     if not flat or not kinds <= _PLAIN_NUMERIC or kinds == {type(None)}:
         return None
@@ -204,6 +213,8 @@ def _numeric_stats(rows: list[list[Any]], flat: list[Any]) -> dict[str, Any] | N
         values = np.array(rows, dtype=np.float64)
     except ValueError:  # ragged
         return None
+    if rows is flat:
+        values = values.reshape(-1, 1)
     if values.ndim != 2:
         return None
     null = np.isnan(values)

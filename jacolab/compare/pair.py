@@ -558,15 +558,23 @@ class PairComparison(Verdict):
                 max((c.max_rel or 0.0 for c in numeric), default=0.0))
 
 
+def flat_view(loaded: LoadedRecord) -> dict[str, Any]:
+    """The record's columns as compared: :func:`flatten` of its :func:`equivalence_view`."""
+    return flatten(equivalence_view(loaded))
+
+
 def compare_pair(ref: LoadedRecord, other: LoadedRecord, tol: Tolerance, *,
-                 numbers_only: bool = False) -> PairComparison:
+                 numbers_only: bool = False,
+                 flats: tuple[dict[str, Any], dict[str, Any]] | None = None) -> PairComparison:
     """Compare every column of ``other`` with ``ref`` (aligned on the elbow angle, or on time for
     servo runs and motions, when the rates differ: :func:`jacolab.compare.align.trace_alignment`).
 
     ``numbers_only``: columns that are not numbers (:func:`is_number_column`) never decide; a
-    number that is not comparable (defined differently, migrated) does.
+    number that is not comparable (defined differently, migrated) does. ``flats``: the two
+    records' :func:`flat_view` when the caller has them (copied here, never changed).
     """
-    a, b = flatten(equivalence_view(ref)), flatten(equivalence_view(other))
+    a, b = (flat_view(ref), flat_view(other)) if flats is None else (dict(flats[0]),
+                                                                     dict(flats[1]))
     reasons = incomparable_columns(ref, other, a, b)
     n_ticks = len(ref.record.traces.t_s)
     alignment = trace_alignment(ref.record, other.record)
@@ -646,6 +654,16 @@ class CompareReport:
     warnings: list[str] = field(default_factory=list)
     numbers_only: bool = False
     """True when only the records' numbers decide (``--numbers-only``)."""
+    flats: dict[int, dict[str, Any]] = field(default_factory=dict, repr=False, compare=False)
+    """Each record's :func:`flat_view`, by ``id`` of the record: flattened once per report."""
+
+    def flat_of(self, record: LoadedRecord) -> dict[str, Any]:
+        """The :func:`flat_view` of one of the report's records, flattened once (do not change
+        it: copy it first)."""
+        key = id(record)
+        if key not in self.flats:
+            self.flats[key] = flat_view(record)
+        return self.flats[key]
 
     @property
     def has_verdict(self) -> bool:
@@ -696,8 +714,10 @@ def build_report(
                         "--baseline get none (a report only): give exactly two records, or "
                         "--baseline RECORD_ID to compare every other record against one.")
     if report.reference is not None:
-        report.pairs = [compare_pair(report.reference, r, tol, numbers_only=numbers_only)
-                        for r in records if r is not report.reference]
+        ref = report.reference
+        report.pairs = [compare_pair(ref, r, tol, numbers_only=numbers_only,
+                                     flats=(report.flat_of(ref), report.flat_of(r)))
+                        for r in records if r is not ref]
     shas: dict[str, set[str]] = {r.record.robot.name: set() for r in records}
     for r in records:
         shas[r.record.robot.name].add(r.record.robot.urdf_sha256)

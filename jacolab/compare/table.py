@@ -16,13 +16,12 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
 
-from jacolab.compare.flatten import flatten, leaf_key, section
+from jacolab.compare.flatten import leaf_key, section
 from jacolab.compare.pair import (
     ABSENT,
     CompareReport,
     Tolerance,
     compare_values,
-    equivalence_view,
     is_informational,
 )
 from jacolab.compare.pair import TIMING_FAILURE_CODES as TIMING
@@ -237,13 +236,13 @@ def _outcome_rows(records: list[LoadedRecord]) -> list[CompareRow]:
     return rows
 
 
-def _section_rows(records: list[LoadedRecord]) -> list[CompareRow]:
+def _section_rows(records: list[LoadedRecord], report: CompareReport) -> list[CompareRow]:
     """Scalar leaves of sections jacolab's core does not know (crosscheck, servo, ...).
 
     Shown per section: its verdict-like fields (:data:`VERDICT_KEYS`) if any, else the fields of
     its outcome sub-object (:data:`OUTCOME_KEYS`), else its first scalar fields.
     """
-    flats = [flatten(equivalence_view(r)) for r in records]
+    flats = [report.flat_of(r) for r in records]
     extra = list(dict.fromkeys(section(p) for f in flats for p in f
                                if section(p) not in CORE_SECTIONS))
     rows: list[CompareRow] = []
@@ -302,7 +301,7 @@ def build_table(report: CompareReport, *, only_changed: bool = False) -> Compare
     """Rows for every record of ``report``, marked; with a baseline, numeric deltas added."""
     records = report.records
     ref_index = records.index(report.reference) if report.reference in records else 0
-    rows = _setup_rows(records) + _outcome_rows(records) + _section_rows(records)
+    rows = _setup_rows(records) + _outcome_rows(records) + _section_rows(records, report)
     if report.numbers_only:  # rows of anything but the numbers are shown, never deciding
         for row in rows:
             if row.columns and not any(is_number_column(c) for c in row.columns):

@@ -165,7 +165,8 @@ def _edits(data: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
     edit("bool in floats", lambda k, d: k["sigma"][7].__setitem__(2, True))
     edit("string in floats", lambda k, d: k["w"].__setitem__(7, "x"))
     edit("int in floats", lambda k, d: k["w"].__setitem__(7, 0))
-    edit("shorter", lambda k, d: d["traces"].__setitem__("elbow_deg", d["traces"]["elbow_deg"][:-1]))
+    edit("shorter", lambda k, d: d["traces"].__setitem__("elbow_deg",
+                                                         d["traces"]["elbow_deg"][:-1]))
     edit("scalar for list", lambda k, d: k.__setitem__("w", 1.0))
     edit("summary", lambda k, d: d["summary"][0].__setitem__(
         "min_sigma_min", d["summary"][0]["min_sigma_min"] + 1e-3))  # above the noise floor
