@@ -346,6 +346,13 @@ def _compare_lists(
 
 
 def _types_match(x: Any, y: Any) -> bool:
+    """True when two equal-looking values have the same type at every leaf (any two numbers
+    match; a bool matches only a bool). Two flat lists whose element types agree position by
+    position match at once; nested lists are walked."""
+    if type(x) is list and type(y) is list and len(x) == len(y):
+        types = list(map(type, x))
+        if types == list(map(type, y)) and not any(issubclass(t, list) for t in set(types)):
+            return True
     if isinstance(x, list) and isinstance(y, list):
         return len(x) == len(y) and all(_types_match(a, b) for a, b in zip(x, y, strict=True))
     return type(x) is type(y) or (_is_number(x) and _is_number(y))

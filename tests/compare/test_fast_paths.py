@@ -193,3 +193,25 @@ def test_judge_column_fast_path_equals_the_element_by_element_route(ur5_record: 
     # the edits are seen (so the comparison above covers differing columns, not only equal ones)
     assert verdicts["same"] == [] and verdicts["sigma rounding"] == []
     assert [n for n in verdicts if n not in ("same", "sigma rounding") and not verdicts[n]] == []
+
+
+def _types_match_reference(x: Any, y: Any) -> bool:
+    if isinstance(x, list) and isinstance(y, list):
+        return len(x) == len(y) and all(_types_match_reference(a, b)
+                                        for a, b in zip(x, y, strict=True))
+    return type(x) is type(y) or (pair_mod._is_number(x) and pair_mod._is_number(y))
+
+
+@pytest.mark.parametrize("x", VALUES, ids=[repr(v)[:40] for v in VALUES])
+def test_types_match_agrees_with_its_definition(x: list[Any]) -> None:
+    variants = [x, list(x), [float(v) if isinstance(v, int) and not isinstance(v, bool) else v
+                             for v in x], [True if v == 1 else v for v in x], x[:-1],
+                [[v] for v in x]]
+    for y in variants:
+        assert pair_mod._types_match(x, y) is _types_match_reference(x, y), y
+        assert pair_mod._types_match(y, x) is _types_match_reference(y, x), y
+
+
+def test_types_match_walks_list_subclasses() -> None:
+    x, y = [_List([1.0])], [_List(["a"])]
+    assert pair_mod._types_match(x, y) is _types_match_reference(x, y) is False
