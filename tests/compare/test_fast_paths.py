@@ -24,6 +24,14 @@ from jacolab.compare.flatten import flatten
 from jacolab.record.columns import rule_for
 
 
+@pytest.fixture(scope="module")
+def short_run() -> Any:
+    """A short lab-ur5 run (0.2 s at 100 Hz: 21 ticks, every section present), not saved."""
+    from jacolab.api import run_lab
+
+    return run_lab("lab-ur5", out=None, duration_s=0.2, rate_hz=100.0)
+
+
 class _Int(enum.IntEnum):
     ONE = 1
 
@@ -156,7 +164,7 @@ def _edits(data: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
     edit("same", lambda k, d: None)
     edit("sigma rounding", lambda k, d: k["sigma"][10].__setitem__(0, k["sigma"][10][0]
                                                                   * (1 + 1e-15)))
-    edit("w 1%", lambda k, d: scale(k, "w", 20, 1.01))
+    edit("w 1%", lambda k, d: scale(k, "w", 10, 1.01))
     edit("kappa null", lambda k, d: k["kappa"].__setitem__(5, None))
     edit("kappa inf", lambda k, d: k["kappa"].__setitem__(5, math.inf))
     edit("nan", lambda k, d: k["sigma_min"].__setitem__(3, math.nan))
@@ -174,8 +182,8 @@ def _edits(data: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
     return out
 
 
-def test_judge_column_fast_path_equals_the_element_by_element_route(ur5_record: Any) -> None:
-    data = ur5_record.model_dump(mode="json")
+def test_judge_column_fast_path_equals_the_element_by_element_route(short_run: Any) -> None:
+    data = short_run.model_dump(mode="json")
     ref = flatten(data)
     ctx = context_from_flat(ref)
     tol = pair_mod.Tolerance()
