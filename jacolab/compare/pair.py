@@ -32,6 +32,8 @@ import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
+from itertools import chain
 from typing import Any, Literal
 
 import numpy as np
@@ -46,7 +48,7 @@ from jacolab.compare.align import (
 )
 from jacolab.compare.classes import NOT_COMPARED, ClassContext, allowance, context_from_flat
 from jacolab.compare.classes import ill_conditioned_tick as _ill_tick
-from jacolab.compare.flatten import flatten, leaf_key, section, split_path
+from jacolab.compare.flatten import PATH_CACHE_SIZE, flatten, leaf_key, section, split_path
 from jacolab.errors import RecordError
 from jacolab.record.columns import is_number_column, rule_for
 from jacolab.record.discover import InvalidRecord
@@ -93,6 +95,7 @@ class Tolerance:
         return f"rtol={self.rtol:g}, atol={self.atol:g} (|x - ref| <= atol + rtol*|ref|)"
 
 
+@lru_cache(maxsize=PATH_CACHE_SIZE)
 def is_informational(path: str) -> bool:
     """Columns shown but never deciding: ids, times, provenance, latency, artifacts, prose.
 
@@ -162,10 +165,34 @@ def _is_number(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
+_NUMBER_TYPES = frozenset({int, float})
+_PLAIN_NUMERIC = frozenset({int, float, type(None)})
+
+
 def _numeric(values: list[Any]) -> bool:
-    """True when every leaf of a (nested) list is a number or null, and at least one is a number."""
-    stack = [values]
+    """True when every leaf of a (nested) list is a number or null, and at least one is a number.
+
+    One nesting level at a time: a level whose element types are all plain ``int``, ``float``
+    or None is decided by its set of types; plain lists descend a level; a level holding any
+    other type is judged element by element (:func:`_numeric_slow`).
+    """
+    level = values
     any_number = False
+    while True:
+        kinds = set(map(type, level))
+        any_number = any_number or not kinds.isdisjoint(_NUMBER_TYPES)
+        if kinds <= _PLAIN_NUMERIC:
+            return any_number
+        if list in kinds and kinds <= _PLAIN_NUMERIC | {list}:
+            level = list(chain.from_iterable(
+                level if len(kinds) == 1 else (v for v in level if type(v) is list)))
+            continue
+        return _numeric_slow(level, any_number)
+
+
+def _numeric_slow(values: list[Any], any_number: bool = False) -> bool:
+    """:func:`_numeric` element by element (``any_number``: a number was already seen)."""
+    stack = [values]
     while stack:
         for v in stack.pop():
             if isinstance(v, list):
@@ -252,18 +279,35 @@ def judge_column(
         (_is_number(other) or (isinstance(other, list) and _numeric(other)))
     allow = None
     not_compared = rule.how == "text"
+    # two numeric lists become arrays once, for the allowance and the comparison alike
+    arrays = _as_arrays(ref, other) if numeric else None
     if numeric and not not_compared:
         try:
-            allow = allowance(path, ref, ctx, tol.rtol, tol.atol, rule)
+            allow = allowance(path, ref if arrays is None else arrays[0], ctx, tol.rtol,
+                              tol.atol, rule)
         except ValueError:  # ragged lists: compared element by element, uniformly
             allow = None
         else:
             not_compared = allow is NOT_COMPARED
-    result = compare_values(ref, other, tol, path, None if not_compared else allow)
+    if arrays is not None:  # what compare_values does with two numeric lists
+        result = _compare_arrays(*arrays, tol, path, None if not_compared else allow)
+    else:
+        result = compare_values(ref, other, tol, path, None if not_compared else allow)
     result.tclass = rule.tclass.value if numeric or not_compared else "exact"
     if not_compared:
         result.informational = True
     return result
+
+
+def _as_arrays(ref: Any, other: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """Two lists already known numeric (:func:`_numeric`) as float arrays, null as NaN; None
+    when either is not a list or is ragged (compared element by element instead)."""
+    if not (isinstance(ref, list) and isinstance(other, list)):
+        return None
+    try:
+        return np.array(ref, dtype=np.float64), np.array(other, dtype=np.float64)
+    except ValueError:
+        return None
 
 
 def _string_diff(a: str, b: str) -> str:
@@ -302,6 +346,13 @@ def _compare_lists(
 
 
 def _types_match(x: Any, y: Any) -> bool:
+    """True when two equal-looking values have the same type at every leaf (any two numbers
+    match; a bool matches only a bool). Two flat lists whose element types agree position by
+    position match at once; nested lists are walked."""
+    if type(x) is list and type(y) is list and len(x) == len(y):
+        types = list(map(type, x))
+        if types == list(map(type, y)) and not any(issubclass(t, list) for t in set(types)):
+            return True
     if isinstance(x, list) and isinstance(y, list):
         return len(x) == len(y) and all(_types_match(a, b) for a, b in zip(x, y, strict=True))
     return type(x) is type(y) or (_is_number(x) and _is_number(y))
@@ -514,15 +565,23 @@ class PairComparison(Verdict):
                 max((c.max_rel or 0.0 for c in numeric), default=0.0))
 
 
+def flat_view(loaded: LoadedRecord) -> dict[str, Any]:
+    """The record's columns as compared: :func:`flatten` of its :func:`equivalence_view`."""
+    return flatten(equivalence_view(loaded))
+
+
 def compare_pair(ref: LoadedRecord, other: LoadedRecord, tol: Tolerance, *,
-                 numbers_only: bool = False) -> PairComparison:
+                 numbers_only: bool = False,
+                 flats: tuple[dict[str, Any], dict[str, Any]] | None = None) -> PairComparison:
     """Compare every column of ``other`` with ``ref`` (aligned on the elbow angle, or on time for
     servo runs and motions, when the rates differ: :func:`jacolab.compare.align.trace_alignment`).
 
     ``numbers_only``: columns that are not numbers (:func:`is_number_column`) never decide; a
-    number that is not comparable (defined differently, migrated) does.
+    number that is not comparable (defined differently, migrated) does. ``flats``: the two
+    records' :func:`flat_view` when the caller has them (copied here, never changed).
     """
-    a, b = flatten(equivalence_view(ref)), flatten(equivalence_view(other))
+    a, b = (flat_view(ref), flat_view(other)) if flats is None else (dict(flats[0]),
+                                                                     dict(flats[1]))
     reasons = incomparable_columns(ref, other, a, b)
     n_ticks = len(ref.record.traces.t_s)
     alignment = trace_alignment(ref.record, other.record)
@@ -602,6 +661,16 @@ class CompareReport:
     warnings: list[str] = field(default_factory=list)
     numbers_only: bool = False
     """True when only the records' numbers decide (``--numbers-only``)."""
+    flats: dict[int, dict[str, Any]] = field(default_factory=dict, repr=False, compare=False)
+    """Each record's :func:`flat_view`, by ``id`` of the record: flattened once per report."""
+
+    def flat_of(self, record: LoadedRecord) -> dict[str, Any]:
+        """The :func:`flat_view` of one of the report's records, flattened once (do not change
+        it: copy it first)."""
+        key = id(record)
+        if key not in self.flats:
+            self.flats[key] = flat_view(record)
+        return self.flats[key]
 
     @property
     def has_verdict(self) -> bool:
@@ -652,8 +721,10 @@ def build_report(
                         "--baseline get none (a report only): give exactly two records, or "
                         "--baseline RECORD_ID to compare every other record against one.")
     if report.reference is not None:
-        report.pairs = [compare_pair(report.reference, r, tol, numbers_only=numbers_only)
-                        for r in records if r is not report.reference]
+        ref = report.reference
+        report.pairs = [compare_pair(ref, r, tol, numbers_only=numbers_only,
+                                     flats=(report.flat_of(ref), report.flat_of(r)))
+                        for r in records if r is not ref]
     shas: dict[str, set[str]] = {r.record.robot.name: set() for r in records}
     for r in records:
         shas[r.record.robot.name].add(r.record.robot.urdf_sha256)
