@@ -32,7 +32,7 @@ def _is_scalar(value: Any) -> bool:
     return value is None or isinstance(value, bool | int | float | str)
 
 
-_SCALAR_TYPES = frozenset({type(None), bool, int, float, str})
+_SCALAR_TYPES: frozenset[type] = frozenset({type(None), bool, int, float, str})
 
 
 def _is_column(values: list[Any]) -> bool:
@@ -42,16 +42,29 @@ def _is_column(values: list[Any]) -> bool:
     are all plain JSON scalars (the common case, no per-element Python call); plain lists
     descend to the next level; any other type (a subclass) is judged element by element.
     """
+    _, rest = descend_plain(values, _SCALAR_TYPES)
+    return rest is None or _is_column_slow(rest)
+
+
+def descend_plain(values: list[Any], plain: frozenset[type]) -> tuple[set[type], list[Any] | None]:
+    """Walk a nested list one level at a time while every element's type is in ``plain`` or is
+    a plain ``list`` (whose elements form the next level).
+
+    Returns ``(seen, rest)``: the element types met on every level walked, and None when the
+    walk reached the leaves, else the first level holding some other type (a subclass, a
+    dict, ...), for the caller to judge element by element. The scalars of a mixed level are
+    dropped from the next level: they were decided by their type."""
+    seen: set[type] = set()
     level = values
     while True:
         kinds = set(map(type, level))
-        if kinds <= _SCALAR_TYPES:
-            return True
-        if list in kinds and kinds <= _SCALAR_TYPES | {list}:
-            level = list(chain.from_iterable(
-                level if len(kinds) == 1 else (v for v in level if type(v) is list)))
-            continue
-        return _is_column_slow(level)
+        seen |= kinds
+        if kinds <= plain:
+            return seen, None
+        if list not in kinds or not kinds <= plain | {list}:
+            return seen, level
+        level = list(chain.from_iterable(
+            level if len(kinds) == 1 else (v for v in level if type(v) is list)))
 
 
 def _is_column_slow(values: list[Any]) -> bool:

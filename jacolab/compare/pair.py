@@ -33,7 +33,6 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from itertools import chain
 from typing import Any, Literal
 
 import numpy as np
@@ -48,7 +47,14 @@ from jacolab.compare.align import (
 )
 from jacolab.compare.classes import NOT_COMPARED, ClassContext, allowance, context_from_flat
 from jacolab.compare.classes import ill_conditioned_tick as _ill_tick
-from jacolab.compare.flatten import PATH_CACHE_SIZE, flatten, leaf_key, section, split_path
+from jacolab.compare.flatten import (
+    PATH_CACHE_SIZE,
+    descend_plain,
+    flatten,
+    leaf_key,
+    section,
+    split_path,
+)
 from jacolab.errors import RecordError
 from jacolab.record.columns import is_number_column, rule_for
 from jacolab.record.discover import InvalidRecord
@@ -165,8 +171,8 @@ def _is_number(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
-_NUMBER_TYPES = frozenset({int, float})
-_PLAIN_NUMERIC = frozenset({int, float, type(None)})
+_NUMBER_TYPES: frozenset[type] = frozenset({int, float})
+_PLAIN_NUMERIC: frozenset[type] = frozenset({int, float, type(None)})
 
 
 def _numeric(values: list[Any]) -> bool:
@@ -176,18 +182,9 @@ def _numeric(values: list[Any]) -> bool:
     or None is decided by its set of types; plain lists descend a level; a level holding any
     other type is judged element by element (:func:`_numeric_slow`).
     """
-    level = values
-    any_number = False
-    while True:
-        kinds = set(map(type, level))
-        any_number = any_number or not kinds.isdisjoint(_NUMBER_TYPES)
-        if kinds <= _PLAIN_NUMERIC:
-            return any_number
-        if list in kinds and kinds <= _PLAIN_NUMERIC | {list}:
-            level = list(chain.from_iterable(
-                level if len(kinds) == 1 else (v for v in level if type(v) is list)))
-            continue
-        return _numeric_slow(level, any_number)
+    seen, rest = descend_plain(values, _PLAIN_NUMERIC)
+    any_number = not seen.isdisjoint(_NUMBER_TYPES)
+    return any_number if rest is None else _numeric_slow(rest, any_number)
 
 
 def _numeric_slow(values: list[Any], any_number: bool = False) -> bool:
