@@ -56,6 +56,7 @@ def run_lab(
     animate: bool = False,
     animation_progress: Progress | None = None,
     parallel_plots: bool = True,
+    crosscheck_process: bool = True,
     **overrides: Any,
 ) -> EvidenceRecord:
     """Run a lab and return its EvidenceRecord; saved under ``out`` unless ``out`` is None.
@@ -72,12 +73,17 @@ def run_lab(
     figures in forked processes that import matplotlib while the lab runs and share the figures
     between two CPUs (Linux with 2 or more CPUs, from the main thread; see
     :mod:`jacolab.report.plot_worker`); the files are the same either way.
+    ``crosscheck_process`` prepares the cross-check (Pinocchio's import and model, the seeded
+    random postures) and the provenance in a process forked once the arm is loaded, beside the
+    measurement, on the same platforms (:mod:`jacolab.run.crosscheck_worker`); the record is
+    the same either way.
     """
     _check_animate(animate, out)
     with heap_frozen(), _plot_worker(plots and out is not None and parallel_plots) as worker:
         writer = _artifact_writer(plots and out is not None, animate, animation_progress, worker)
         return _run_lab(lab, out=out, write_artifacts=writer, posture=posture, progress=progress,
-                        command=command, servo=servo, max_ticks=max_ticks, **overrides)
+                        command=command, servo=servo, max_ticks=max_ticks,
+                        crosscheck_process=crosscheck_process, **overrides)
 
 
 def run_motion(

@@ -236,6 +236,60 @@ def evaluate_panel(
     return PanelValues(jac, det, pos, rot, com, offset)
 
 
+def join_values(head: PanelValues, tail: PanelValues | None) -> PanelValues:
+    """``head``'s postures followed by ``tail``'s (``tail`` None: ``head``), as if
+    :func:`evaluate_panel` had evaluated them in one call: ``com_offset_m`` is the last
+    posture's."""
+    if tail is None:
+        return head
+    det = (None if head.det_analytic is None or tail.det_analytic is None
+           else np.concatenate([head.det_analytic, tail.det_analytic]))
+    return PanelValues(
+        {m: np.concatenate([head.jacobians[m], tail.jacobians[m]]) for m in head.jacobians},
+        det, np.concatenate([head.position, tail.position]),
+        np.concatenate([head.rotation, tail.rotation]), np.concatenate([head.com, tail.com]),
+        tail.com_offset_m if tail.position.shape[0] else head.com_offset_m)
+
+
+@dataclass
+class PreparedCheck:
+    """A cross-check's set-up done ahead of its panel (:func:`prepare_check`): the closed form,
+    Pinocchio's model, and every method's values at the panel's first postures ``q_head``
+    (the seeded random ones), with the wall time (s) this took."""
+
+    closed_form: ClosedForm | None
+    pin_jac: PinocchioJacobian
+    q_head: FloatArray
+    head: PanelValues
+    h: float
+    elapsed_s: float
+
+    def values_for(self, arm: KinematicArm, q_panel: FloatArray) -> PanelValues:
+        """Every method's values on ``q_panel``: the prepared ones where its first postures are
+        ``q_head`` exactly (bit for bit), the rest evaluated now on ``arm``."""
+        k = self.q_head.shape[0]
+        if q_panel.shape[0] >= k and np.array_equal(q_panel[:k], self.q_head):
+            tail = evaluate_panel(arm, self.pin_jac, q_panel[k:], self.closed_form, self.h,
+                                  "origin") if q_panel.shape[0] > k else None
+            return join_values(self.head, tail)
+        return evaluate_panel(arm, self.pin_jac, q_panel, self.closed_form, self.h, "origin")
+
+
+def prepare_check(
+    arm: KinematicArm, seed: int, n_random: int = N_RANDOM, h: float = FD_STEP_RAD
+) -> PreparedCheck:
+    """What :func:`crosscheck_for_lab` does before it knows the run's postures: find the closed
+    form, build Pinocchio's model (its import included) and evaluate every method at the
+    ``n_random`` seeded random postures its panel starts with (:func:`build_panel`). Leaves
+    ``arm`` at the last of them."""
+    started = time.perf_counter()
+    closed_form = closed_form_for(arm.urdf_path, arm.tool_link, arm.joint_names)
+    pin_jac = open_frame_jacobian(arm.urdf_path, arm.tool_link, arm.joint_names)
+    q_head = random_postures(arm.limits.lower_rad, arm.limits.upper_rad, n_random, seed)
+    head = evaluate_panel(arm, pin_jac, q_head, closed_form, h, "origin")
+    return PreparedCheck(closed_form, pin_jac, q_head, head, h, time.perf_counter() - started)
+
+
 def fd_tolerances(values: PanelValues, h: float) -> tuple[float, float, str]:
     """``(tol_linear, tol_angular, why)`` for a comparison against finite differences."""
     p_inf = float(np.max(np.abs(values.position))) if values.position.size else 1.0
@@ -380,20 +434,32 @@ def cross_check(
     pybullet_point: Point = "origin",
     worked: tuple[float, float, float] | None = None,
     extra: Mapping[str, KinematicModel] | None = None,
+    prepared: PreparedCheck | None = None,
 ) -> CrossCheckSection:
     """Compare every method on ``panel`` and return the record's crosscheck section.
 
     ``pinocchio_reference`` and ``pybullet_point`` exist to reproduce convention mistakes on
     purpose (the tests show each one is caught and named); a lab always uses the defaults.
     ``worked = (q1_rad, task_speed_mps, rank_rtol)`` adds the planar worked example (planar arm
-    only). The arm is left at the last panel posture.
+    only). ``prepared`` (:func:`prepare_check` on the same arm, with the defaults and no
+    ``extra``) supplies the closed form, Pinocchio's model and the values at the panel's first
+    postures; the section is the same as without it, its ``wall_time_s`` the preparation's plus
+    this call's. The arm is left at the last panel posture evaluated.
     """
     started = time.perf_counter()
-    closed_form = closed_form_for(arm.urdf_path, arm.tool_link, arm.joint_names)
-    pin_jac = open_frame_jacobian(arm.urdf_path, arm.tool_link, arm.joint_names,
-                                  pinocchio_reference)
     q_panel = np.array([p.q_rad for p in panel], dtype=np.float64).reshape(len(panel), arm.dof)
-    values = evaluate_panel(arm, pin_jac, q_panel, closed_form, h, pybullet_point, extra)
+    if prepared is not None and (pinocchio_reference != "LOCAL_WORLD_ALIGNED"
+                                 or pybullet_point != "origin" or extra or h != prepared.h):
+        raise ValueError("a prepared cross-check is for the default methods only, no extra")
+    if prepared is not None:
+        closed_form = prepared.closed_form
+        values = prepared.values_for(arm, q_panel)
+        started -= prepared.elapsed_s
+    else:
+        closed_form = closed_form_for(arm.urdf_path, arm.tool_link, arm.joint_names)
+        pin_jac = open_frame_jacobian(arm.urdf_path, arm.tool_link, arm.joint_names,
+                                      pinocchio_reference)
+        values = evaluate_panel(arm, pin_jac, q_panel, closed_form, h, pybullet_point, extra)
     pairs = compare_methods(values, closed_form, h)
     diagnoses = diagnose(pairs, values)
     example = None
@@ -486,6 +552,29 @@ def crosscheck_failures(section: CrossCheckSection) -> list[FailureLabel]:
     ]
 
 
+def lab_panel(
+    arm: KinematicArm,
+    q_sweep: FloatArray,
+    events: Sequence[CrossingEvent],
+    *,
+    seed: int,
+    task_speed_mps: float,
+    rank_rtol: float,
+    elbow_joint: str,
+) -> tuple[list[PanelPosture], tuple[float, float, float] | None]:
+    """The first half of :func:`crosscheck_for_lab`: label the events' singularity kinds (in
+    place) and build the lab's panel; ``(panel, worked)``, what :func:`cross_check` takes."""
+    closed_form = closed_form_for(arm.urdf_path, arm.tool_link, arm.joint_names)
+    label_singularity_kinds(events, q_sweep, closed_form)
+    trajectory, crossings = lab_panel_parts(q_sweep, events)
+    panel = build_panel(arm, seed, N_RANDOM, trajectory, crossings)
+    worked = None
+    if closed_form is not None and closed_form.name == "planar-2link":
+        other = next(i for i, n in enumerate(arm.joint_names) if n != elbow_joint)
+        worked = (float(q_sweep[0, other]), task_speed_mps, rank_rtol)
+    return panel, worked
+
+
 def crosscheck_for_lab(
     arm: KinematicArm,
     q_sweep: FloatArray,
@@ -501,15 +590,10 @@ def crosscheck_for_lab(
 
     The panel is :data:`N_RANDOM` seeded random postures, :data:`N_TRAJECTORY` evenly spaced sweep
     ticks and up to :data:`MAX_CROSSING` crossing ticks; the planar arm adds its worked example
-    (the first joint held at the sweep's value).
+    (the first joint held at the sweep's value). :mod:`jacolab.run.crosscheck_worker` does the
+    same in two halves, :func:`lab_panel` here and :func:`cross_check` in a forked process.
     """
-    closed_form = closed_form_for(arm.urdf_path, arm.tool_link, arm.joint_names)
-    label_singularity_kinds(events, q_sweep, closed_form)
-    trajectory, crossings = lab_panel_parts(q_sweep, events)
-    panel = build_panel(arm, seed, N_RANDOM, trajectory, crossings)
-    worked = None
-    if closed_form is not None and closed_form.name == "planar-2link":
-        other = next(i for i, n in enumerate(arm.joint_names) if n != elbow_joint)
-        worked = (float(q_sweep[0, other]), task_speed_mps, rank_rtol)
+    panel, worked = lab_panel(arm, q_sweep, events, seed=seed, task_speed_mps=task_speed_mps,
+                              rank_rtol=rank_rtol, elbow_joint=elbow_joint)
     section = cross_check(arm, panel, seed=seed, worked=worked, extra=extra)
     return section, crosscheck_failures(section)

@@ -41,6 +41,7 @@ from jacolab.record.models import (
 from jacolab.robot.engines import KinematicModel
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import get_preset
+from jacolab.run.crosscheck_worker import CrossCheckWorker
 from jacolab.run.custom_arm import full_extension, prismatic_note
 from jacolab.run.events import failures_note, find_events, summarize
 from jacolab.run.limits import add_limit_distance
@@ -72,6 +73,9 @@ class RunContext:
     """Other engines' models the cross-check compares with Pinocchio (``{"mujoco": ...}``)."""
     git: GitQuery | None = None
     """The checkout's git state, asked when the run started (None: asked at assembly)."""
+    worker: CrossCheckWorker | None = None
+    """The forked process preparing the cross-check and the provenance since the run started
+    (None: both done at assembly in this process)."""
 
     def elbow_deg(self, q_rad: FloatArray) -> FloatArray:
         """Elbow angle (deg) per tick of ``q_rad`` (ticks x joints)."""
@@ -343,20 +347,26 @@ def assemble_record(
     (:func:`jacolab.run.task_rows.apply_task_rows`); every record gets the per-tick distance to
     the joint limits (:func:`jacolab.run.limits.add_limit_distance`).
     """
-    from jacolab.crosscheck.cross_check import crosscheck_for_lab
+    from jacolab.crosscheck.cross_check import cross_check, crosscheck_failures, lab_panel
 
     spec = ctx.spec
     elbow_deg = ctx.elbow_deg(q_rad)
     events, outcomes, summary = crossings
+    panel, worked = lab_panel(ctx.arm, q_rad, events, seed=spec.seed,
+                              task_speed_mps=spec.task_speed_mps, rank_rtol=spec.rank_rtol,
+                              elbow_joint=spec.elbow_joint)
+    remote = ctx.worker is not None and not ctx.crosscheck_models
+    if ctx.worker is not None:  # it checks the panel while this process refines
+        ctx.worker.submit(panel if remote else None, worked, spec.seed)
     refine_summaries(summary, metrics, ctx.model or ctx.arm, ctx.model_name, q_rad, t_s,
                      ctx.arm.joint_index(spec.elbow_joint), spec)
     if "full_extension" not in sections:
         sections["full_extension"] = full_extension(spec, ctx.urdf_path, ctx.arm.joint_names,
                                                     summary)
-    crosscheck, check_failures = crosscheck_for_lab(
-        ctx.arm, q_rad, events, seed=spec.seed, task_speed_mps=spec.task_speed_mps,
-        rank_rtol=spec.rank_rtol, elbow_joint=spec.elbow_joint, extra=ctx.crosscheck_models,
-    )
+    checked, static = (None, None) if ctx.worker is None else ctx.worker.answer()
+    crosscheck = checked if remote and checked is not None else cross_check(
+        ctx.arm, panel, seed=spec.seed, worked=worked, extra=ctx.crosscheck_models)
+    check_failures = crosscheck_failures(crosscheck)
     full_ranks = {k: int(metrics[k].sigma.shape[1]) for k in spec.kinds}
     failures = [*failures, *between_ticks_failures(summary, full_ranks, spec.rows),
                 *latency_failures(latency), *check_failures]
@@ -369,7 +379,7 @@ def assemble_record(
         lab=spec.name,
         created_at=ctx.started,
         seed=spec.seed,
-        provenance=collect_provenance(ctx.command, ctx.git),
+        provenance=collect_provenance(ctx.command, ctx.git, static),
         robot=robot_info(ctx),
         config=spec,
         metrics=info,

@@ -44,6 +44,7 @@ def run_lab(
     command: str | None = None,
     servo: Mapping[str, Any] | None = None,
     max_ticks: int = DEFAULT_MAX_TICKS,
+    crosscheck_process: bool = False,
     **overrides: Any,
 ) -> EvidenceRecord:
     """Run a lab and return its EvidenceRecord; saved under ``out`` unless ``out`` is None.
@@ -55,13 +56,16 @@ def run_lab(
     ``posture`` gives every arm joint's value (rad, chain order) for a custom arm. ``max_ticks``
     caps the tick count before anything is allocated (see
     :data:`jacolab.spec.lab.DEFAULT_MAX_TICKS`). ``write_artifacts`` writes files (the plots)
-    into the record folder before it is renamed into place.
+    into the record folder before it is renamed into place. ``crosscheck_process`` prepares
+    the cross-check and the provenance in a forked process beside the measurement
+    (:mod:`jacolab.run.crosscheck_worker`; the same record).
     """
     spec = _initial_spec(lab, overrides, max_ticks)
     mode = "servo" if servo else spec.mode
     return execute(mode, spec, options={"servo": servo} if servo else {}, out=out,
                    write_artifacts=write_artifacts, posture=posture, progress=progress,
-                   command=command or _api_command(lab, overrides))
+                   command=command or _api_command(lab, overrides),
+                   crosscheck_process=crosscheck_process)
 
 
 def _initial_spec(

@@ -48,6 +48,7 @@ from jacolab.robot.engines import KinematicModel, open_model
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import resolve_urdf
 from jacolab.run.assemble import RunContext, assemble_record
+from jacolab.run.crosscheck_worker import crosscheck_worker
 from jacolab.run.monitor import Progress
 from jacolab.run.portable import attach_urdf_copy
 from jacolab.run.provenance import GitQuery
@@ -193,11 +194,14 @@ def execute(
     posture: Sequence[float] | None = None,
     progress: Progress | None = None,
     command: str = "jacolab.run.modes.execute(...)",
+    crosscheck_process: bool = False,
 ) -> EvidenceRecord:
     """Run ``spec`` in mode ``mode_name``: URDF, model, measurement, assembly, save; once.
 
     ``out`` None: nothing is written. The record is frozen; with ``out`` the returned record is
-    the saved one (its artifacts listed).
+    the saved one (its artifacts listed). ``crosscheck_process``: prepare the cross-check and
+    the provenance in a process forked once the arm is open, beside the measurement, where
+    that can help (:mod:`jacolab.run.crosscheck_worker`); the record is the same.
     """
     mode = get_mode(mode_name)
     options = options or {}
@@ -210,21 +214,23 @@ def execute(
             check_record_fits(spec.name, spec.n_ticks, len(arm.joint_names), spec.kinds)
         session = LabSession(spec, urdf_source, urdf_path, arm, options, posture, progress,
                              command, started)
-        git = GitQuery.start()  # runs beside the measurement; read at assembly
-        try:
-            measured = mode.measure(session)
-            ctx = RunContext(measured.spec, arm, urdf_source, urdf_path, started, command,
-                             model=measured.model, model_name=measured.model_name,
-                             crosscheck_models=measured.crosscheck_models, git=git)
-            record = assemble_record(
-                ctx, kind=mode.record_kind, t_s=measured.t_s, q_rad=measured.q_rad,
-                metrics=measured.metrics, crossings=measured.crossings,
-                latency=measured.latency, ellipses=measured.ellipses,
-                failures=measured.failures, definitions=measured.definitions,
-                jacobians=measured.jacobians, rows=measured.rows,
-                straight_elbow=measured.straight_elbow, **measured.sections)
-        finally:
-            git.close()
+        with crosscheck_worker(crosscheck_process, arm, spec.seed) as worker:
+            git = GitQuery.start()  # runs beside the measurement; read at assembly
+            try:
+                measured = mode.measure(session)
+                ctx = RunContext(measured.spec, arm, urdf_source, urdf_path, started, command,
+                                 model=measured.model, model_name=measured.model_name,
+                                 crosscheck_models=measured.crosscheck_models, git=git,
+                                 worker=worker)
+                record = assemble_record(
+                    ctx, kind=mode.record_kind, t_s=measured.t_s, q_rad=measured.q_rad,
+                    metrics=measured.metrics, crossings=measured.crossings,
+                    latency=measured.latency, ellipses=measured.ellipses,
+                    failures=measured.failures, definitions=measured.definitions,
+                    jacobians=measured.jacobians, rows=measured.rows,
+                    straight_elbow=measured.straight_elbow, **measured.sections)
+            finally:
+                git.close()
         write_artifacts = attach_urdf_copy(record, urdf_path, write_artifacts)  # custom URDFs
     if out is not None:
         record, _ = write_record(record, Path(out), write_artifacts)

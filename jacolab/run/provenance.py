@@ -170,20 +170,28 @@ def machine_provenance() -> dict[str, Any]:
     }
 
 
-def collect_provenance(command: str, git: GitQuery | None = None) -> Provenance:
-    """Versions of jacolab, Python, numpy, pybullet, Pinocchio, pydantic; platform; the CPU and
-    its vector extensions; numpy's BLAS and its kernel; git commit and dirty (from ``git``,
-    started earlier, else asked now)."""
-    commit, dirty = (git or GitQuery.start()).result()
-    return Provenance(
-        jacolab=_version("jacolab"),
-        python=sys.version.split()[0],
-        numpy=_version("numpy"),
-        pybullet=_version("pybullet"),
-        pydantic=_version("pydantic"),
-        platform=platform.platform(),
-        git_commit=commit,
-        git_dirty=dirty,
-        command=command,
+def static_provenance() -> dict[str, Any]:
+    """The :class:`Provenance` fields that do not depend on the run (all but ``git_commit``,
+    ``git_dirty`` and ``command``): package versions, platform and :func:`machine_provenance`.
+    The same in a process forked from this one (:mod:`jacolab.run.crosscheck_worker` collects
+    them there, beside the run)."""
+    return {
+        "jacolab": _version("jacolab"),
+        "python": sys.version.split()[0],
+        "numpy": _version("numpy"),
+        "pybullet": _version("pybullet"),
+        "pydantic": _version("pydantic"),
+        "platform": platform.platform(),
         **machine_provenance(),
-    )
+    }
+
+
+def collect_provenance(command: str, git: GitQuery | None = None,
+                       static: dict[str, Any] | None = None) -> Provenance:
+    """Versions of jacolab, Python, numpy, pybullet, Pinocchio, pydantic; platform; the CPU and
+    its vector extensions; numpy's BLAS and its kernel (``static``: :func:`static_provenance`
+    collected earlier, else collected now); git commit and dirty (from ``git``, started
+    earlier, else asked now)."""
+    commit, dirty = (git or GitQuery.start()).result()
+    return Provenance(git_commit=commit, git_dirty=dirty, command=command,
+                      **(static if static is not None else static_provenance()))

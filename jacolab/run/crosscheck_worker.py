@@ -1,0 +1,250 @@
+"""The cross-check and the provenance in a forked process, beside the run (Linux, 2+ CPUs).
+
+A ``jacolab run`` spends about 0.1 s of its critical path on work that needs only the arm and
+the lab's seed, not the run's measurements: importing Pinocchio and building its model of the
+URDF, evaluating every cross-check method (PyBullet, finite differences, Pinocchio, the closed
+form) at the panel's seeded random postures (:func:`jacolab.crosscheck.cross_check.
+prepare_check`), and the provenance's package versions, CPU and BLAS fields
+(:func:`jacolab.run.provenance.static_provenance`). :class:`CrossCheckWorker` forks a process
+once the arm model is open, before the measurement starts; it does that work on the second
+core while the run sweeps. At assembly the run sends it the panel (the random postures, the
+sweep samples and the crossing ticks, known only now, :func:`jacolab.crosscheck.cross_check.
+lab_panel`); the worker evaluates the postures it has not seen, compares the methods and sends
+the crosscheck section and the provenance fields back (pickled, a few kB). The record is the
+same as when all of it runs in the run's own process (``crosscheck_process=False`` of
+:func:`jacolab.run.modes.execute`; tested field by field), apart from ``crosscheck.wall_time_s``
+(the worker's own time: preparation plus the rest of the panel) and the ids and times that
+differ between any two runs.
+
+Why forking here is safe: the worker is forked from the main thread before the git queries
+start; it uses only its copy of the process memory (PyBullet's DIRECT client is in-process state
+with no thread of its own; it re-poses its copy of the arm, never the run's), numpy and
+Pinocchio; it writes only to its pipe, with fresh ``sys.stdout``/``sys.stderr`` objects (a lock
+another thread held at the fork, a progress bar's, cannot block it), and ends with
+``os._exit`` (no exit handlers, no buffers of the parent flushed twice). It ignores SIGINT (the
+run handles Ctrl-C, which the terminal sends to both) and the kernel kills it if the run dies
+(``PR_SET_PDEATHSIG``); the run stops and reaps it on any way out (:meth:`~CrossCheckWorker.
+close`), so no process outlives the run. If the worker fails or dies (killed, out of memory),
+the run does the same work in-process: same record, same messages and exit codes.
+
+Used only where :func:`available` (Linux, at least 2 CPUs this process may run on, the main
+thread), by :func:`jacolab.api.run_lab` (``jacolab run``); sweep workers and
+:func:`jacolab.run.lab.run_lab` keep the cross-check in-process.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import os
+import pickle
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from typing import IO, Any
+
+from jacolab.crosscheck.cross_check import PreparedCheck, cross_check, prepare_check
+from jacolab.record.crosscheck import CrossCheckSection, PanelPosture
+from jacolab.robot.kinematic import KinematicArm
+from jacolab.run.provenance import static_provenance
+
+_PR_SET_PDEATHSIG = 1
+_REAP_S = 5.0
+"""How long :meth:`CrossCheckWorker.close` waits for a stopped worker before SIGKILL."""
+
+Worked = tuple[float, float, float] | None
+Answer = tuple[CrossCheckSection | None, dict[str, Any] | None]
+
+
+def available() -> bool:
+    """True where :class:`CrossCheckWorker` can help: Linux (``fork``, ``prctl``), at least 2
+    CPUs this process may run on, called from the main thread (signals are delivered there)."""
+    if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
+        return False
+    if threading.current_thread() is not threading.main_thread():
+        return False
+    try:
+        return len(os.sched_getaffinity(0)) >= 2
+    except OSError:
+        return False
+
+
+def _child_start(parent: int) -> None:
+    """In the worker: die with the run, leave Ctrl-C to it, own stdio objects, no collector."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:  # the run died before prctl took effect
+        os._exit(1)
+    gc.disable()  # a short-lived process: no collector passes over the run's heap
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    for name, fd in (("stdout", 1), ("stderr", 2)):
+        with contextlib.suppress(OSError):
+            setattr(sys, name, os.fdopen(os.dup(fd), "w", buffering=1, encoding="utf-8",
+                                         errors="replace", closefd=True))
+
+
+def _serve(arm: KinematicArm, seed: int, requests: IO[bytes], answers: IO[bytes]) -> None:
+    """In the worker: prepare, wait for the panel, answer ``(section, provenance)``; a part
+    that raised is None in the answer (the run then does it in-process, raising there)."""
+    prepared: PreparedCheck | None
+    try:
+        provenance: dict[str, Any] | None = static_provenance()
+    except Exception:
+        provenance = None
+    try:
+        prepared = prepare_check(arm, seed)
+    except Exception:
+        prepared = None
+    try:
+        request: tuple[list[PanelPosture], Worked, int] | None = pickle.load(requests)
+    except (EOFError, pickle.UnpicklingError):
+        return  # the run ended before assembly (an error or an interrupt)
+    section = None
+    if request is not None and prepared is not None:
+        panel, worked, panel_seed = request
+        try:
+            section = cross_check(arm, panel, seed=panel_seed, worked=worked, prepared=prepared)
+        except Exception:
+            section = None
+    try:
+        data = pickle.dumps((section, provenance), protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception:
+        data = pickle.dumps((None, None))
+    answers.write(data)
+    answers.flush()
+
+
+class CrossCheckWorker:
+    """A forked process that prepares the cross-check of ``arm`` (seed ``seed``) and the
+    provenance while the run measures (see the module docstring).
+
+    Use as a context manager around the run; call :meth:`submit` once with the panel (or
+    None: provenance only), then :meth:`answer`. Leaving the context stops and reaps it.
+    """
+
+    def __init__(self, arm: KinematicArm, seed: int) -> None:
+        self.seed = seed
+        requests_r, requests_w = os.pipe()
+        answers_r, answers_w = os.pipe()
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:
+            try:
+                os.close(requests_w)
+                os.close(answers_r)
+                _child_start(parent)
+                with os.fdopen(requests_r, "rb") as req, os.fdopen(answers_w, "wb") as ans:
+                    _serve(arm, seed, req, ans)
+            except BaseException:  # the run does the work in-process instead
+                pass
+            finally:
+                os._exit(0)
+        os.close(requests_r)
+        os.close(answers_w)
+        self.pid: int | None = pid
+        self._requests: IO[bytes] | None = os.fdopen(requests_w, "wb")
+        self._answers: IO[bytes] | None = os.fdopen(answers_r, "rb")
+        self._answer: Answer | None = None
+
+    def __enter__(self) -> CrossCheckWorker:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def submit(self, panel: Sequence[PanelPosture] | None, worked: Worked = None,
+               seed: int | None = None) -> None:
+        """Send the panel to cross-check (None: the provenance only) with the ``worked`` example
+        and ``seed`` (default: the worker's) of :func:`~jacolab.crosscheck.cross_check.
+        cross_check`; returns at once."""
+        if self._requests is None:
+            return
+        try:
+            self._requests.write(pickle.dumps(None if panel is None else (
+                list(panel), worked, self.seed if seed is None else seed),
+                                              protocol=pickle.HIGHEST_PROTOCOL))
+            self._requests.flush()
+        except BrokenPipeError:  # the worker is gone: answer() says so
+            pass
+        finally:
+            with contextlib.suppress(OSError):
+                self._requests.close()
+            self._requests = None
+
+    def answer(self) -> Answer:
+        """``(section, provenance)`` from the worker, after :meth:`submit`; each None where the
+        worker could not give it (died, raised): the caller computes that part itself."""
+        if self._answer is not None:
+            return self._answer
+        answer: Answer = (None, None)
+        if self._answers is not None:
+            try:
+                try:
+                    answer = pickle.load(self._answers)
+                except (EOFError, pickle.UnpicklingError, OSError):
+                    answer = (None, None)
+                self._reap(wait=True)
+            except BaseException:
+                self.close()  # an interrupt: stop the worker first
+                raise
+        self._answer = answer
+        return answer
+
+    def close(self) -> None:
+        """Stop the worker (if still running) and reap it; idempotent."""
+        self._reap(wait=False)
+
+    def _reap(self, *, wait: bool) -> None:
+        for fh in (self._requests, self._answers):
+            if fh is not None:
+                with contextlib.suppress(OSError):
+                    fh.close()
+        self._requests = self._answers = None
+        if self.pid is None:
+            return
+        pid, self.pid = self.pid, None
+        with _signals_held():
+            if not wait:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGTERM)
+            deadline = time.monotonic() + (_REAP_S if not wait else 60.0)
+            while True:
+                done, _ = os.waitpid(pid, os.WNOHANG)
+                if done:
+                    return
+                if time.monotonic() > deadline:
+                    with contextlib.suppress(ProcessLookupError):
+                        os.kill(pid, signal.SIGKILL)
+                    os.waitpid(pid, 0)
+                    return
+                time.sleep(0.001)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT/SIGTERM held (delivered after) while the worker is stopped and reaped."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    old = (signal.pthread_sigmask(signal.SIG_BLOCK, held)
+           if threading.current_thread() is threading.main_thread() else None)
+    try:
+        yield
+    finally:
+        if old is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+@contextlib.contextmanager
+def crosscheck_worker(wanted: bool, arm: KinematicArm, seed: int
+                      ) -> Iterator[CrossCheckWorker | None]:
+    """A :class:`CrossCheckWorker` forked now where wanted and :func:`available`, else None;
+    stopped and reaped on the way out."""
+    if not (wanted and available()):
+        yield None
+        return
+    with CrossCheckWorker(arm, seed) as worker:
+        yield worker
