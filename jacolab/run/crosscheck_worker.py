@@ -45,9 +45,12 @@ import time
 from collections.abc import Iterator, Sequence
 from typing import IO, Any
 
+import numpy as np
+
 from jacolab.crosscheck.cross_check import PreparedCheck, cross_check, prepare_check
 from jacolab.record.crosscheck import CrossCheckSection, PanelPosture
 from jacolab.robot.kinematic import KinematicArm
+from jacolab.run.monitor import FloatArray, Replay, Ticks, measure_ticks
 from jacolab.run.provenance import static_provenance
 
 _PR_SET_PDEATHSIG = 1
@@ -88,33 +91,66 @@ def _child_start(parent: int) -> None:
                                          errors="replace", closefd=True))
 
 
-def _serve(arm: KinematicArm, seed: int, requests: IO[bytes], answers: IO[bytes]) -> None:
-    """In the worker: prepare, wait for the panel, answer ``(section, provenance)``; a part
-    that raised is None in the answer (the run then does it in-process, raising there)."""
-    prepared: PreparedCheck | None
-    try:
-        provenance: dict[str, Any] | None = static_provenance()
-    except Exception:
-        provenance = None
-    try:
-        prepared = prepare_check(arm, seed)
-    except Exception:
-        prepared = None
-    try:
-        request: tuple[list[PanelPosture], Worked, int] | None = pickle.load(requests)
-    except (EOFError, pickle.UnpicklingError):
-        return  # the run ended before assembly (an error or an interrupt)
-    section = None
-    if request is not None and prepared is not None:
-        panel, worked, panel_seed = request
+def _serve(arm: KinematicArm, seed: int, sweep_first: bool, requests: IO[bytes],
+           answers: IO[bytes]) -> None:
+    """In the worker: answer the run's requests in order, ``("sweep", q_rad, kinds, L)`` with
+    ``("swept", Ticks)`` and ``("check", panel, worked, seed)`` (or ``("check", None)``: the
+    provenance only) with ``(section, provenance)``, and prepare the cross-check and the
+    provenance beside them: at once, or after the sweep when one is expected first. A part that
+    raised is None in its answer (the run then does it in-process, raising there)."""
+    prepared: PreparedCheck | None = None
+    provenance: dict[str, Any] | None = None
+    ready = False
+
+    def prepare() -> None:
+        nonlocal prepared, provenance, ready
+        ready = True
         try:
-            section = cross_check(arm, panel, seed=panel_seed, worked=worked, prepared=prepared)
+            provenance = static_provenance()
         except Exception:
-            section = None
+            provenance = None
+        try:
+            prepared = prepare_check(arm, seed)
+        except Exception:
+            prepared = None
+
+    if not sweep_first:
+        prepare()
+    while True:
+        try:
+            request: tuple[Any, ...] = pickle.load(requests)
+        except (EOFError, pickle.UnpicklingError):
+            return  # the run ended (done, an error or an interrupt)
+        if request[0] == "sweep":
+            _, q_rad, kinds, length = request
+            try:
+                answer: Any = ("swept", measure_ticks(arm, Replay(q_rad), kinds,
+                                                      characteristic_length_m=length))
+            except Exception:
+                answer = ("swept", None)
+            _send(answers, answer)
+            if not ready:
+                prepare()
+            continue
+        if not ready:
+            prepare()
+        section = None
+        if request[1] is not None and prepared is not None:
+            _, panel, worked, panel_seed = request
+            try:
+                section = cross_check(arm, panel, seed=panel_seed, worked=worked,
+                                      prepared=prepared)
+            except Exception:
+                section = None
+        _send(answers, (section, provenance))
+        return
+
+
+def _send(answers: IO[bytes], message: Any) -> None:
     try:
-        data = pickle.dumps((section, provenance), protocol=pickle.HIGHEST_PROTOCOL)
+        data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
     except Exception:
-        data = pickle.dumps((None, None))
+        data = pickle.dumps((message[0], None) if message[0] == "swept" else (None, None))
     answers.write(data)
     answers.flush()
 
@@ -127,8 +163,9 @@ class CrossCheckWorker:
     None: provenance only), then :meth:`answer`. Leaving the context stops and reaps it.
     """
 
-    def __init__(self, arm: KinematicArm, seed: int) -> None:
+    def __init__(self, arm: KinematicArm, seed: int, *, sweep_first: bool = False) -> None:
         self.seed = seed
+        self._sweeping = False
         requests_r, requests_w = os.pipe()
         answers_r, answers_w = os.pipe()
         parent = os.getpid()
@@ -139,7 +176,7 @@ class CrossCheckWorker:
                 os.close(answers_r)
                 _child_start(parent)
                 with os.fdopen(requests_r, "rb") as req, os.fdopen(answers_w, "wb") as ans:
-                    _serve(arm, seed, req, ans)
+                    _serve(arm, seed, sweep_first, req, ans)
             except BaseException:  # the run does the work in-process instead
                 pass
             finally:
@@ -157,6 +194,35 @@ class CrossCheckWorker:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def sweep(self, q_rad: FloatArray, kinds: Sequence[str],
+              characteristic_length_m: float | None) -> bool:
+        """Have the worker measure every row of ``q_rad`` (a replay on its copy of the arm,
+        :func:`jacolab.run.monitor.measure_ticks`); False if it is gone. Once per worker."""
+        if self._requests is None or self._sweeping:
+            return False
+        try:
+            self._requests.write(pickle.dumps(("sweep", np.ascontiguousarray(q_rad),
+                                               list(kinds), characteristic_length_m),
+                                              protocol=pickle.HIGHEST_PROTOCOL))
+            self._requests.flush()
+        except BrokenPipeError:
+            return False
+        self._sweeping = True
+        return True
+
+    def swept(self) -> Ticks | None:
+        """The ticks the worker measured after :meth:`sweep`; None if it could not (died,
+        raised): the caller measures them itself."""
+        if not self._sweeping:
+            return None
+        self._sweeping = False
+        answer = self._receive()
+        if answer is None or answer[0] != "swept" or not isinstance(answer[1], Ticks):
+            self._give_up()
+            return None
+        ticks: Ticks = answer[1]
+        return ticks
+
     def submit(self, panel: Sequence[PanelPosture] | None, worked: Worked = None,
                seed: int | None = None) -> None:
         """Send the panel to cross-check (None: the provenance only) with the ``worked`` example
@@ -165,9 +231,9 @@ class CrossCheckWorker:
         if self._requests is None:
             return
         try:
-            self._requests.write(pickle.dumps(None if panel is None else (
-                list(panel), worked, self.seed if seed is None else seed),
-                                              protocol=pickle.HIGHEST_PROTOCOL))
+            self._requests.write(pickle.dumps(("check", None) if panel is None else (
+                "check", list(panel), worked, self.seed if seed is None else seed),
+                protocol=pickle.HIGHEST_PROTOCOL))
             self._requests.flush()
         except BrokenPipeError:  # the worker is gone: answer() says so
             pass
@@ -181,19 +247,29 @@ class CrossCheckWorker:
         worker could not give it (died, raised): the caller computes that part itself."""
         if self._answer is not None:
             return self._answer
+        got = self._receive()
         answer: Answer = (None, None)
-        if self._answers is not None:
-            try:
-                try:
-                    answer = pickle.load(self._answers)
-                except (EOFError, pickle.UnpicklingError, OSError):
-                    answer = (None, None)
-                self._reap(wait=True)
-            except BaseException:
-                self.close()  # an interrupt: stop the worker first
-                raise
+        if isinstance(got, tuple) and len(got) == 2 and got[0] != "swept":
+            answer = got
         self._answer = answer
+        self._give_up(wait=True)
         return answer
+
+    def _receive(self) -> Any:
+        """The worker's next answer; None if it is gone (an interrupt stops it and re-raises)."""
+        if self._answers is None:
+            return None
+        try:
+            try:
+                return pickle.load(self._answers)
+            except (EOFError, pickle.UnpicklingError, OSError):
+                return None
+        except BaseException:
+            self.close()  # an interrupt: stop the worker first
+            raise
+
+    def _give_up(self, *, wait: bool = False) -> None:
+        self._reap(wait=wait)
 
     def close(self) -> None:
         """Stop the worker (if still running) and reap it; idempotent."""
@@ -239,12 +315,14 @@ def _signals_held() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def crosscheck_worker(wanted: bool, arm: KinematicArm, seed: int
+def crosscheck_worker(wanted: bool, arm: KinematicArm, seed: int, *, sweep_first: bool = False
                       ) -> Iterator[CrossCheckWorker | None]:
     """A :class:`CrossCheckWorker` forked now where wanted and :func:`available`, else None;
-    stopped and reaped on the way out."""
+    stopped and reaped on the way out. ``sweep_first``: the run will ask it to measure half of
+    a sweep first (:func:`jacolab.run.monitor.run_sweep`), so it prepares the cross-check after
+    that."""
     if not (wanted and available()):
         yield None
         return
-    with CrossCheckWorker(arm, seed) as worker:
+    with CrossCheckWorker(arm, seed, sweep_first=sweep_first) as worker:
         yield worker

@@ -49,7 +49,7 @@ from jacolab.robot.kinematic import KinematicArm
 from jacolab.robot.sources import resolve_urdf
 from jacolab.run.assemble import RunContext, assemble_record
 from jacolab.run.crosscheck_worker import crosscheck_worker
-from jacolab.run.monitor import Progress
+from jacolab.run.monitor import Progress, TickHelper
 from jacolab.run.portable import attach_urdf_copy
 from jacolab.run.provenance import GitQuery
 from jacolab.spec.lab import LabSpec, ResolvedSpec, robot_source
@@ -89,6 +89,9 @@ class LabSession:
     progress: Progress | None
     command: str
     started: datetime
+    helper: TickHelper | None = None
+    """A forked copy of this process that can measure half of a replay's ticks
+    (:func:`jacolab.run.monitor.run_sweep`), or None."""
 
     def elbow_deg(self, spec: ResolvedSpec, q_rad: FloatArray) -> FloatArray:
         """Elbow angle (deg) per tick of ``q_rad`` (ticks x joints)."""
@@ -201,7 +204,9 @@ def execute(
     ``out`` None: nothing is written. The record is frozen; with ``out`` the returned record is
     the saved one (its artifacts listed). ``crosscheck_process``: prepare the cross-check and
     the provenance in a process forked once the arm is open, beside the measurement, where
-    that can help (:mod:`jacolab.run.crosscheck_worker`); the record is the same.
+    that can help (:mod:`jacolab.run.crosscheck_worker`); the record is the same. That process also
+    measures the second half of a PyBullet sweep's ticks while this one measures the first
+    (:func:`jacolab.run.monitor.run_sweep`).
     """
     mode = get_mode(mode_name)
     options = options or {}
@@ -212,9 +217,11 @@ def execute(
     with open_model("pybullet", urdf_path, tool_link) as arm:
         if mode_name in ("sweep", "servo") and out is not None:  # ticks known from the spec
             check_record_fits(spec.name, spec.n_ticks, len(arm.joint_names), spec.kinds)
-        session = LabSession(spec, urdf_source, urdf_path, arm, options, posture, progress,
-                             command, started)
-        with crosscheck_worker(crosscheck_process, arm, spec.seed) as worker:
+        sweep_first = mode_name == "sweep" and spec.engine == "pybullet"
+        with crosscheck_worker(crosscheck_process, arm, spec.seed,
+                               sweep_first=sweep_first) as worker:
+            session = LabSession(spec, urdf_source, urdf_path, arm, options, posture, progress,
+                                 command, started, helper=worker if sweep_first else None)
             git = GitQuery.start()  # runs beside the measurement; read at assembly
             try:
                 measured = mode.measure(session)

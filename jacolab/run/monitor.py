@@ -146,6 +146,87 @@ def heap_frozen() -> Iterator[None]:
         gc.unfreeze()
 
 
+@dataclass
+class Ticks:
+    """The per-tick part of :class:`Measurements` for ticks ``k0 .. k0 + len - 1`` (what
+    :func:`measure_ticks` returns; rows in tick order)."""
+
+    q_rad: FloatArray
+    jacobians: FloatArray
+    decision_sigma: dict[str, FloatArray]
+    latency_ns: NDArray[np.int64]
+
+
+def measure_ticks(
+    model: KinematicModel,
+    source: MotionSource,
+    kinds: Sequence[str],
+    *,
+    characteristic_length_m: float | None = None,
+    progress: Progress | None = None,
+    ticks: range | None = None,
+    total: int | None = None,
+) -> Ticks:
+    """The per-tick loop of :func:`monitor` (steps 1-3 of the module docstring) over ``ticks``
+    (default: every tick of ``source``); ``progress(done, total)`` counts ticks from the first
+    of ``ticks`` on, out of ``total`` (default ``source.n_ticks``)."""
+    ticks = range(source.n_ticks) if ticks is None else ticks
+    total = source.n_ticks if total is None else total
+    n = len(ticks)
+    first = np.asarray(source.state(ticks.start if n else 0), dtype=np.float64)
+    dof = first.shape[0]
+    q_all = np.empty((n, dof))
+    jac_all = np.empty((n, 6, dof))
+    rows = [(kind, ROWS[kind]) for kind in kinds]
+    decision = {kind: np.empty((n, min(r.stop - r.start, dof))) for kind, r in rows}
+    latency = np.empty(n, dtype=np.int64)
+    clock = time.perf_counter_ns
+    svd = np.linalg.svd
+    scale = characteristic_length_m
+    with gc_paused():
+        for i, k in enumerate(ticks):
+            q = first if i == 0 else source.state(k)
+            start = clock()
+            model.set_q(q)
+            jac = model.jacobian()
+            if scale is not None:
+                jac[3:] *= scale
+            for kind, r in rows:
+                decision[kind][i] = svd(jac[r], compute_uv=False)
+            source.act(k, jac)
+            latency[i] = clock() - start
+            q_all[i] = q
+            jac_all[i] = jac
+            source.advance(k)
+            if progress is not None and (k % 100 == 0 or k == total - 1):
+                progress(k + 1, total)
+    return Ticks(q_all, jac_all, decision, latency)
+
+
+def finish_measurements(ticks: Ticks, kinds: Sequence[str], *, task_speed: float,
+                        velocity_limits_rad_s: FloatArray, rank_rtol: float) -> Measurements:
+    """:class:`Measurements` from the loop's ticks: one stacked SVD per kind after the loop
+    (singular vectors, demand, saturation; module docstring)."""
+    with gc_paused():
+        columns = {
+            kind: stacked_metrics(ticks.jacobians[:, ROWS[kind]], task_speed=task_speed,
+                                  velocity_limits_rad_s=velocity_limits_rad_s,
+                                  rank_rtol=rank_rtol)
+            for kind in kinds
+        }
+    return Measurements(q_rad=ticks.q_rad, jacobians=ticks.jacobians, kinds=columns,
+                        latency_ns=ticks.latency_ns, decision_sigma=ticks.decision_sigma)
+
+
+def join_ticks(head: Ticks, tail: Ticks) -> Ticks:
+    """``head``'s ticks followed by ``tail``'s."""
+    return Ticks(np.concatenate([head.q_rad, tail.q_rad]),
+                 np.concatenate([head.jacobians, tail.jacobians]),
+                 {k: np.concatenate([v, tail.decision_sigma[k]])
+                  for k, v in head.decision_sigma.items()},
+                 np.concatenate([head.latency_ns, tail.latency_ns]))
+
+
 def monitor(
     model: KinematicModel,
     source: MotionSource,
@@ -163,42 +244,24 @@ def monitor(
     ``velocity_limits_rad_s`` (one per joint) for saturation; ``rank_rtol`` is the relative rank
     tolerance.
     """
-    n = source.n_ticks
-    first = np.asarray(source.state(0), dtype=np.float64)
-    dof = first.shape[0]
-    q_all = np.empty((n, dof))
-    jac_all = np.empty((n, 6, dof))
-    rows = [(kind, ROWS[kind]) for kind in kinds]
-    decision = {kind: np.empty((n, min(r.stop - r.start, dof))) for kind, r in rows}
-    latency = np.empty(n, dtype=np.int64)
-    clock = time.perf_counter_ns
-    svd = np.linalg.svd
-    scale = characteristic_length_m
-    with gc_paused():
-        for k in range(n):
-            q = first if k == 0 else source.state(k)
-            start = clock()
-            model.set_q(q)
-            jac = model.jacobian()
-            if scale is not None:
-                jac[3:] *= scale
-            for kind, r in rows:
-                decision[kind][k] = svd(jac[r], compute_uv=False)
-            source.act(k, jac)
-            latency[k] = clock() - start
-            q_all[k] = q
-            jac_all[k] = jac
-            source.advance(k)
-            if progress is not None and (k % 100 == 0 or k == n - 1):
-                progress(k + 1, n)
-        columns = {
-            kind: stacked_metrics(jac_all[:, r], task_speed=task_speed,
-                                  velocity_limits_rad_s=velocity_limits_rad_s,
-                                  rank_rtol=rank_rtol)
-            for kind, r in rows
-        }
-    return Measurements(q_rad=q_all, jacobians=jac_all, kinds=columns, latency_ns=latency,
-                        decision_sigma=decision)
+    ticks = measure_ticks(model, source, kinds, characteristic_length_m=characteristic_length_m,
+                          progress=progress)
+    return finish_measurements(ticks, kinds, task_speed=task_speed,
+                               velocity_limits_rad_s=velocity_limits_rad_s, rank_rtol=rank_rtol)
+
+
+class TickHelper(Protocol):
+    """A second process that can measure the last ticks of a replay while this one measures
+    the first (:class:`jacolab.run.crosscheck_worker.CrossCheckWorker`)."""
+
+    def sweep(self, q_rad: FloatArray, kinds: Sequence[str],
+              characteristic_length_m: float | None) -> bool:
+        """Start measuring every row of ``q_rad`` (a replay) there; False: it cannot."""
+        ...
+
+    def swept(self) -> Ticks | None:
+        """The ticks it measured (after :meth:`sweep`); None: it could not, measure them here."""
+        ...
 
 
 def run_sweep(
@@ -210,13 +273,36 @@ def run_sweep(
     rank_rtol: float,
     progress: Progress | None = None,
     characteristic_length_m: float | None = None,
+    helper: TickHelper | None = None,
 ) -> Measurements:
     """Replay ``q_rad`` (ticks x joints) on ``arm`` and measure every tick (:func:`monitor`),
-    with saturation against the arm's URDF velocity limits."""
-    return monitor(arm, Replay(np.asarray(q_rad, dtype=np.float64)), kinds,
-                   task_speed=task_speed, velocity_limits_rad_s=arm.limits.velocity_rad_s,
-                   rank_rtol=rank_rtol, characteristic_length_m=characteristic_length_m,
-                   progress=progress)
+    with saturation against the arm's URDF velocity limits.
+
+    With a ``helper`` (a forked copy of this process holding the same ``arm``) the last half of
+    the ticks is measured there while this process measures the first half, each tick exactly
+    as :func:`monitor` measures it (the same calls on the same model state, so the same
+    Jacobians and singular values bit for bit; each tick's latency is timed in the process that
+    measured it); the stacked SVDs after the loop run here on all of them. Where the helper
+    cannot, this process measures those ticks too."""
+    q = np.asarray(q_rad, dtype=np.float64)
+    n = q.shape[0]
+    half = (n + 1) // 2
+    source = Replay(q)
+    if helper is None or n < 2 or not helper.sweep(q[half:], kinds, characteristic_length_m):
+        return monitor(arm, source, kinds, task_speed=task_speed,
+                       velocity_limits_rad_s=arm.limits.velocity_rad_s, rank_rtol=rank_rtol,
+                       characteristic_length_m=characteristic_length_m, progress=progress)
+    head = measure_ticks(arm, source, kinds, characteristic_length_m=characteristic_length_m,
+                         progress=progress, ticks=range(half), total=n)
+    tail = helper.swept()
+    if tail is None:  # the helper is gone: this process measures the rest
+        tail = measure_ticks(arm, source, kinds, characteristic_length_m=characteristic_length_m,
+                             progress=progress, ticks=range(half, n), total=n)
+    elif progress is not None:
+        progress(n, n)
+    return finish_measurements(join_ticks(head, tail), kinds, task_speed=task_speed,
+                               velocity_limits_rad_s=arm.limits.velocity_rad_s,
+                               rank_rtol=rank_rtol)
 
 
 MetricsByKind = Mapping[str, MetricColumns]

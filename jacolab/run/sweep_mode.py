@@ -78,7 +78,8 @@ class SweepMode:
             monitored.limits = arm.limits  # the lab's cited velocity limits, on either engine
             sweep = run_sweep(monitored, q_rad, spec.kinds, task_speed=spec.task_speed_mps,
                               rank_rtol=spec.rank_rtol, progress=session.progress,
-                              characteristic_length_m=spec.characteristic_length_m)
+                              characteristic_length_m=spec.characteristic_length_m,
+                              helper=session.helper if monitored is arm else None)
         select_rows(sweep, resolved, arm)  # --rows: the selected rows' metrics
         elbow_deg = session.elbow_deg(resolved, q_rad)
         failures = _limit_failure(resolved, arm)

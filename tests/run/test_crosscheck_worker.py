@@ -80,14 +80,36 @@ def answers(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
     return seen
 
 
+@pytest.fixture
+def sweeps(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
+    """Every half sweep a worker measured in this test (None where it could not)."""
+    seen: list[Any] = []
+    original = cw.CrossCheckWorker.swept
+
+    def spy(self: cw.CrossCheckWorker) -> Any:
+        got = original(self)
+        seen.append(got)
+        return got
+
+    monkeypatch.setattr(cw.CrossCheckWorker, "swept", spy)
+    return seen
+
+
 @pytest.mark.parametrize("lab", ["lab-ur5", "lab-planar"])
-def test_the_record_is_the_same_with_the_worker(lab: str, answers: list[Any]) -> None:
+def test_the_record_is_the_same_with_the_worker(lab: str, answers: list[Any],
+                                                sweeps: list[Any]) -> None:
     before = _children()
-    there = run_lab(lab, out=None, crosscheck_process=True, **SHORT)
+    ticks: list[tuple[int, int]] = []
+    there = run_lab(lab, out=None, crosscheck_process=True,
+                    progress=lambda done, total: ticks.append((done, total)), **SHORT)
     here = run_lab(lab, out=None, crosscheck_process=False, **SHORT)
     section, provenance = answers[0]
     assert section is not None and provenance is not None, "the worker did not answer"
     assert len(answers) == 1  # the in-process run started no worker
+    n = len(there.traces.t_s)
+    assert len(sweeps) == 1 and sweeps[0] is not None  # it measured the second half
+    assert len(sweeps[0].latency_ns) == n // 2
+    assert ticks[0] == (1, n) and ticks[-1] == (n, n)
     assert there.crosscheck.n_crossing > 0  # the crossing postures came after the fork
     assert _differences(there.model_dump(mode="json"), here.model_dump(mode="json")) == []
     assert there.crosscheck.verdict == "agree"
@@ -102,8 +124,8 @@ def test_a_killed_worker_leaves_the_same_record(monkeypatch: pytest.MonkeyPatch,
     original = cw.CrossCheckWorker.__init__
     pids: list[int] = []
 
-    def fork_then_kill(self: cw.CrossCheckWorker, *args: Any) -> None:
-        original(self, *args)
+    def fork_then_kill(self: cw.CrossCheckWorker, *args: Any, **kwargs: Any) -> None:
+        original(self, *args, **kwargs)
         assert self.pid is not None
         pids.append(self.pid)
         os.kill(self.pid, signal.SIGKILL)
@@ -121,14 +143,36 @@ def test_a_killed_worker_leaves_the_same_record(monkeypatch: pytest.MonkeyPatch,
         os.waitpid(pids[0], os.WNOHANG)  # reaped, not a zombie
 
 
+def test_a_worker_killed_mid_sweep_leaves_the_same_record(monkeypatch: pytest.MonkeyPatch,
+                                                          sweeps: list[Any]) -> None:
+    """SIGKILL the worker once it has the second half of the sweep: this process measures
+    those ticks, cross-checks and collects the provenance itself; the same record."""
+    original = cw.CrossCheckWorker.sweep
+
+    def sweep_then_kill(self: cw.CrossCheckWorker, *args: Any) -> bool:
+        started = original(self, *args)
+        assert started and self.pid is not None
+        os.kill(self.pid, signal.SIGKILL)
+        return started
+
+    monkeypatch.setattr(cw.CrossCheckWorker, "sweep", sweep_then_kill)
+    before = _children()
+    there = run_lab("lab-ur5", out=None, crosscheck_process=True, **SHORT)
+    here = run_lab("lab-ur5", out=None, crosscheck_process=False, **SHORT)
+    assert sweeps == [None]
+    assert len(there.traces.t_s) == len(here.traces.t_s)
+    assert _differences(there.model_dump(mode="json"), here.model_dump(mode="json")) == []
+    assert _children() == before
+
+
 def test_an_interrupt_mid_run_stops_and_reaps_the_worker(monkeypatch: pytest.MonkeyPatch,
                                                          tmp_path: Path) -> None:
     mode = get_mode("sweep")
     original = cw.CrossCheckWorker.__init__
     pids: list[int] = []
 
-    def remember(self: cw.CrossCheckWorker, *args: Any) -> None:
-        original(self, *args)
+    def remember(self: cw.CrossCheckWorker, *args: Any, **kwargs: Any) -> None:
+        original(self, *args, **kwargs)
         assert self.pid is not None
         pids.append(self.pid)
 
