@@ -7,7 +7,8 @@ death by signal. Only the standard library is imported here. Once :func:`jacolab
 runs, its own handlers (:func:`jacolab.cli.app.install_signal_handlers`) take over.
 
 Before numpy loads, the process gets one BLAS thread (:data:`ONE_BLAS_THREAD`) unless the
-environment already says how many.
+environment already says how many, and pydantic's plugin search is off
+(:data:`NO_PYDANTIC_PLUGINS`) unless the environment already says which plugins to use.
 """
 
 from __future__ import annotations
@@ -30,6 +31,24 @@ record is the same (the sweep workers of :mod:`jacolab.scale.engines` run with o
 already). Child processes inherit it."""
 
 
+NO_PYDANTIC_PLUGINS = {"PYDANTIC_DISABLE_PLUGINS": "__all__"}
+"""Set (where unset) before the first import: pydantic looks for plugins (the ``pydantic``
+entry-point group of every installed distribution) when it builds the first validator, and
+jacolab's record and spec models are validators built at run time. The scan read 122
+distributions' metadata here: 8.5-9 ms of CPU per ``jacolab`` process (measured in a fresh
+process, 3 runs), for no plugin installed. A user who does rely on a pydantic plugin (say, an
+observability tool hooking every validation) sets ``PYDANTIC_DISABLE_PLUGINS=`` (empty, or the
+names of plugins to skip) in the environment: a value already set is never changed. Child
+processes inherit it."""
+
+
+def default_environment() -> None:
+    """Set :data:`ONE_BLAS_THREAD` and :data:`NO_PYDANTIC_PLUGINS` where the environment does
+    not already set them (a value already set, even empty, is kept)."""
+    for name, value in {**ONE_BLAS_THREAD, **NO_PYDANTIC_PLUGINS}.items():
+        os.environ.setdefault(name, value)
+
+
 def _on_early_signal(signum: int, frame: FrameType | None) -> None:
     _received.append(signum)
     raise KeyboardInterrupt
@@ -45,8 +64,7 @@ def _local_sweep(args: list[str]) -> bool:
 
 def main() -> None:
     """Import the command line with SIGINT and SIGTERM handled, then run it."""
-    for name, value in ONE_BLAS_THREAD.items():
-        os.environ.setdefault(name, value)
+    default_environment()
     signal.signal(signal.SIGINT, _on_early_signal)
     signal.signal(signal.SIGTERM, _on_early_signal)
     early = _local_sweep(sys.argv[1:])

@@ -464,6 +464,25 @@ class ProgressBar:
         return lambda done, total: self._update(index, done, total)
 
 
+class _HiddenBar:
+    """What :func:`tick_progress` drives when the bar is hidden (``--quiet``, stderr not a
+    terminal): rich's ``Progress(disable=True)`` does nothing visible either, but importing
+    rich's progress module costs about 5 ms of a run's start."""
+
+    def start(self) -> None:
+        """Nothing to show."""
+
+    def stop(self) -> None:
+        """Nothing shown."""
+
+    def add_task(self, description: str, **fields: Any) -> int:
+        """A task id (never shown)."""
+        return 0
+
+    def update(self, task: int, **fields: Any) -> None:
+        """Nothing to show."""
+
+
 @contextlib.contextmanager
 def tick_progress(label: str, *, quiet: bool, doing: str = "ticking",
                   unit: str = "ticks") -> Iterator[ProgressBar]:
@@ -472,15 +491,19 @@ def tick_progress(label: str, *, quiet: bool, doing: str = "ticking",
     The bar appears at the first tick, so an input error found before the loop prints on a clean
     line; it is removed when the block ends, however it ends. ``quiet`` hides it, and so does a
     stderr that is not a terminal (a log file gets no bar and no blank line). ``doing`` and
-    ``unit`` name the work (``drawing`` ``frames`` for an animation).
+    ``unit`` name the work (``drawing`` ``frames`` for an animation). A hidden bar is a
+    :class:`_HiddenBar` (rich's progress module is not imported for it).
     """
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
     console = stderr_console()
-    bar = Progress(TextColumn("{task.description}"), BarColumn(),
-                   TextColumn("{task.completed}/{task.total} {task.fields[unit]}"),
-                   TimeElapsedColumn(), console=console, transient=True,
-                   disable=quiet or not console.is_terminal)
+    bar: Any
+    if quiet or not console.is_terminal:
+        bar = _HiddenBar()
+    else:
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                       TextColumn("{task.completed}/{task.total} {task.fields[unit]}"),
+                       TimeElapsedColumn(), console=console, transient=True)
     progress = ProgressBar(bar, label, doing, unit)
     try:
         yield progress

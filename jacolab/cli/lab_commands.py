@@ -190,7 +190,6 @@ def _run_with_progress(
     from jacolab.api import run_lab
     from jacolab.record.io import record_dir
     from jacolab.record.models import RECORD_FILE
-    from jacolab.report.run_summary import print_run_summary
 
     command = shlex.join(["jacolab", *sys.argv[1:]])
     label = Path(lab).stem if lab else "custom arm"
@@ -218,6 +217,8 @@ def _run_with_progress(
         if saved is not None:
             print(saved)
         return
+    from jacolab.report.run_summary import print_run_summary  # rich tables: only to print them
+
     print_run_summary(record, stdout_console(wide=wide), saved)
 
 
