@@ -1,20 +1,26 @@
-"""The cross-check and the provenance in a forked process, beside the run (Linux, 2+ CPUs).
+"""Half a sweep, the cross-check and the provenance in a forked process (Linux, 2+ CPUs).
 
 A ``jacolab run`` spends about 0.1 s of its critical path on work that needs only the arm and
 the lab's seed, not the run's measurements: importing Pinocchio and building its model of the
 URDF, evaluating every cross-check method (PyBullet, finite differences, Pinocchio, the closed
 form) at the panel's seeded random postures (:func:`jacolab.crosscheck.cross_check.
 prepare_check`), and the provenance's package versions, CPU and BLAS fields
-(:func:`jacolab.run.provenance.static_provenance`). :class:`CrossCheckWorker` forks a process
-once the arm model is open, before the measurement starts; it does that work on the second
-core while the run sweeps. At assembly the run sends it the panel (the random postures, the
-sweep samples and the crossing ticks, known only now, :func:`jacolab.crosscheck.cross_check.
-lab_panel`); the worker evaluates the postures it has not seen, compares the methods and sends
-the crosscheck section and the provenance fields back (pickled, a few kB). The record is the
-same as when all of it runs in the run's own process (``crosscheck_process=False`` of
-:func:`jacolab.run.modes.execute`; tested field by field), apart from ``crosscheck.wall_time_s``
-(the worker's own time: preparation plus the rest of the panel) and the ids and times that
-differ between any two runs.
+(:func:`jacolab.run.provenance.static_provenance`); and about 0.2 s measuring the sweep's ticks,
+which are independent of each other. :class:`CrossCheckWorker` forks a process once the arm
+model is open, before the measurement starts. In a PyBullet sweep it first measures the last
+3/8 of the ticks on its copy of the arm (:meth:`~CrossCheckWorker.sweep`, :func:`jacolab.run.
+monitor.run_sweep`) while the run measures the others, and sends them back (about 0.35 MB
+of arrays, pickled); then, or at once in other modes, it prepares the cross-check and the
+provenance while the run finishes its measurement. At assembly the run sends it the panel (the
+random postures, the sweep samples and the crossing ticks, known only now,
+:func:`jacolab.crosscheck.cross_check.lab_panel`); the worker evaluates the postures it has not
+seen, compares the methods and sends the crosscheck section and the provenance fields back
+(pickled, a few kB). The record is the same as when all of it runs in the run's own process
+(``crosscheck_process=False`` of :func:`jacolab.run.modes.execute`; tested field by field),
+apart from ``crosscheck.wall_time_s`` (the worker's own time: preparation plus the rest of the
+panel), the per-tick latency (wall-clock; each tick timed in the process that measured it) and
+the ids and times that differ between any two runs. CPU time is about 3% higher than in one
+process (the fork and its copy-on-write pages; measured on lab-ur5 ``--no-plots``).
 
 Why forking here is safe: the worker is forked from the main thread before the git queries
 start; it uses only its copy of the process memory (PyBullet's DIRECT client is in-process state
@@ -25,7 +31,8 @@ another thread held at the fork, a progress bar's, cannot block it), and ends wi
 run handles Ctrl-C, which the terminal sends to both) and the kernel kills it if the run dies
 (``PR_SET_PDEATHSIG``); the run stops and reaps it on any way out (:meth:`~CrossCheckWorker.
 close`), so no process outlives the run. If the worker fails or dies (killed, out of memory),
-the run does the same work in-process: same record, same messages and exit codes.
+the run does the same work in-process (the rest of the sweep's ticks too): same record, same
+messages and exit codes.
 
 Used only where :func:`available` (Linux, at least 2 CPUs this process may run on, the main
 thread), by :func:`jacolab.api.run_lab` (``jacolab run``); sweep workers and

@@ -250,6 +250,14 @@ def monitor(
                                velocity_limits_rad_s=velocity_limits_rad_s, rank_rtol=rank_rtol)
 
 
+HELPER_SHARE_EIGHTHS = 3
+"""The helper's share of a sweep's ticks, in eighths: less than half, because after its ticks it
+prepares the cross-check (about 0.12 s of CPU on lab-ur5) while this process finishes the
+measurement and starts the record (about 0.07 s); measured on lab-ur5 with CPU clocks in both
+processes, 3/8 makes the two paths about equal (this process waited about 40 ms for the
+cross-check with a half share)."""
+
+
 class TickHelper(Protocol):
     """A second process that can measure the last ticks of a replay while this one measures
     the first (:class:`jacolab.run.crosscheck_worker.CrossCheckWorker`)."""
@@ -278,15 +286,16 @@ def run_sweep(
     """Replay ``q_rad`` (ticks x joints) on ``arm`` and measure every tick (:func:`monitor`),
     with saturation against the arm's URDF velocity limits.
 
-    With a ``helper`` (a forked copy of this process holding the same ``arm``) the last half of
-    the ticks is measured there while this process measures the first half, each tick exactly
+    With a ``helper`` (a forked copy of this process holding the same ``arm``) the last
+    :data:`HELPER_SHARE_EIGHTHS` eighths of the ticks are measured there while this process
+    measures the others, each tick exactly
     as :func:`monitor` measures it (the same calls on the same model state, so the same
     Jacobians and singular values bit for bit; each tick's latency is timed in the process that
     measured it); the stacked SVDs after the loop run here on all of them. Where the helper
     cannot, this process measures those ticks too."""
     q = np.asarray(q_rad, dtype=np.float64)
     n = q.shape[0]
-    half = (n + 1) // 2
+    half = n - (n * HELPER_SHARE_EIGHTHS) // 8
     source = Replay(q)
     if helper is None or n < 2 or not helper.sweep(q[half:], kinds, characteristic_length_m):
         return monitor(arm, source, kinds, task_speed=task_speed,

@@ -27,6 +27,7 @@ from jacolab.robot.sources import PRESETS, resolve_urdf
 from jacolab.run import crosscheck_worker as cw
 from jacolab.run.lab import run_lab
 from jacolab.run.modes import get_mode
+from jacolab.run.monitor import HELPER_SHARE_EIGHTHS
 from jacolab.run.provenance import collect_provenance, static_provenance
 
 pytestmark = pytest.mark.skipif(not cw.available(), reason="the worker forks on Linux, 2+ CPUs")
@@ -108,7 +109,7 @@ def test_the_record_is_the_same_with_the_worker(lab: str, answers: list[Any],
     assert len(answers) == 1  # the in-process run started no worker
     n = len(there.traces.t_s)
     assert len(sweeps) == 1 and sweeps[0] is not None  # it measured the second half
-    assert len(sweeps[0].latency_ns) == n // 2
+    assert len(sweeps[0].latency_ns) == (n * HELPER_SHARE_EIGHTHS) // 8
     assert ticks[0] == (1, n) and ticks[-1] == (n, n)
     assert there.crosscheck.n_crossing > 0  # the crossing postures came after the fork
     assert _differences(there.model_dump(mode="json"), here.model_dump(mode="json")) == []
