@@ -552,27 +552,33 @@ def crosscheck_failures(section: CrossCheckSection) -> list[FailureLabel]:
     ]
 
 
+PanelParts = tuple[list[tuple[int, FloatArray]], list[tuple[int, str, FloatArray]],
+                   tuple[float, float, float] | None]
+"""``(trajectory, crossings, worked)``: the run's part of a lab's panel (:func:`lab_panel`)."""
+
+
 def lab_panel(
     arm: KinematicArm,
     q_sweep: FloatArray,
     events: Sequence[CrossingEvent],
     *,
-    seed: int,
     task_speed_mps: float,
     rank_rtol: float,
     elbow_joint: str,
-) -> tuple[list[PanelPosture], tuple[float, float, float] | None]:
+) -> PanelParts:
     """The first half of :func:`crosscheck_for_lab`: label the events' singularity kinds (in
-    place) and build the lab's panel; ``(panel, worked)``, what :func:`cross_check` takes."""
+    place) and pick the run's postures of the panel (:func:`lab_panel_parts`) and the planar
+    worked example; ``(trajectory, crossings, worked)``. :func:`build_panel` adds the seeded
+    random postures (kept out of here: drawing them imports ``numpy.random``, about 14 ms of
+    CPU, which a run whose cross-check is prepared in another process never needs)."""
     closed_form = closed_form_for(arm.urdf_path, arm.tool_link, arm.joint_names)
     label_singularity_kinds(events, q_sweep, closed_form)
     trajectory, crossings = lab_panel_parts(q_sweep, events)
-    panel = build_panel(arm, seed, N_RANDOM, trajectory, crossings)
     worked = None
     if closed_form is not None and closed_form.name == "planar-2link":
         other = next(i for i, n in enumerate(arm.joint_names) if n != elbow_joint)
         worked = (float(q_sweep[0, other]), task_speed_mps, rank_rtol)
-    return panel, worked
+    return trajectory, crossings, worked
 
 
 def crosscheck_for_lab(
@@ -591,9 +597,12 @@ def crosscheck_for_lab(
     The panel is :data:`N_RANDOM` seeded random postures, :data:`N_TRAJECTORY` evenly spaced sweep
     ticks and up to :data:`MAX_CROSSING` crossing ticks; the planar arm adds its worked example
     (the first joint held at the sweep's value). :mod:`jacolab.run.crosscheck_worker` does the
-    same in two halves, :func:`lab_panel` here and :func:`cross_check` in a forked process.
+    same in two halves, :func:`lab_panel` in the run and :func:`build_panel` and
+    :func:`cross_check` in a forked process.
     """
-    panel, worked = lab_panel(arm, q_sweep, events, seed=seed, task_speed_mps=task_speed_mps,
-                              rank_rtol=rank_rtol, elbow_joint=elbow_joint)
+    trajectory, crossings, worked = lab_panel(arm, q_sweep, events,
+                                              task_speed_mps=task_speed_mps,
+                                              rank_rtol=rank_rtol, elbow_joint=elbow_joint)
+    panel = build_panel(arm, seed, N_RANDOM, trajectory, crossings)
     section = cross_check(arm, panel, seed=seed, worked=worked, extra=extra)
     return section, crosscheck_failures(section)

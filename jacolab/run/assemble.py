@@ -347,25 +347,35 @@ def assemble_record(
     (:func:`jacolab.run.task_rows.apply_task_rows`); every record gets the per-tick distance to
     the joint limits (:func:`jacolab.run.limits.add_limit_distance`).
     """
-    from jacolab.crosscheck.cross_check import cross_check, crosscheck_failures, lab_panel
+    from jacolab.crosscheck.cross_check import (
+        N_RANDOM,
+        build_panel,
+        cross_check,
+        crosscheck_failures,
+        lab_panel,
+    )
 
     spec = ctx.spec
     elbow_deg = ctx.elbow_deg(q_rad)
     events, outcomes, summary = crossings
-    panel, worked = lab_panel(ctx.arm, q_rad, events, seed=spec.seed,
-                              task_speed_mps=spec.task_speed_mps, rank_rtol=spec.rank_rtol,
-                              elbow_joint=spec.elbow_joint)
+    parts = lab_panel(ctx.arm, q_rad, events, task_speed_mps=spec.task_speed_mps,
+                      rank_rtol=spec.rank_rtol, elbow_joint=spec.elbow_joint)
     remote = ctx.worker is not None and not ctx.crosscheck_models
     if ctx.worker is not None:  # it checks the panel while this process refines
-        ctx.worker.submit(panel if remote else None, worked, spec.seed)
+        ctx.worker.submit(parts if remote else None, spec.seed)
     refine_summaries(summary, metrics, ctx.model or ctx.arm, ctx.model_name, q_rad, t_s,
                      ctx.arm.joint_index(spec.elbow_joint), spec)
     if "full_extension" not in sections:
         sections["full_extension"] = full_extension(spec, ctx.urdf_path, ctx.arm.joint_names,
                                                     summary)
     checked, static = (None, None) if ctx.worker is None else ctx.worker.answer()
-    crosscheck = checked if remote and checked is not None else cross_check(
-        ctx.arm, panel, seed=spec.seed, worked=worked, extra=ctx.crosscheck_models)
+    if remote and checked is not None:
+        crosscheck = checked
+    else:
+        trajectory, crossing_postures, worked = parts
+        panel = build_panel(ctx.arm, spec.seed, N_RANDOM, trajectory, crossing_postures)
+        crosscheck = cross_check(ctx.arm, panel, seed=spec.seed, worked=worked,
+                                 extra=ctx.crosscheck_models)
     check_failures = crosscheck_failures(crosscheck)
     full_ranks = {k: int(metrics[k].sigma.shape[1]) for k in spec.kinds}
     failures = [*failures, *between_ticks_failures(summary, full_ranks, spec.rows),

@@ -11,16 +11,17 @@ model is open, before the measurement starts. In a PyBullet sweep it first measu
 3/8 of the ticks on its copy of the arm (:meth:`~CrossCheckWorker.sweep`, :func:`jacolab.run.
 monitor.run_sweep`) while the run measures the others, and sends them back (about 0.35 MB
 of arrays, pickled); then, or at once in other modes, it prepares the cross-check and the
-provenance while the run finishes its measurement. At assembly the run sends it the panel (the
-random postures, the sweep samples and the crossing ticks, known only now,
-:func:`jacolab.crosscheck.cross_check.lab_panel`); the worker evaluates the postures it has not
-seen, compares the methods and sends the crosscheck section and the provenance fields back
-(pickled, a few kB). The record is the same as when all of it runs in the run's own process
-(``crosscheck_process=False`` of :func:`jacolab.run.modes.execute`; tested field by field),
-apart from ``crosscheck.wall_time_s`` (the worker's own time: preparation plus the rest of the
-panel), the per-tick latency (wall-clock; each tick timed in the process that measured it) and
-the ids and times that differ between any two runs. CPU time is about 3% higher than in one
-process (the fork and its copy-on-write pages; measured on lab-ur5 ``--no-plots``).
+provenance while the run finishes its measurement. At assembly the run sends it its part of the
+panel (the sweep samples and the crossing ticks, known only now,
+:func:`jacolab.crosscheck.cross_check.lab_panel`); the worker adds the seeded random postures,
+evaluates the postures it has not seen, compares the methods and sends the crosscheck section
+and the provenance fields back (pickled, a few kB). The record is the same as when all of it
+runs in the run's own process (``crosscheck_process=False`` of
+:func:`jacolab.run.modes.execute`; tested field by field), apart from ``crosscheck.wall_time_s``
+(the worker's own time: preparation plus the rest of the panel), the per-tick latency
+(wall-clock; each tick timed in the process that measured it) and the ids and times that differ
+between any two runs. Total CPU time is within a few percent of one process's (the fork and its
+copy-on-write pages against the work no longer done twice; measured on lab-ur5).
 
 Why forking here is safe: the worker is forked from the main thread before the git queries
 start; it uses only its copy of the process memory (PyBullet's DIRECT client is in-process state
@@ -54,8 +55,15 @@ from typing import IO, Any
 
 import numpy as np
 
-from jacolab.crosscheck.cross_check import PreparedCheck, cross_check, prepare_check
-from jacolab.record.crosscheck import CrossCheckSection, PanelPosture
+from jacolab.crosscheck.cross_check import (
+    N_RANDOM,
+    PanelParts,
+    PreparedCheck,
+    build_panel,
+    cross_check,
+    prepare_check,
+)
+from jacolab.record.crosscheck import CrossCheckSection
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.monitor import FloatArray, Replay, Ticks, measure_ticks
 from jacolab.run.provenance import static_provenance
@@ -64,7 +72,6 @@ _PR_SET_PDEATHSIG = 1
 _REAP_S = 5.0
 """How long :meth:`CrossCheckWorker.close` waits for a stopped worker before SIGKILL."""
 
-Worked = tuple[float, float, float] | None
 Answer = tuple[CrossCheckSection | None, dict[str, Any] | None]
 
 
@@ -101,10 +108,11 @@ def _child_start(parent: int) -> None:
 def _serve(arm: KinematicArm, seed: int, sweep_first: bool, requests: IO[bytes],
            answers: IO[bytes]) -> None:
     """In the worker: answer the run's requests in order, ``("sweep", q_rad, kinds, L)`` with
-    ``("swept", Ticks)`` and ``("check", panel, worked, seed)`` (or ``("check", None)``: the
-    provenance only) with ``(section, provenance)``, and prepare the cross-check and the
-    provenance beside them: at once, or after the sweep when one is expected first. A part that
-    raised is None in its answer (the run then does it in-process, raising there)."""
+    ``("swept", Ticks)`` and ``("check", (trajectory, crossings, worked), seed)`` (or
+    ``("check", None)``: the provenance only) with ``(section, provenance)``, and prepare the
+    cross-check and the provenance beside them: at once, or after the sweep when one is
+    expected first. A part that raised is None in its answer (the run then does it in-process,
+    raising there)."""
     prepared: PreparedCheck | None = None
     provenance: dict[str, Any] | None = None
     ready = False
@@ -143,8 +151,9 @@ def _serve(arm: KinematicArm, seed: int, sweep_first: bool, requests: IO[bytes],
             prepare()
         section = None
         if request[1] is not None and prepared is not None:
-            _, panel, worked, panel_seed = request
+            _, (trajectory, crossings, worked), panel_seed = request
             try:
+                panel = build_panel(arm, panel_seed, N_RANDOM, trajectory, crossings)
                 section = cross_check(arm, panel, seed=panel_seed, worked=worked,
                                       prepared=prepared)
             except Exception:
@@ -230,16 +239,16 @@ class CrossCheckWorker:
         ticks: Ticks = answer[1]
         return ticks
 
-    def submit(self, panel: Sequence[PanelPosture] | None, worked: Worked = None,
-               seed: int | None = None) -> None:
-        """Send the panel to cross-check (None: the provenance only) with the ``worked`` example
-        and ``seed`` (default: the worker's) of :func:`~jacolab.crosscheck.cross_check.
-        cross_check`; returns at once."""
+    def submit(self, parts: PanelParts | None, seed: int | None = None) -> None:
+        """Send the run's part of the panel to cross-check (``(trajectory, crossings,
+        worked)`` of :func:`~jacolab.crosscheck.cross_check.lab_panel`; None: the provenance
+        only) and the panel's ``seed`` (default: the worker's); returns at once. The worker
+        builds the panel (:func:`~jacolab.crosscheck.cross_check.build_panel`) and checks it."""
         if self._requests is None:
             return
         try:
-            self._requests.write(pickle.dumps(("check", None) if panel is None else (
-                "check", list(panel), worked, self.seed if seed is None else seed),
+            self._requests.write(pickle.dumps(("check", None) if parts is None else (
+                "check", parts, self.seed if seed is None else seed),
                 protocol=pickle.HIGHEST_PROTOCOL))
             self._requests.flush()
         except BrokenPipeError:  # the worker is gone: answer() says so
