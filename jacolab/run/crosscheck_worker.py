@@ -1,4 +1,4 @@
-"""Half a sweep, the cross-check and the provenance in a forked process (Linux, 2+ CPUs).
+"""Part of a sweep, the cross-check and the provenance in a forked process (Linux, 2+ CPUs).
 
 A ``jacolab run`` spends about 0.1 s of its critical path on work that needs only the arm and
 the lab's seed, not the run's measurements: importing Pinocchio and building its model of the
@@ -334,7 +334,7 @@ def _signals_held() -> Iterator[None]:
 def crosscheck_worker(wanted: bool, arm: KinematicArm, seed: int, *, sweep_first: bool = False
                       ) -> Iterator[CrossCheckWorker | None]:
     """A :class:`CrossCheckWorker` forked now where wanted and :func:`available`, else None;
-    stopped and reaped on the way out. ``sweep_first``: the run will ask it to measure half of
+    stopped and reaped on the way out. ``sweep_first``: the run will ask it to measure part of
     a sweep first (:func:`jacolab.run.monitor.run_sweep`), so it prepares the cross-check after
     that."""
     if not (wanted and available()):

@@ -90,7 +90,7 @@ class LabSession:
     command: str
     started: datetime
     helper: TickHelper | None = None
-    """A forked copy of this process that can measure half of a replay's ticks
+    """A forked copy of this process that can measure part of a replay's ticks
     (:func:`jacolab.run.monitor.run_sweep`), or None."""
 
     def elbow_deg(self, spec: ResolvedSpec, q_rad: FloatArray) -> FloatArray:
@@ -204,8 +204,8 @@ def execute(
     ``out`` None: nothing is written. The record is frozen; with ``out`` the returned record is
     the saved one (its artifacts listed). ``crosscheck_process``: prepare the cross-check and
     the provenance in a process forked once the arm is open, beside the measurement, where
-    that can help (:mod:`jacolab.run.crosscheck_worker`); the record is the same. That process also
-    measures the second half of a PyBullet sweep's ticks while this one measures the first
+    that can help (:mod:`jacolab.run.crosscheck_worker`); the record is the same. That process
+    also measures the last 3/8 of a PyBullet sweep's ticks while this one measures the others
     (:func:`jacolab.run.monitor.run_sweep`).
     """
     mode = get_mode(mode_name)

@@ -295,18 +295,18 @@ def run_sweep(
     cannot, this process measures those ticks too."""
     q = np.asarray(q_rad, dtype=np.float64)
     n = q.shape[0]
-    half = n - (n * HELPER_SHARE_EIGHTHS) // 8
+    mine = n - (n * HELPER_SHARE_EIGHTHS) // 8
     source = Replay(q)
-    if helper is None or n < 2 or not helper.sweep(q[half:], kinds, characteristic_length_m):
+    if helper is None or n < 2 or not helper.sweep(q[mine:], kinds, characteristic_length_m):
         return monitor(arm, source, kinds, task_speed=task_speed,
                        velocity_limits_rad_s=arm.limits.velocity_rad_s, rank_rtol=rank_rtol,
                        characteristic_length_m=characteristic_length_m, progress=progress)
     head = measure_ticks(arm, source, kinds, characteristic_length_m=characteristic_length_m,
-                         progress=progress, ticks=range(half), total=n)
+                         progress=progress, ticks=range(mine), total=n)
     tail = helper.swept()
     if tail is None:  # the helper is gone: this process measures the rest
         tail = measure_ticks(arm, source, kinds, characteristic_length_m=characteristic_length_m,
-                             progress=progress, ticks=range(half, n), total=n)
+                             progress=progress, ticks=range(mine, n), total=n)
     elif progress is not None:
         progress(n, n)
     return finish_measurements(join_ticks(head, tail), kinds, task_speed=task_speed,
