@@ -22,7 +22,7 @@ import numpy as np
 from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
+from matplotlib.ticker import FixedFormatter, FixedLocator, FuncFormatter, LogLocator, NullLocator
 from numpy.typing import NDArray
 
 from jacolab.files import file_sha256
@@ -95,12 +95,66 @@ def new_figure(
     return fig
 
 
+PIN_RTOL = 1e-6
+"""Relative tolerance (of the axis span) within which :func:`pin_drawn_ticks` keeps a tick
+beyond the view limits. matplotlib draws the ticks within 1e-10 of the span; the wider margin
+keeps every one it draws (one more kept is filtered out again by matplotlib)."""
+
+
+def pin_drawn_ticks(fig: Figure) -> None:
+    """Give each axis of ``fig`` only the major ticks matplotlib will draw, with the labels it
+    would give them, just before the figure is saved (limits final).
+
+    A locator returns ticks beyond the view limits too (``LogLocator`` a decade each side,
+    ``MaxNLocator(symmetric=True)`` a step each side: 28 of the 174 ticks of lab-ur5's four
+    figures), and matplotlib builds a :class:`~matplotlib.axis.Tick` (three lines, two texts)
+    for each before dropping it: about 1 ms of CPU apiece. Here the locator's ticks inside the
+    view (within :data:`PIN_RTOL` of the span, in the axis's scale) become a
+    :class:`~matplotlib.ticker.FixedLocator`, and their labels, formatted by the axis's own
+    formatter over *all* the locator's ticks as matplotlib does (a formatter may look at its
+    neighbours), a :class:`~matplotlib.ticker.FixedFormatter`: the same ticks and labels drawn
+    at the same places. An axis is left as it is when nothing lies outside, when its formatter
+    writes an offset or a scale (``1e-5`` in the corner: a fixed formatter writes none), on
+    axes other than matplotlib's plain ones (polar, 3d) and on an aspect that moves the
+    limits at draw time (``adjustable="datalim"``)."""
+    for ax in fig.axes:
+        if ax.name != "rectilinear" or (ax.get_aspect() != "auto"
+                                        and ax.get_adjustable() == "datalim"):
+            continue
+        for axis in (ax.xaxis, ax.yaxis):
+            _pin_axis_ticks(axis)
+
+
+def _pin_axis_ticks(axis: Any) -> None:
+    locator = axis.get_major_locator()
+    if isinstance(locator, (NullLocator, FixedLocator)):
+        return
+    locs = np.asarray(axis.get_majorticklocs(), dtype=np.float64)
+    low, high = sorted(axis.get_view_interval())
+    scale = axis.get_transform()
+    with np.errstate(all="ignore"):
+        ends = scale.transform(np.array([low, high]))
+        at = scale.transform(locs)
+    margin = abs(ends[1] - ends[0]) * PIN_RTOL
+    inside = (at >= min(ends) - margin) & (at <= max(ends) + margin)
+    if inside.all() or not np.isfinite(ends).all():
+        return
+    formatter = axis.get_major_formatter()
+    labels = formatter.format_ticks(locs)
+    if formatter.get_offset():
+        return
+    axis.set_major_locator(FixedLocator(locs[inside]))
+    axis.set_major_formatter(FixedFormatter([lab for lab, i in zip(labels, inside, strict=True)
+                                             if i]))
+
+
 def save_figure(fig: Figure, folder: Path, name: str, description: str,
                 dpi: int = 110) -> Artifact:
     """Write ``fig`` as ``folder/name`` and return its artifact entry (PNG at zlib level
     :data:`PNG_COMPRESS_LEVEL`: the same pixels as matplotlib's default level 6), its text
-    unhinted (:data:`TEXT_HINTING`)."""
+    unhinted (:data:`TEXT_HINTING`), only the ticks it draws built (:func:`pin_drawn_ticks`)."""
     path = folder / name
+    pin_drawn_ticks(fig)
     with rc_context({"text.hinting": TEXT_HINTING}):
         fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     return Artifact(name=name.removesuffix(".png"), path=name, sha256=file_sha256(path),
