@@ -187,19 +187,16 @@ def mark_crossings(ax: Axes, record: EvidenceRecord, axis: SweepAxis, placer: La
 
 
 def rank_loss_runs(trace: KindTrace) -> list[tuple[int, int]]:
-    """(first, last) tick of each run of ticks whose rank is below min(m, n) (kappa unbounded)."""
-    lost = np.array([r < len(s) for r, s in zip(trace.rank, trace.sigma, strict=True)])
-    runs: list[tuple[int, int]] = []
-    start = None
-    for k, flag in enumerate(lost):
-        if flag and start is None:
-            start = k
-        if not flag and start is not None:
-            runs.append((start, k - 1))
-            start = None
-    if start is not None:
-        runs.append((start, len(lost) - 1))
-    return runs
+    """(first, last) tick of each run of ticks whose rank is below min(m, n) (kappa unbounded).
+
+    The ticks' flags (rank below the tick's count of singular values) and their runs' edges are
+    found with numpy: a figure asks this up to three times per kind over every tick (3001 on
+    lab-ur5), which as a Python loop over the ticks cost about 1.3 ms a call."""
+    counts = np.fromiter(map(len, trace.sigma), dtype=np.int64, count=len(trace.sigma))
+    lost = np.asarray(trace.rank, dtype=np.int64) < counts
+    edges = np.flatnonzero(np.diff(np.concatenate(([False], lost, [False])).astype(np.int8)))
+    return [(int(first), int(end) - 1) for first, end in zip(edges[::2], edges[1::2],
+                                                             strict=True)]
 
 # --- the sigma_min panel and its legend ---------------------------------------------------------
 

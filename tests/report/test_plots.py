@@ -263,3 +263,21 @@ def test_compare_overlay_takes_its_direction_from_a_one_way_elbow_and_keeps_labe
     box = label.get_window_extent()
     frame = ax.get_window_extent()
     assert frame.x0 <= box.x0 and box.x1 <= frame.x1
+
+
+@pytest.mark.parametrize(("ranks", "runs"), [
+    ([6, 6, 6], []),
+    ([5, 6, 6], [(0, 0)]),
+    ([6, 5, 5, 6, 5], [(1, 2), (4, 4)]),
+    ([5, 5, 5], [(0, 2)]),
+    ([6, 4, 6, 5, 5], [(1, 1), (3, 4)]),
+])
+def test_rank_loss_runs_are_the_runs_of_ticks_below_full_rank(
+    ranks: list[int], runs: list[tuple[int, int]]
+) -> None:
+    from types import SimpleNamespace
+
+    trace = SimpleNamespace(rank=ranks, sigma=[[1.0] * 6 for _ in ranks])
+    assert rank_loss_runs(trace) == runs  # type: ignore[arg-type]
+    short = SimpleNamespace(rank=ranks, sigma=[[1.0] * r for r in ranks])  # rank = count: none
+    assert rank_loss_runs(short) == []  # type: ignore[arg-type]
