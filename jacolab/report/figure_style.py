@@ -108,8 +108,9 @@ def pin_drawn_ticks(fig: Figure) -> None:
     A locator returns ticks beyond the view limits too (``LogLocator`` a decade each side,
     ``MaxNLocator(symmetric=True)`` a step each side: 28 of the 174 ticks of lab-ur5's four
     figures), and matplotlib builds a :class:`~matplotlib.axis.Tick` (three lines, two texts)
-    for each before dropping it: about 1 ms of CPU apiece. Here the locator's ticks inside the
-    view (within :data:`PIN_RTOL` of the span, in the axis's scale) become a
+    for each before dropping it: about 1 ms of CPU apiece (callgrind, lab-ur5's four figures
+    in one fresh process: 5.672 -> 5.572 G instructions, -1.75%). Here the locator's ticks
+    inside the view (within :data:`PIN_RTOL` of the span, in the axis's scale) become a
     :class:`~matplotlib.ticker.FixedLocator`, and their labels, formatted by the axis's own
     formatter over *all* the locator's ticks as matplotlib does (a formatter may look at its
     neighbours), a :class:`~matplotlib.ticker.FixedFormatter`: the same ticks and labels drawn

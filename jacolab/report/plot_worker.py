@@ -206,9 +206,11 @@ def _lean_drawing() -> None:
       once per string instead of once per glyph (numpy, about 5 us each; 3040 glyphs in
       lab-ur5's four figures).
 
-    Measured on lab-ur5's four figures (callgrind instruction counts and interleaved fresh
-    processes, CPU time): see the commit that added this. The worker's files are compared
-    byte for byte with those drawn in a process without these (tests/report)."""
+    Measured on lab-ur5's four figures drawn in one fresh process, imports included
+    (callgrind, a count no other load on the machine changes): 5.572 -> 5.428 G instructions,
+    -2.6%, about 0.04 s of CPU. The worker's files are compared byte for byte with those
+    drawn in a process without these (tests/report/test_plot_worker.py), and each shortcut
+    with matplotlib's own code (tests/report/test_lean_drawing.py)."""
     import matplotlib
     from matplotlib.backends.backend_agg import RendererAgg
     from matplotlib.markers import MarkerStyle
