@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import contextlib
 import gc
-import math
 import os
 import pickle
 import signal
@@ -193,127 +192,14 @@ def _no_set_docstring(cls: Any) -> None:
     return None
 
 
-def _lean_drawing() -> None:
-    """In this drawing process only: two of matplotlib's per-artist costs cut, the pixels the
-    same (matplotlib 3.11, whose code these mirror; any other version is left alone).
-
-    - A named marker copied from another :class:`~matplotlib.markers.MarkerStyle` (every
-      :class:`~matplotlib.axis.Tick` after an axis's first copies its three lines' markers
-      from the first: ``Line2D.update_from``) is built from its name
-      (:func:`copy_named_marker`) instead of by ``copy.deepcopy`` of the other's attributes,
-      paths and transforms: about 0.15 ms less per line.
-    - Text glyphs are drawn by :func:`draw_glyphs`, which builds the glyph transform matrix
-      once per string instead of once per glyph (numpy, about 5 us each; 3040 glyphs in
-      lab-ur5's four figures).
-
-    Measured on lab-ur5's four figures drawn in one fresh process, imports included
-    (callgrind, a count no other load on the machine changes): 5.572 -> 5.428 G instructions,
-    -2.6%, about 0.04 s of CPU. The worker's files are compared byte for byte with those
-    drawn in a process without these (tests/report/test_plot_worker.py), and each shortcut
-    with matplotlib's own code (tests/report/test_lean_drawing.py)."""
-    import matplotlib
-    from matplotlib.backends.backend_agg import RendererAgg
-    from matplotlib.markers import MarkerStyle
-
-    if not matplotlib.__version__.startswith("3.11.") or getattr(MarkerStyle, "_jacolab", False):
-        return
-    if not (hasattr(RendererAgg, "_draw_text_glyphs_and_boxes")
-            and hasattr(MarkerStyle, "_set_marker")):
-        return
-    original_set_marker = MarkerStyle._set_marker
-    original_glyphs = RendererAgg._draw_text_glyphs_and_boxes
-
-    def _set_marker(self: Any, marker: Any) -> None:
-        if not copy_named_marker(self, marker, original_set_marker):
-            original_set_marker(self, marker)
-
-    def _draw_text_glyphs_and_boxes(self: Any, gc: Any, x: float, y: float, angle: float,
-                                    glyphs: Any, boxes: Any) -> None:
-        draw_glyphs(self, gc, x, y, angle, glyphs)
-        original_glyphs(self, gc, x, y, angle, (), boxes)
-
-    MarkerStyle._set_marker = _set_marker
-    RendererAgg._draw_text_glyphs_and_boxes = _draw_text_glyphs_and_boxes  # type: ignore[method-assign]
-    MarkerStyle._jacolab = True  # type: ignore[attr-defined]
-
-
-def copy_named_marker(new: Any, marker: Any, set_marker: Callable[[Any, Any], None]) -> bool:
-    """Make ``new`` (a :class:`~matplotlib.markers.MarkerStyle` being built) a copy of
-    ``marker`` by building it from its name (``set_marker``: matplotlib's own
-    ``MarkerStyle._set_marker``), when ``marker`` is a MarkerStyle of a named marker (``"o"``,
-    ``""``, a tick marker) without a transform of its own; False (nothing done) otherwise.
-
-    matplotlib copies such a marker with ``copy.deepcopy`` of its attributes; built from its
-    name, fill style, cap style and join style it gets the same path, transform, fill, cap,
-    join and snap threshold (tested for every named marker and fill style)."""
-    from matplotlib import cbook
-    from matplotlib.markers import MarkerStyle
-
-    if type(marker) is not MarkerStyle:
-        return False
-    source: Any = marker  # its private attributes, as matplotlib's own copy reads them
-    if source._user_transform is not None:
-        return False
-    name = source._marker
-    try:
-        named = name in MarkerStyle.markers
-    except TypeError:  # unhashable: an array of vertices
-        return False
-    if not named or (isinstance(name, str) and cbook.is_math_text(name)):
-        return False
-    new._user_transform = None
-    new._user_capstyle = source._user_capstyle
-    new._user_joinstyle = source._user_joinstyle
-    new._fillstyle = source._fillstyle
-    set_marker(new, name)
-    return True
-
-
-def draw_glyphs(renderer: Any, gc: Any, x: float, y: float, angle: float, glyphs: Any) -> None:
-    """Draw ``glyphs`` (font, size, glyph index, slant, extend, dx, dy) at (x, y) (pixels, y
-    downwards), rotated by ``angle`` (deg), as matplotlib 3.11's
-    ``RendererAgg._draw_text_glyphs_and_boxes`` does, with each (extend, slant) transform
-    matrix (16.16 fixed point) computed once per call instead of once per glyph."""
-    import numpy as np
-    from matplotlib.backends.backend_agg import get_hinting_flag
-    from matplotlib.ft2font import RenderMode
-
-    cos = math.cos(math.radians(angle))
-    sin = math.sin(math.radians(angle))
-    load_flags = get_hinting_flag()
-    antialiased = gc.get_antialiased()
-    mode = RenderMode.NORMAL if antialiased else RenderMode.MONO
-    height = renderer.height
-    top = int(renderer.height)
-    dpi = renderer.dpi
-    draw_image = renderer._renderer.draw_text_image
-    rotation = np.array([[cos, -sin], [sin, cos]])
-    matrices: dict[tuple[float, float], Any] = {}
-    for font, size, glyph_index, slant, extend, dx, dy in glyphs:  # dy is upwards
-        font.set_size(size, dpi)
-        matrix = matrices.get((extend, slant))
-        if matrix is None:
-            matrix = matrices[(extend, slant)] = (
-                0x10000 * rotation @ [[extend, extend * slant], [0, 1]]).round().astype(int)
-        font._set_transform(matrix, [round(0x40 * (x + dx * cos - dy * sin)),
-                                     round(0x40 * (height - y + dx * sin + dy * cos))])
-        bitmap = font._render_glyph(glyph_index, load_flags, mode)
-        buffer = bitmap.buffer
-        if not antialiased:
-            buffer *= 0xff
-        draw_image(buffer, bitmap.left, top - bitmap.top + buffer.shape[0], 0, gc)
-
-
 def warm_up() -> None:
     """Import everything drawing needs (matplotlib, the figure modules, the Agg canvas, Pillow's
     PNG writer) and load the fonts the figures use, so neither drawing process pays for it
     when the record arrives (without the docstrings matplotlib builds at import:
-    :func:`_skip_artist_docstrings`), with two per-artist costs cut (:func:`_lean_drawing`).
-    No figure is drawn: measured on lab-ur5, drawing a small
+    :func:`_skip_artist_docstrings`). No figure is drawn: measured on lab-ur5, drawing a small
     one here cost about 0.1 s of CPU and made the four figures no faster (text layout and glyph
     caches are per size and resolution)."""
     _skip_artist_docstrings()
-    _lean_drawing()
     import PIL.PngImagePlugin  # noqa: F401  (savefig imports it on first use)
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
     from matplotlib.font_manager import FontProperties, findfont, get_font
