@@ -132,16 +132,21 @@ def record_dir(out: Path, record: EvidenceRecord) -> Path:
     Raises :class:`~jacolab.errors.OutputError` when ``lab`` or ``record_id`` is not a safe folder
     name (:data:`~jacolab.files.SAFE_NAME_RULE`), or the folder would resolve outside ``out``.
     """
-    for what, name in (("lab name", record.lab), ("record id", record.record_id)):
+    return record_folder(out, record.lab, record.record_id)
+
+
+def record_folder(out: Path, lab: str, record_id: str) -> Path:
+    """:func:`record_dir` from the record's ``lab`` and ``record_id`` alone (the same checks)."""
+    for what, name in (("lab name", lab), ("record id", record_id)):
         reason = unsafe_name_reason(name)
         if reason is not None:
             raise OutputError(
                 f"The {what} {name[:120]!r} cannot be a folder name under {out} ({reason}); "
                 f"allowed: {SAFE_NAME_RULE}. Rename the lab (its `name` key or file name)."
             )
-    final = Path(out) / record.lab / record.record_id
-    if not is_inside(out, final.parent) and Path(out, record.lab).exists():
-        raise OutputError(f"{Path(out, record.lab)} leads outside {out} (a symbolic link?); "
+    final = Path(out) / lab / record_id
+    if not is_inside(out, final.parent) and Path(out, lab).exists():
+        raise OutputError(f"{Path(out, lab)} leads outside {out} (a symbolic link?); "
                           "records are only written inside --out.")
     return final
 
@@ -247,8 +252,44 @@ def write_record(
     docstring) it waits on that FIFO after the artifacts, before ``record.json``.
     """
     out = Path(out)
-    final = record_dir(out, record)
-    staging = final.with_name(f".{record.record_id}.{os.getpid()}{PARTIAL_SUFFIX}")
+    saved = [record]
+
+    def contents(staging: Path) -> bytes:
+        if write_artifacts is not None:
+            saved[0] = record.model_copy(
+                update={"artifacts": write_artifacts(record, staging)})
+        _test_pause()
+        text = to_json(saved[0]).encode("utf-8")
+        if len(text) > MAX_RECORD_BYTES:  # never write what load_one would refuse to read
+            raise record_too_big(record.lab, len(text), len(record.traces.t_s), estimate=False)
+        return text
+
+    return saved[0], _write_staged(out, record_dir(out, record), contents)
+
+
+def save_record_json(data: bytes, out: Path, lab: str, record_id: str, n_ticks: int) -> Path:
+    """Write a record already serialised by :func:`to_json` (UTF-8 ``data``, e.g. by a sweep
+    worker) to ``<out>/<lab>/<record_id>/record.json``, exactly as :func:`save_record` writes
+    that record without artifacts: the same staging folder, size limit, fsync, atomic rename,
+    never over an existing record, the same errors and test hook. ``data`` is written as it
+    is (not parsed): the caller vouches that it is ``to_json`` of a validated record of
+    ``n_ticks`` ticks (named in the error for one above :data:`MAX_RECORD_BYTES`)."""
+    out = Path(out)
+
+    def contents(staging: Path) -> bytes:
+        _test_pause()
+        if len(data) > MAX_RECORD_BYTES:
+            raise record_too_big(lab, len(data), n_ticks, estimate=False)
+        return data
+
+    return _write_staged(out, record_folder(out, lab, record_id), contents)
+
+
+def _write_staged(out: Path, final: Path, contents: Callable[[Path], bytes]) -> Path:
+    """Build ``final`` in a staging folder (``contents(staging)`` writes its artifacts and
+    returns the bytes of record.json), rename it into place; on any error remove the staging
+    folder (see :func:`write_record`). Returns the record.json path."""
+    staging = final.with_name(f".{final.name}.{os.getpid()}{PARTIAL_SUFFIX}")
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -258,13 +299,8 @@ def write_record(
         # folder is made (even inside mkdir, after the system call) still removes it
         staging.mkdir()
         write_marker(staging)  # proof for `validate --clean` that jacolab made this folder
-        if write_artifacts is not None:
-            record = record.model_copy(update={"artifacts": write_artifacts(record, staging)})
-        _test_pause()
+        text = contents(staging)
         target = staging / RECORD_FILE
-        text = to_json(record).encode("utf-8")
-        if len(text) > MAX_RECORD_BYTES:  # never write what load_one would refuse to read
-            raise record_too_big(record.lab, len(text), len(record.traces.t_s), estimate=False)
         with open(target, "wb") as fh:
             fh.write(text)
             fh.flush()
@@ -282,7 +318,7 @@ def write_record(
         if isinstance(exc, OSError):
             raise _write_failed(exc, out) from None
         raise
-    return record, final / RECORD_FILE
+    return final / RECORD_FILE
 
 
 @dataclass

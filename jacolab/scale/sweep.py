@@ -2,14 +2,23 @@
 
 The unit of work is :func:`record_of`, a pure function from a resolved spec to an
 EvidenceRecord (the run depends only on the spec), shipped to local processes or Dask workers.
-The client writes each record as it arrives (``save_record``: atomic, never overwritten), keeps
-the summary (``<out>/sweeps/<lab>-<grid hash>/sweep.json``) up to date after every run, and at
-the end draws the summary plot beside it. Resume: a point whose config hash matches a record
-already under ``<out>/<lab>/`` is skipped and listed with that record.
+Without per-run plots the workers run :func:`record_json_of` instead: the worker serialises the
+record itself (``to_json``, the bytes ``save_record`` would write) and sends back those bytes,
+their SHA-256 and the few fields the summary lists (:class:`RunResult`), so the serialisation
+runs on the workers, in parallel, and the client neither unpickles an EvidenceRecord nor
+re-serialises it: it writes the bytes (``save_record_json``: the same staging folder, fsync,
+atomic rename, never over an existing record) and checks that the file on disk has the hash the
+worker computed before it lists the run. With ``--plots`` the client draws each record's figures,
+so the workers send the record itself (``record_of``) and the client saves it with
+``save_record``. The client keeps the summary (``<out>/sweeps/<lab>-<grid hash>/sweep.json``) up
+to date after every run, and at the end draws the summary plot beside it. Resume: a point whose
+config hash matches a record already under ``<out>/<lab>/`` is skipped and listed with that
+record.
 """
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -17,8 +26,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, Literal
 
+from jacolab.errors import OutputError
 from jacolab.files import file_sha256
-from jacolab.record.io import ArtifactWriter, save_record
+from jacolab.record.io import ArtifactWriter, save_record, save_record_json, to_json
 from jacolab.record.models import EvidenceRecord
 from jacolab.record.sweep import (
     SWEEP_FILE,
@@ -42,6 +52,37 @@ def record_of(spec: LabSpec) -> EvidenceRecord:
     from jacolab.run.lab import run_lab
 
     return run_lab(spec, out=None, command=f"jacolab sweep {spec.name} (one grid point)")
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One finished run as a worker sends it back (:func:`record_json_of`): the record's JSON,
+    where it goes, and what the summary lists of it.
+
+    ``data`` is ``to_json(record).encode("utf-8")``, the exact bytes :func:`save_record` writes
+    for a record without artifacts; ``sha256`` is the SHA-256 of ``data`` (hex), which the
+    client compares with the file it wrote. ``outcome`` holds the :class:`SweepRun` fields
+    taken from the record (:func:`_outcome`: ``min_sigma_min``, ``crossings``, ``minima``) as
+    plain data, validated into the summary's models by the client."""
+
+    lab: str
+    record_id: str
+    n_ticks: int
+    data: bytes
+    sha256: str
+    outcome: dict[str, Any]
+
+
+def record_json_of(spec: LabSpec) -> RunResult:
+    """Run one resolved spec (:func:`record_of`) and return its record serialised, with its
+    hash and summary fields (:class:`RunResult`): the workers' unit of work without per-run
+    plots. Serialising a lab-ur5 record (1.9 MB of JSON) costs about 7 ms of CPU here instead
+    of unpickling (6 to 26 ms measured) and serialising it again on the client."""
+    record = record_of(spec)
+    data = to_json(record).encode("utf-8")
+    return RunResult(lab=record.lab, record_id=record.record_id, n_ticks=len(record.traces.t_s),
+                     data=data, sha256=hashlib.sha256(data).hexdigest(),
+                     outcome=_outcome(record))
 
 
 def summary_folder(out: Path, lab: str, grid: Mapping[str, Sequence[GridValue]],
@@ -74,20 +115,26 @@ class SweepState:
         return sum(1 for r in self.runs.values() if r.status == status)
 
 
-def _run_entry(point: GridPoint, status: Status, record: EvidenceRecord | None,
+def _run_entry(point: GridPoint, status: Status, outcome: Mapping[str, Any] | None,
                path: str | None, error: str | None = None,
                record_sha256: str | None = None) -> SweepRun:
-    mins: dict[str, float] = {s.kind: s.min_sigma_min for s in record.summary} if record else {}
+    return SweepRun(index=point.index, params=point.params, config_sha256=point.config_sha256,
+                    status=status, record=path, record_sha256=record_sha256,
+                    error=error, **(outcome or {}))
+
+
+def _outcome(record: EvidenceRecord) -> dict[str, Any]:
+    """The :class:`SweepRun` fields read from a record (plain data): each kind's minimum
+    sigma_min, each threshold's first crossing, each kind's sampled and refined minimum."""
     crossings = [FirstCrossing(kind=o.kind, threshold=o.threshold,
                                first_down_elbow_deg=o.first_down_elbow_deg,
                                first_down_tick=o.first_down_tick,
                                first_down_elbow_deg_interpolated=(
-                                   o.first_down_elbow_deg_interpolated))
-                 for o in record.outcomes] if record else []
-    return SweepRun(index=point.index, params=point.params, config_sha256=point.config_sha256,
-                    status=status, record=path, record_sha256=record_sha256,
-                    min_sigma_min=mins, crossings=crossings,
-                    minima=_minima(record) if record else {}, error=error)
+                                   o.first_down_elbow_deg_interpolated)).model_dump()
+                 for o in record.outcomes]
+    return {"min_sigma_min": {s.kind: s.min_sigma_min for s in record.summary},
+            "crossings": crossings,
+            "minima": {k: m.model_dump() for k, m in _minima(record).items()}}
 
 
 def _minima(record: EvidenceRecord) -> dict[str, KindMinimum]:
@@ -119,7 +166,8 @@ def _skipped_entry(point: GridPoint, out: Path, path: str) -> SweepRun:
         sha = file_sha256(Path(out) / path)
     except OSError:  # listed without its hash; validate then names it as missing
         sha = None
-    return _run_entry(point, "skipped", record, path, record_sha256=sha)
+    return _run_entry(point, "skipped", _outcome(record) if record else None, path,
+                      record_sha256=sha)
 
 
 def run_grid(
@@ -198,7 +246,8 @@ def _run_points(
             runs=[entries[i] for i in sorted(entries)],
         )
 
-    tasks = run_tasks(record_of, [p.spec for p in todo], workers=workers, scheduler=scheduler,
+    work = record_of if write_artifacts is not None else record_json_of
+    tasks = run_tasks(work, [p.spec for p in todo], workers=workers, scheduler=scheduler,
                       submitted=submitted)
     try:
         _collect(tasks, todo, entries, out, path, summary, state, progress, len(points),
@@ -219,16 +268,36 @@ def _collect(tasks: Any, todo: list[GridPoint], entries: dict[int, SweepRun], ou
              progress: Progress | None, total: int,
              write_artifacts: ArtifactWriter | None) -> None:
     """Save each finished point's record and the summary so far, as the tasks complete."""
-    for i, record, error in tasks:
+    for i, result, error in tasks:
         point = todo[i]
-        if error is not None or record is None:
+        if error is not None or result is None:
             entries[point.index] = _run_entry(point, "failed", None, None, error)
         else:
-            json_path = save_record(record, out, write_artifacts)
-            entries[point.index] = _run_entry(point, "ran", record,
-                                              str(json_path.relative_to(out)),
-                                              record_sha256=file_sha256(json_path))
+            entries[point.index] = _saved_entry(point, result, out, write_artifacts)
         save_summary(summary(), path)
         state.summary = path
         if progress:
             progress(len(entries), total, entries[point.index])
+
+
+def _saved_entry(point: GridPoint, result: RunResult | EvidenceRecord, out: Path,
+                 write_artifacts: ArtifactWriter | None) -> SweepRun:
+    """Save one finished run (a worker's :class:`RunResult`, or with per-run plots the record
+    itself) and return its summary entry, with the SHA-256 of the record.json written."""
+    if isinstance(result, RunResult):
+        json_path = save_record_json(result.data, out, result.lab, result.record_id,
+                                     result.n_ticks)
+        sha = file_sha256(json_path)
+        if sha != result.sha256:  # what is on disk is not what the worker serialised
+            raise OutputError(
+                f"{json_path} was written but its SHA-256 {sha} is not that of the record the "
+                f"worker sent ({result.sha256}): the disk or the transfer changed it. Check the "
+                f"disk, then run `jacolab validate {json_path}` or delete that folder and run "
+                "the sweep again (runs already recorded are skipped).")
+        outcome = result.outcome
+    else:
+        json_path = save_record(result, out, write_artifacts)
+        sha = file_sha256(json_path)
+        outcome = _outcome(result)
+    return _run_entry(point, "ran", outcome, str(json_path.relative_to(out)),
+                      record_sha256=sha)
