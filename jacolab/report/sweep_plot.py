@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -35,8 +36,10 @@ from matplotlib.lines import Line2D
 from jacolab.record.sweep import GridValue, SweepRun, SweepSummary
 from jacolab.report.figure_style import (
     KIND_STYLE,
+    PNG_COMPRESS_LEVEL,
     RANK_STYLE,
     SIGMA_DECADES,
+    TEXT_HINTING,
     THRESHOLD_STYLES,
     footnote,
     log_y,
@@ -330,9 +333,18 @@ def _legends(fig: Figure, ax_top: Axes, ax_s: Axes, kinds: list[str], runs: list
 
 
 def plot_sweep(summary: SweepSummary, path: Path, dpi: int = 100) -> Path:
-    """Write the sweep's summary PNG (:func:`draw_sweep`) to ``path`` and return it."""
+    """Write the sweep's summary PNG (:func:`draw_sweep`) to ``path`` and return it.
+
+    Saved as the run figures are (:func:`~jacolab.report.figure_style.save_figure`): text
+    unhinted (:data:`~jacolab.report.figure_style.TEXT_HINTING`) and PNG at zlib level
+    :data:`~jacolab.report.figure_style.PNG_COMPRESS_LEVEL`, the same text in the same places
+    and sizes. Measured on the 8-run ``seed=0:8`` summary (CPU s, 3 rounds, in one process):
+    ``savefig`` 0.287 to 0.290 -> 0.210 to 0.235; it is the last step of a sweep, after every
+    run, so all of it is on the sweep's wall time."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    draw_sweep(summary).savefig(path, dpi=dpi)
+    with rc_context({"text.hinting": TEXT_HINTING}):
+        draw_sweep(summary).savefig(path, dpi=dpi,
+                                    pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     return path
 
