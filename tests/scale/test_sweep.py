@@ -286,3 +286,39 @@ def test_only_a_local_sweep_starts_its_forkserver_before_the_cli_imports(
     from jacolab.__main__ import _local_sweep
 
     assert _local_sweep(argv) is early
+
+
+def test_a_worker_result_is_saved_as_save_record_saves_the_record(ur5_record,
+                                                                   tmp_path: Path) -> None:
+    """The compact result (:class:`RunResult`) of a record: its bytes are ``save_record``'s,
+    its summary fields are those read from the record, and a result whose bytes do not match
+    its hash is refused after writing, never listed."""
+    import hashlib
+
+    from jacolab.errors import OutputError
+    from jacolab.record.io import save_record, save_record_json, to_json
+    from jacolab.scale.sweep import RunResult, _outcome, _saved_entry
+
+    data = to_json(ur5_record).encode("utf-8")
+    by_record = save_record(ur5_record, tmp_path / "a")
+    by_bytes = save_record_json(data, tmp_path / "b", ur5_record.lab, ur5_record.record_id,
+                                len(ur5_record.traces.t_s))
+    assert by_bytes.read_bytes() == by_record.read_bytes()
+    assert by_bytes.relative_to(tmp_path / "b") == by_record.relative_to(tmp_path / "a")
+    assert [p.name for p in by_bytes.parent.parent.iterdir()] == [ur5_record.record_id]
+    with pytest.raises(OutputError, match="never replaced"):  # never over an existing record
+        save_record_json(data, tmp_path / "b", ur5_record.lab, ur5_record.record_id, 1)
+    assert by_bytes.read_bytes() == data
+
+    point = resolve_grid("lab-ur5", {"seed": [0]})[0]
+    result = RunResult(lab=ur5_record.lab, record_id=ur5_record.record_id,
+                       n_ticks=len(ur5_record.traces.t_s), data=data,
+                       sha256=hashlib.sha256(data).hexdigest(), outcome=_outcome(ur5_record))
+    entry = _saved_entry(point, result, tmp_path / "c", None)
+    from_record = _saved_entry(point, ur5_record, tmp_path / "d", None)
+    assert entry == from_record and entry.record_sha256 == result.sha256
+    assert entry.minima and entry.crossings and entry.min_sigma_min
+    bad = RunResult(lab=result.lab, record_id=result.record_id, n_ticks=result.n_ticks,
+                    data=data, sha256="0" * 64, outcome=result.outcome)
+    with pytest.raises(OutputError, match="is not that of the record the worker sent"):
+        _saved_entry(point, bad, tmp_path / "e", None)
