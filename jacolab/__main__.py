@@ -51,9 +51,14 @@ def main() -> None:
     signal.signal(signal.SIGTERM, _on_early_signal)
     early = _local_sweep(sys.argv[1:])
     if early:
-        from jacolab.scale.engines import start_forkserver
+        import atexit
+
+        from jacolab.scale.engines import start_forkserver, stop_forkserver
 
         start_forkserver()  # it warms its workers while the command line imports
+        # stopped at exit, also when the sweep ends without the interpreter's teardown
+        # (jacolab.cli.app.exit_without_teardown runs the atexit handlers)
+        atexit.register(stop_forkserver)
     try:
         from jacolab.cli import main as cli_main
     except BaseException:  # the interrupt itself, or an ImportError it caused in an extension
@@ -65,10 +70,6 @@ def main() -> None:
     except KeyboardInterrupt:  # a signal in the instant before those handlers were installed
         _exit_interrupted()
     finally:
-        if early:
-            from jacolab.scale.engines import stop_forkserver
-
-            stop_forkserver()
         _freeze_heap()
 
 

@@ -7,7 +7,14 @@ from typing import Annotated, Any
 
 import typer
 
-from jacolab.cli.app import app, print_json, stderr_console, stdout_console, user_errors
+from jacolab.cli.app import (
+    app,
+    print_json,
+    skip_teardown,
+    stderr_console,
+    stdout_console,
+    user_errors,
+)
 from jacolab.cli.lab_commands import JsonOption, override_options
 from jacolab.spec.flags import ARM_OVERRIDES, overrides_from_options
 
@@ -65,6 +72,9 @@ def sweep_command(
     from jacolab.scale.grid import parse_grid
     from jacolab.scale.sweep import SweepState, run_grid
 
+    # a successful sweep ends without the interpreter's teardown (as `run` does): its records,
+    # summary and plot are written and closed, its workers stopped, before it returns
+    skip_teardown()
     parsed = parse_grid(grid, max_runs)
     # Local workers: the forkserver warms on the other core while this process resolves the
     # grid, so matplotlib loads now. Dask: the cluster's workers are up already and this

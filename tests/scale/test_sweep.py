@@ -322,3 +322,30 @@ def test_a_worker_result_is_saved_as_save_record_saves_the_record(ur5_record,
                     data=data, sha256="0" * 64, outcome=result.outcome)
     with pytest.raises(OutputError, match="is not that of the record the worker sent"):
         _saved_entry(point, bad, tmp_path / "e", None)
+
+
+def test_a_successful_sweep_process_ends_without_teardown_and_stops_its_forkserver(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``jacolab sweep`` asks for the teardown-free exit (``skip_teardown``, as ``run``), and
+    its early forkserver is stopped by an exit handler, which that exit runs too: the whole
+    process, its output read through pipes, ends with its summary path printed, its summary and
+    plot written."""
+    import os
+    import subprocess
+    import sys
+
+    cli_app = sys.modules["jacolab.cli.app"]  # the module (jacolab.cli.app is the Typer app)
+    monkeypatch.setattr(cli_app, "_skip_teardown", [])
+    result = CliRunner().invoke(app, ["sweep", "lab-ur5", "--grid", "duration_s=0.05", "-q",
+                                      "--workers", "1", "--out", str(tmp_path / "in")])
+    assert result.exit_code == 0, result.output
+    assert cli_app.teardown_skipped()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("JACOLAB_TEST")}
+    done = subprocess.run([sys.executable, "-m", "jacolab", "sweep", "lab-ur5", "--grid",
+                           "duration_s=0.05", "-q", "--workers", "1", "--out",
+                           str(tmp_path / "out")], capture_output=True, text=True, env=env,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    summary = load_summary(Path(done.stdout.strip()))
+    assert [r.status for r in summary.runs] == ["ran"]
+    assert (Path(done.stdout.strip()).parent / "sweep.png").stat().st_size > 0
