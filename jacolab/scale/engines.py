@@ -8,7 +8,10 @@ every file itself, so workers need no shared disk.
   (default: the machine's core count), started by a ``forkserver`` that has already imported
   jacolab's runner, so a worker starts in milliseconds and never inherits the client's threads.
 * ``dask``: a ``distributed.Client`` connected to ``scheduler`` (``tcp://HOST:8786``), or to a
-  given client object; the optional extra ``pip install jacolab[dask]``.
+  given client object; the optional extra ``pip install jacolab[dask]``. A Dask worker is warm
+  after its first run; workers started with ``dask worker ... --preload jacolab.scale.warm``
+  (or ``LocalCluster(..., preload=["jacolab.scale.warm"])``) run the same warm-up as the local
+  forkserver once, at start (measured: a first run's thread CPU 0.50 -> 0.30 s).
 """
 
 from __future__ import annotations
