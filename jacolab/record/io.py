@@ -264,7 +264,8 @@ def write_record(
             raise record_too_big(record.lab, len(text), len(record.traces.t_s), estimate=False)
         return text
 
-    return saved[0], _write_staged(out, record_dir(out, record), contents)
+    path = _write_staged(out, record_dir(out, record), contents)
+    return saved[0], path  # the record as saved: artifacts listed by contents()
 
 
 def save_record_json(data: bytes, out: Path, lab: str, record_id: str, n_ticks: int) -> Path:
