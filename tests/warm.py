@@ -123,16 +123,49 @@ def run(args: Sequence[str], *, cwd: str | Path | None = None,
 
 
 # ------------------------------------------------------------------ the server (its own process)
-def serve() -> None:
-    """Import what ``jacolab`` commands import, then fork a child per request (module doc)."""
-    sock_path = "\0" + sys.argv[1]
-    import jacolab.api
-    import jacolab.cli  # noqa: F401
+PRELOAD = ("jacolab.cli", "jacolab.compare", "jacolab.crosscheck", "jacolab.kinematics",
+           "jacolab.plan", "jacolab.record", "jacolab.report", "jacolab.rerun", "jacolab.robot",
+           "jacolab.run", "jacolab.scale", "jacolab.servo", "jacolab.spec")
+"""Packages whose every module the server imports before it forks: the commands import most of
+them lazily, so without this each child imported them again (measured: 72 warm children of
+tests/cli imported typer's, rich's and pydantic's lazy parts, 60 of them jacolab.report, 13
+matplotlib). Not preloaded: ``jacolab.live`` and ``jacolab.envs`` (their third-party imports,
+Zenoh and Gymnasium's registry, are what their own tests check), and the extras that the
+modules import only when called (MuJoCo, OMPL, Dask, pandas)."""
+
+
+def _preload() -> None:
+    """Import what ``jacolab`` commands import (:data:`PRELOAD`, PyBullet with its banner
+    silenced, Pinocchio), and what a run's plot worker imports and loads before it draws
+    (matplotlib, the figure modules, the fonts: :func:`jacolab.report.plot_worker.warm_up`).
+
+    Importing changes nothing a command does (the same modules, each run once at import, as in
+    a cold process); the figures drawn are byte-identical (``warm_up``'s docstring). Refuses
+    to serve if an import started a thread: a fork copies only the calling thread."""
+    import importlib
+    import pkgutil
+
+    import jacolab.api  # noqa: F401
     from jacolab.robot._quiet import import_pybullet
 
     import_pybullet()
     with contextlib.suppress(ImportError):
         import pinocchio  # noqa: F401
+    for name in PRELOAD:
+        package = importlib.import_module(name)
+        for info in pkgutil.walk_packages(package.__path__, name + "."):
+            importlib.import_module(info.name)
+    from jacolab.report.plot_worker import warm_up
+
+    warm_up()
+    if threading.active_count() != 1:
+        raise RuntimeError(f"an import started a thread: {threading.enumerate()}")
+
+
+def serve() -> None:
+    """Import what ``jacolab`` commands import, then fork a child per request (module doc)."""
+    sock_path = "\0" + sys.argv[1]
+    _preload()
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     server.bind(sock_path)
     server.listen(64)
