@@ -122,7 +122,7 @@ def test_every_golden_reproduces_and_every_stored_column_catches_an_edit(lab: st
     assert comparison is not None
     assert comparison.golden.ticks == select_ticks(comparison.new)
     stored = flatten(comparison.golden.model_dump(mode="json"))
-    rerun = flatten(_rerun_view(comparison.new, comparison.golden.ticks))
+    rerun = flatten(_rerun_view(comparison.new, comparison.golden.ticks, comparison.new_digest))
     ctx = context_from_flat(stored, golden=True,
                             other_ill_tick=ill_conditioned_tick(rerun, golden=True))
     tol = Tolerance(GOLDEN_TOLERANCE.rtol, GOLDEN_TOLERANCE.atol)
