@@ -4,8 +4,9 @@ stated phrase, no traceback and no signal death; the page is checked to be curre
 
 from __future__ import annotations
 
+import importlib.util
 import os
-import subprocess
+import sys
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
@@ -14,7 +15,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tests import warm
-from tests.catalogue_cases import CASES, HANG_GUARD_S, PYTHON, ROOT, Case, base_record
+from tests.catalogue_cases import CASES, HANG_GUARD_S, ROOT, Case, base_record
 from tests.text import prose
 
 # A guard against a hang, never a timed assertion: generous, since every child case starts at
@@ -99,10 +100,18 @@ def test_catalogue(case: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
         case.after(tmp)
 
 
-def test_catalogue_page_is_current() -> None:
-    proc = subprocess.run([PYTHON, str(ROOT / "docs" / "make_catalogue.py"), "--check"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=GUARD_S)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+def test_catalogue_page_is_current(monkeypatch: pytest.MonkeyPatch,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """``python docs/make_catalogue.py --check``, its ``main`` called in this process (the
+    script's process boundary is not what is checked: that the page is its rendering is)."""
+    spec = importlib.util.spec_from_file_location("make_catalogue",
+                                                  ROOT / "docs" / "make_catalogue.py")
+    assert spec is not None and spec.loader is not None
+    script = importlib.util.module_from_spec(spec)
+    monkeypatch.setattr(sys, "path", list(sys.path))  # the script puts the checkout first
+    spec.loader.exec_module(script)
+    monkeypatch.setattr(sys, "argv", ["make_catalogue.py", "--check"])
+    assert script.main() == 0, capsys.readouterr().out
 
 
 def test_catalogue_is_big_enough_and_unique() -> None:
