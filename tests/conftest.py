@@ -45,6 +45,19 @@ def ur5_record():
     return run_lab("lab-ur5", out=None)
 
 
+@pytest.fixture(scope="session")
+def ur5_servo_record():
+    """A default lab-ur5-servo run, not saved (shared by the read-only tests)."""
+    from jacolab.api import run_lab
+
+    return run_lab("lab-ur5-servo", out=None)
+
+
+SHARED_RUNS = {"lab-ur5": "ur5_record", "lab-ur5-servo": "ur5_servo_record"}
+"""Lab -> the session fixture holding its default run (``out=None``), for tests parametrized by
+lab that only read the record: ``request.getfixturevalue(SHARED_RUNS[lab])``."""
+
+
 FIRST = ("tests/test_catalogue.py", "tests/test_packaging.py")
 """Modules run first. Under pytest-xdist (``--dist worksteal``, pyproject.toml) each worker starts
 on a contiguous part of the collection and an idle worker steals tests from the *end* of another's

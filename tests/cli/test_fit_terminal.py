@@ -20,6 +20,7 @@ from jacolab.record.models import EvidenceRecord
 from jacolab.report.fit import mark_wide, pack_phrases
 from jacolab.report.run_summary import crossings_table, print_run_summary
 from tests import warm
+from tests.conftest import SHARED_RUNS
 
 REPO = Path(__file__).resolve().parents[2]
 UR5_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
@@ -102,7 +103,9 @@ def _render(record: EvidenceRecord, width: int, wide: bool = False) -> str:
 
 @pytest.fixture(scope="module", params=["lab-ur5", "lab-ur5-servo"])
 def lab_record(request: pytest.FixtureRequest) -> EvidenceRecord:
-    return run_lab(request.param, out=None, plots=False)
+    """The session's default run of the lab (tests/conftest.py; read only here)."""
+    record: EvidenceRecord = request.getfixturevalue(SHARED_RUNS[request.param])
+    return record
 
 
 @pytest.mark.parametrize("width", [80, 100])

@@ -24,6 +24,7 @@ from jacolab.report.crosscheck_table import print_crosscheck
 from jacolab.report.run_summary import print_run_summary
 from jacolab.run.check import check_arm
 from tests import warm
+from tests.conftest import SHARED_RUNS
 
 NARROW, WIDE = 80, 200
 BORDERS = re.compile(r"[\u2500-\u257f…]+")  # box drawing; the ellipsis counts as a cut
@@ -60,8 +61,8 @@ def _render(draw: Callable[[Console], None], width: int) -> str:
 
 @pytest.fixture(scope="module", params=["lab-ur5", "lab-planar", "lab-ur5-servo"])
 def record(request: pytest.FixtureRequest) -> EvidenceRecord:
-    if request.param == "lab-ur5":  # the session's run (conftest.py)
-        return request.getfixturevalue("ur5_record")
+    if request.param in SHARED_RUNS:  # the session's run (conftest.py)
+        return request.getfixturevalue(SHARED_RUNS[request.param])
     return run_lab(request.param, out=None)
 
 
