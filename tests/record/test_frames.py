@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import sys
 from pathlib import Path
@@ -15,7 +16,8 @@ from jacolab.errors import MissingExtraError, OutputError, RecordError
 from jacolab.record.frames import export
 from jacolab.record.models import EvidenceRecord
 
-pd = pytest.importorskip("pandas")
+if importlib.util.find_spec("pandas") is None:  # found, not imported: collection stays light
+    pytest.skip("could not import 'pandas' (the jacolab[data] extra)", allow_module_level=True)
 SHORT = {"duration_s": 0.2, "rate_hz": 100.0}
 runner = CliRunner()
 
@@ -91,6 +93,8 @@ def test_export_csv_and_parquet_round_trip_and_never_overwrite(
     saved: tuple[EvidenceRecord, Path], tmp_path: Path,
 ) -> None:
     pytest.importorskip("pyarrow")
+    import pandas as pd
+
     rec = saved[0]
     both = export(rec, "csv", out=tmp_path / "ur5.csv")
     assert both == [tmp_path / "ur5-full.csv", tmp_path / "ur5-position.csv"]
@@ -109,6 +113,8 @@ def test_export_csv_and_parquet_round_trip_and_never_overwrite(
 
 
 def test_cli_export(saved: tuple[EvidenceRecord, Path], tmp_path: Path) -> None:
+    import pandas as pd
+
     rec, path = saved
     target = tmp_path / "full.csv"
     done = runner.invoke(app, ["export", str(path.parent), "--kind", "full", "--out", str(target)])
