@@ -24,18 +24,34 @@ from tests.text import prose
 XARM = "pybullet_data:xarm/xarm6_robot.urdf"
 
 
-@pytest.fixture
-def custom_record(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Path, Path]:
-    """A saved xArm6 record made from a URDF file in 'machine A's folder (a relative path)."""
-    machine_a = tmp_path / "machine_a"
+@pytest.fixture(scope="session")
+def custom_record_made_once(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder holding ``machine_a/my_xarm.urdf`` and ``records/``: the saved xArm6 record made
+    from that URDF file by its relative path, with machine A as the working folder. Made once per
+    test process; :func:`custom_record` gives each test its own copy to change."""
+    base = tmp_path_factory.mktemp("portable")
+    machine_a = base / "machine_a"
     machine_a.mkdir()
     shutil.copy(resolve_urdf(XARM), machine_a / "my_xarm.urdf")
-    monkeypatch.chdir(machine_a)
-    saved = run_lab(None, out=tmp_path / "records", urdf="my_xarm.urdf", tool_link="link6",
-                    elbow_joint="joint3", duration_s=0.1, rate_hz=200)
-    [path] = (tmp_path / "records").rglob(RECORD_FILE)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.chdir(machine_a)
+        saved = run_lab(None, out=base / "records", urdf="my_xarm.urdf", tool_link="link6",
+                        elbow_joint="joint3", duration_s=0.1, rate_hz=200)
     assert saved.robot.urdf_file == "my_xarm.urdf"
-    return path, machine_a / "my_xarm.urdf"
+    return base
+
+
+@pytest.fixture
+def custom_record(custom_record_made_once: Path, tmp_path: Path,
+                  monkeypatch: pytest.MonkeyPatch) -> tuple[Path, Path]:
+    """A saved xArm6 record made from a URDF file in 'machine A's folder (a relative path), this
+    test's own copy (folders, URDF and record bytes as made), with machine A as the working
+    folder. (One run per process instead of one per test: 11 tests use it.)"""
+    for name in ("machine_a", "records"):
+        shutil.copytree(custom_record_made_once / name, tmp_path / name)
+    monkeypatch.chdir(tmp_path / "machine_a")
+    [path] = (tmp_path / "records").rglob(RECORD_FILE)
+    return path, tmp_path / "machine_a" / "my_xarm.urdf"
 
 
 def test_the_record_folder_holds_a_gzip_copy_with_the_urdf_hash(custom_record) -> None:

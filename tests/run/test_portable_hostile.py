@@ -13,7 +13,10 @@ import pytest
 from typer.testing import CliRunner
 
 from jacolab.cli.app import app
-from tests.run.test_portable import custom_record  # noqa: F401  (a fixture)
+from tests.run.test_portable import (  # noqa: F401  (fixtures)
+    custom_record,
+    custom_record_made_once,
+)
 from tests.text import prose
 
 
