@@ -184,7 +184,11 @@ def test_consistency_catches_an_edited_refined_minimum_and_crossing(ur5_record) 
     from jacolab.compare.pair import is_informational
     from jacolab.record.consistency import consistency_problems
 
-    rec = ur5_record.model_copy(deep=True)
+    # copies of the parts edited below (the session's record stays as it is); the traces are
+    # shared (a deep copy of the whole record cost ~0.2 s)
+    rec = ur5_record.model_copy(update={
+        "summary": [s.model_copy(deep=True) for s in ur5_record.summary],
+        "events": [e.model_copy(deep=True) for e in ur5_record.events]})
     assert consistency_problems(rec) == []
     columns = flatten(rec.model_dump(mode="json"))
     assert "summary[full].refined.sigma_min" in columns

@@ -184,9 +184,16 @@ def test_a_rank_loss_draws_the_same_whether_the_svd_gave_zero_or_rounding(
     kind = ur5_record.config.kinds[0]
     tick = ur5_record.ellipses[-1].tick  # the near-singular tick
     drawings = []
+    trace = ur5_record.traces.kinds[kind]
     for rounding in (0.0, 1e-17, 0.5 * SIGMA_NOISE_FLOOR_RTOL):
-        record = ur5_record.model_copy(deep=True)
-        record.traces.kinds[kind].sigma[tick][-1] = rounding
+        # the record with that one value changed: new lists along the changed path, the rest
+        # shared (a deep copy of the whole record cost ~0.1 s each)
+        sigma = list(trace.sigma)
+        sigma[tick] = [*sigma[tick][:-1], rounding]
+        kinds = {**ur5_record.traces.kinds, kind: trace.model_copy(update={"sigma": sigma})}
+        record = ur5_record.model_copy(
+            update={"traces": ur5_record.traces.model_copy(update={"kinds": kinds})})
+        assert record.traces.kinds[kind].sigma[tick][-1] == rounding
         drawings.append(_drawing(draw_ellipses(record)))
     assert drawings[0] == drawings[1] == drawings[2]
     texts = [t for what, t in drawings[0] if what == "text"]
