@@ -9,16 +9,16 @@ import io
 import pytest
 from rich.console import Console
 
-from jacolab.api import run_lab
 from jacolab.report.fit import print_fitted
 from jacolab.report.run_summary import crossings_table
 from jacolab.report.servo_table import servo_outcome_table
+from tests.servo.runs import ur5_shipped_1_6s
 from tests.text import prose
 
 
 @pytest.fixture(scope="module")
 def servo():
-    return run_lab("lab-ur5-servo", out=None, duration_s=1.6)
+    return ur5_shipped_1_6s()  # lab-ur5-servo as shipped, 1.6 s (shared with tests/servo)
 
 
 def _text(table) -> str:

@@ -13,6 +13,7 @@ from jacolab.record.io import parse_record, to_json
 from jacolab.record.models import EvidenceRecord
 from jacolab.servo.loop import SafetyMonitor
 from tests import warm
+from tests.servo.runs import ur5_shipped_1_6s
 from tests.text import prose
 
 UR5 = "lab-ur5-servo"
@@ -73,9 +74,10 @@ def test_dls_slows_without_fault(dls: EvidenceRecord) -> None:
 
 
 def test_adaptive_fallback_engages_below_the_margin() -> None:
-    rec = _run("dls-adaptive")
+    rec = ur5_shipped_1_6s()  # the shipped controller: dls-adaptive (shared with tests/run)
     s = rec.servo
-    assert s is not None
+    assert s is not None and rec.config.servo is not None
+    assert rec.config.servo.controller == "dls-adaptive"
     k = s.outcome.fallback_tick
     assert k is not None
     margin = rec.config.servo.margin
