@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from jacolab.cli.app import app
 from jacolab.errors import MissingExtraError, SpecError
@@ -27,6 +26,7 @@ from jacolab.live.node import (
 from jacolab.record.io import load_record
 from jacolab.record.validate import validate_file
 from jacolab.run.motion_lab import run_motion
+from tests.run.cli_runner import CliRunner
 
 
 def free_port() -> int:

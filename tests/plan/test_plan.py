@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pydantic
 import pytest
-from typer.testing import CliRunner
+
+from tests.run.cli_runner import CliRunner
 
 pytest.importorskip("ompl")
 

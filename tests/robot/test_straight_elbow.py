@@ -193,9 +193,8 @@ def ur5_has_no_straight_section() -> bool:
 
 
 def test_bad_straight_elbow_flag() -> None:
-    from typer.testing import CliRunner
-
     from jacolab.cli.app import app
+    from tests.run.cli_runner import CliRunner
 
     result = CliRunner().invoke(app, ["run", "--urdf", XARM, "--tool-link", "link6",
                                       "--elbow-joint", "joint3", "--straight-elbow", "flat"])
@@ -207,9 +206,8 @@ PANDA_URDF = "example-robot-data:panda_description/urdf/panda.urdf"
 
 
 def _cli(*args: str) -> str:
-    from typer.testing import CliRunner
-
     from jacolab.cli.app import app
+    from tests.run.cli_runner import CliRunner
     from tests.text import prose
 
     result = CliRunner(env={"COLUMNS": "200"}).invoke(app, list(args))

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from jacolab.api import run_lab
 from jacolab.cli.app import app
@@ -20,6 +19,7 @@ from jacolab.record.models import RECORD_FILE, EvidenceRecord
 from jacolab.rerun.reproduce import reproduce
 from jacolab.run.motion_files import gap_labels, limit_labels, read_motion
 from jacolab.run.motion_lab import run_motion
+from tests.run.cli_runner import CliRunner
 from tests.text import prose
 
 runner = CliRunner()

@@ -8,7 +8,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
 from jacolab.cli.app import app
 from jacolab.errors import RobotModelError
@@ -19,6 +18,7 @@ from jacolab.record.validate import validate_file
 from jacolab.rerun.reproduce import reproduce
 from jacolab.robot.sources import resolve_urdf
 from jacolab.run.lab import run_lab
+from tests.run.cli_runner import CliRunner
 from tests.text import prose
 
 XARM = "pybullet_data:xarm/xarm6_robot.urdf"

@@ -10,9 +10,9 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
 from jacolab.cli.app import app
+from tests.run.cli_runner import CliRunner
 from tests.run.test_portable import (  # noqa: F401  (fixtures)
     custom_record,
     custom_record_made_once,

@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from jacolab.api import run_lab
 from jacolab.cli.app import app
 from jacolab.errors import SpecError
 from jacolab.robot.planar import PLANAR_JOINTS, PLANAR_TOOL_LINK, planar_urdf_text
+from tests.run.cli_runner import CliRunner
 
 L1, L2 = 0.45, 0.35  # not the preset's lengths: the closed form is computed from these
 

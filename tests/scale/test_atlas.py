@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 import jacolab.cli  # noqa: F401  (registers every command)
 from jacolab.cli.app import app
@@ -17,6 +16,7 @@ from jacolab.record.atlas import load_atlas
 from jacolab.report.atlas_plot import plot_atlas
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.scale.atlas import atlas_slice, compute_atlas, run_atlas
+from tests.run.cli_runner import CliRunner
 from tests.text import prose
 
 JOINTS = ("elbow_joint", "wrist_2_joint")

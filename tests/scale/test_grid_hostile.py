@@ -5,11 +5,11 @@ default)."""
 from __future__ import annotations
 
 import pytest
-from typer.testing import CliRunner
 
 from jacolab.cli.app import app
 from jacolab.errors import SpecError
 from jacolab.scale.grid import DEFAULT_MAX_RUNS, parse_grid
+from tests.run.cli_runner import CliRunner
 from tests.text import prose
 
 

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 import jacolab.cli  # noqa: F401  (registers every command)
 from jacolab.cli.app import app
@@ -17,6 +16,7 @@ from jacolab.report.sweep_plot import plot_sweep
 from jacolab.run.lab import run_lab
 from jacolab.scale.grid import config_hash, expand, parse_grid, resolve_grid
 from jacolab.scale.sweep import run_grid
+from tests.run.cli_runner import CliRunner
 from tests.text import prose
 
 GRID = {"elbow_to_deg": [0.0, 5.0], "seed": [0, 1], "duration_s": [0.05]}
