@@ -10,8 +10,9 @@ which are independent of each other. :class:`CrossCheckWorker` forks a process o
 model is open, before the measurement starts. In a PyBullet sweep it first measures the last
 3/8 of the ticks on its copy of the arm (:meth:`~CrossCheckWorker.sweep`, :func:`jacolab.run.
 monitor.run_sweep`) while the run measures the others, and sends them back (about 0.35 MB
-of arrays, pickled); then, or at once in other modes, it prepares the cross-check and the
-provenance while the run finishes its measurement. At assembly the run sends it its part of the
+of arrays, pickled, written from a thread: a pipe holds 64 kB and the run reads them only once
+its own share is measured); meanwhile, or at once in other modes, it prepares the cross-check
+and the provenance while the run finishes its measurement. At assembly the run sends it its part of the
 panel (the sweep samples and the crossing ticks, known only now,
 :func:`jacolab.crosscheck.cross_check.lab_panel`); the worker adds the seeded random postures,
 evaluates the postures it has not seen, compares the methods and sends the crosscheck section
@@ -143,9 +144,18 @@ def _serve(arm: KinematicArm, seed: int, sweep_first: bool, requests: IO[bytes],
                                                       characteristic_length_m=length))
             except Exception:
                 answer = ("swept", None)
-            _send(answers, answer)
+            # A pipe holds 64 kB and the ticks are about 0.35 MB: the run reads them only once
+            # its own share is measured, so they are written from a thread while this one
+            # prepares the cross-check, instead of blocked on the pipe until then.
+            failed: list[BaseException] = []
+            sending = threading.Thread(target=_send_or_note, args=(answers, answer, failed),
+                                       name="jacolab swept ticks")
+            sending.start()
             if not ready:
                 prepare()
+            sending.join()
+            if failed:
+                return  # the run is gone (its end of the pipe closed)
             continue
         if not ready:
             prepare()
@@ -160,6 +170,15 @@ def _serve(arm: KinematicArm, seed: int, sweep_first: bool, requests: IO[bytes],
                 section = None
         _send(answers, (section, provenance))
         return
+
+
+def _send_or_note(answers: IO[bytes], message: Any, failed: list[BaseException]) -> None:
+    """:func:`_send`, with what it raised (the run gone: a broken pipe) appended to ``failed``
+    instead of printed by the thread it runs in."""
+    try:
+        _send(answers, message)
+    except BaseException as exc:
+        failed.append(exc)
 
 
 def _send(answers: IO[bytes], message: Any) -> None:
