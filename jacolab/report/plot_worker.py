@@ -219,6 +219,23 @@ def _serve(requests: IO[bytes], answers: IO[bytes]) -> None:
     _send(answers, _draw_split(record, folder))
 
 
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+def _hold_signals() -> set[int | signal.Signals] | None:
+    """Block SIGINT and SIGTERM in this thread; the previous mask (None off the main thread,
+    where signals are not delivered anyway)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+
+
+def _release_signals(held: set[int | signal.Signals] | None) -> None:
+    """Restore the mask :func:`_hold_signals` returned (a signal sent meanwhile arrives now)."""
+    if held is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+
+
 class PlotWorker:
     """A forked worker that draws one record's figures (see the module docstring).
 
@@ -231,18 +248,30 @@ class PlotWorker:
         requests_r, requests_w = os.pipe()
         answers_r, answers_w = os.pipe()
         parent = os.getpid()
-        pid = os.fork()
+        # Ctrl-C and SIGTERM held across the fork: the child runs the interpreter's at-fork
+        # handlers (``random`` reseeds) with this process's handlers, which raise; a signal
+        # there (the run stopping it at once, on bad input) printed "Exception ignored"
+        # tracebacks on the run's stderr. The child sets its own dispositions, then lets a
+        # signal sent meanwhile in.
+        held = _hold_signals()
+        try:
+            pid = os.fork()
+        except BaseException:
+            _release_signals(held)
+            raise
         if pid == 0:
             try:
                 os.close(requests_w)
                 os.close(answers_r)
                 _child_start(parent)
+                _release_signals(held)
                 with os.fdopen(requests_r, "rb") as req, os.fdopen(answers_w, "wb") as ans:
                     _serve(req, ans)
             except BaseException:  # the run draws in-process instead
                 pass
             finally:
                 os._exit(0)
+        _release_signals(held)
         os.close(requests_r)
         os.close(answers_w)
         self.pid: int | None = pid

@@ -12,8 +12,8 @@ model is open, before the measurement starts. In a PyBullet sweep it first measu
 monitor.run_sweep`) while the run measures the others, and sends them back (about 0.35 MB
 of arrays, pickled, written from a thread: a pipe holds 64 kB and the run reads them only once
 its own share is measured); meanwhile, or at once in other modes, it prepares the cross-check
-and the provenance while the run finishes its measurement. At assembly the run sends it its part of the
-panel (the sweep samples and the crossing ticks, known only now,
+and the provenance while the run finishes its measurement. At assembly the run sends it its
+part of the panel (the sweep samples and the crossing ticks, known only now,
 :func:`jacolab.crosscheck.cross_check.lab_panel`); the worker adds the seeded random postures,
 evaluates the postures it has not seen, compares the methods and sends the crosscheck section
 and the provenance fields back (pickled, a few kB). The record is the same as when all of it
@@ -190,6 +190,23 @@ def _send(answers: IO[bytes], message: Any) -> None:
     answers.flush()
 
 
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+def _hold_signals() -> set[int | signal.Signals] | None:
+    """Block SIGINT and SIGTERM in this thread; the previous mask (None off the main thread,
+    where signals are not delivered anyway)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+
+
+def _release_signals(held: set[int | signal.Signals] | None) -> None:
+    """Restore the mask :func:`_hold_signals` returned (a signal sent meanwhile arrives now)."""
+    if held is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+
+
 class CrossCheckWorker:
     """A forked process that prepares the cross-check of ``arm`` (seed ``seed``) and the
     provenance while the run measures (see the module docstring).
@@ -204,18 +221,30 @@ class CrossCheckWorker:
         requests_r, requests_w = os.pipe()
         answers_r, answers_w = os.pipe()
         parent = os.getpid()
-        pid = os.fork()
+        # Ctrl-C and SIGTERM held across the fork: the child runs the interpreter's at-fork
+        # handlers (``random`` reseeds) with this process's handlers, which raise; a signal
+        # there (the run stopping it at once, on bad input) printed "Exception ignored"
+        # tracebacks on the run's stderr. The child sets its own dispositions, then lets a
+        # signal sent meanwhile in.
+        held = _hold_signals()
+        try:
+            pid = os.fork()
+        except BaseException:
+            _release_signals(held)
+            raise
         if pid == 0:
             try:
                 os.close(requests_w)
                 os.close(answers_r)
                 _child_start(parent)
+                _release_signals(held)
                 with os.fdopen(requests_r, "rb") as req, os.fdopen(answers_w, "wb") as ans:
                     _serve(arm, seed, sweep_first, req, ans)
             except BaseException:  # the run does the work in-process instead
                 pass
             finally:
                 os._exit(0)
+        _release_signals(held)
         os.close(requests_r)
         os.close(answers_w)
         self.pid: int | None = pid
