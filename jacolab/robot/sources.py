@@ -58,6 +58,12 @@ def pybullet_data_dir() -> Path:
 
 def resolve_urdf(source: str) -> Path:
     """Return the absolute path of the URDF named by ``source`` (see the module docstring)."""
+    if "\0" in source:  # no file system path holds one (os.stat raises ValueError)
+        raise RobotModelError(
+            f"The URDF {source!r} holds a NUL character (\\0): no file path can. Give an "
+            "existing .urdf file, or one of the sources example-robot-data:<path>, "
+            "pybullet_data:<path>."
+        )
     prefix, sep, rest = source.partition(":")
     if sep and prefix == "example-robot-data":
         path = example_robot_data_dir() / rest

@@ -472,6 +472,10 @@ def urdf_beside(urdf: str, lab_file: Path) -> str:
     beside it), made absolute; a package source or an absolute path stays as it is. A relative
     path found only from the working folder (how lab files were read before) is kept as given.
     """
+    if "\0" in urdf:  # no file system path holds one (os.stat raises ValueError)
+        raise SpecError(f"The lab file {lab_file} gives urdf = {urdf!r}, which holds a NUL "
+                        "character (\\0): no file path can. Give the path of a .urdf file, or "
+                        "one of the sources example-robot-data:<path>, pybullet_data:<path>.")
     given = Path(urdf).expanduser()
     if not is_file_source(urdf) or given.is_absolute():
         return urdf

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from jacolab.errors import JacolabError
@@ -126,6 +126,7 @@ def test_lab_reader_on_any_bytes(data: bytes) -> None:
 
 @FAST
 @given(st.dictionaries(LAB_KEYS, TOML_VALUE, max_size=6))
+@example(table={"urdf": '"\\u0000"'})  # found by hypothesis: a NUL in the path was a ValueError
 def test_lab_reader_on_any_keys(table: dict[str, str]) -> None:
     text = 'robot = "planar"\nduration_s = 0.05\n' if "robot" not in table else ""
     text += "".join(f"{k} = {v}\n" for k, v in table.items())
