@@ -758,6 +758,8 @@ CASES: list[Case] = [
     Case(ROBOT, "missing-urdf", "--urdf of a file that does not exist", 2, "does not exist",
          lambda tmp: ["run", "--urdf", str(tmp / "nope.urdf"), "--tool-link", "l3",
                       "--elbow-joint", "j2", "--no-save"]),
+    Case(ROBOT, "lab-urdf-nul", 'lab file `urdf = "\\u0000"` (a NUL character)', 2,
+         "holds a NUL character", lab_case('urdf = "\\u0000"\n')),
     Case(ROBOT, "fifo-urdf", "--urdf naming a FIFO", 2, "not a regular file",
          lambda tmp: (os.mkfifo(tmp / "arm.urdf"), ["run", "--urdf", str(tmp / "arm.urdf"),
                       "--tool-link", "l3", "--elbow-joint", "j2", "--no-save"])[1],
