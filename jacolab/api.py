@@ -56,7 +56,7 @@ def run_lab(
     animate: bool = False,
     animation_progress: Progress | None = None,
     parallel_plots: bool = True,
-    crosscheck_process: bool = True,
+    crosscheck_process: bool = False,
     **overrides: Any,
 ) -> EvidenceRecord:
     """Run a lab and return its EvidenceRecord; saved under ``out`` unless ``out`` is None.
@@ -76,7 +76,12 @@ def run_lab(
     ``crosscheck_process`` prepares the cross-check (Pinocchio's import and model, the seeded
     random postures) and the provenance in a process forked once the arm is loaded, beside the
     measurement, on the same platforms (:mod:`jacolab.run.crosscheck_worker`); the record is
-    the same either way.
+    the same either way. ``jacolab run`` sets it: a fresh process pays those first-use costs
+    once, and the worker takes them off its critical path. Its default is off for a caller in
+    a long-lived process (a notebook, a test suite), where they are paid already: measured there
+    (lab-ur5, no figures, 6 interleaved calls in a process of 0.5 to 1.1 GB) the worker saved
+    about 0.01 s of wall time and cost about 0.1 s more CPU per run (the fork, copy-on-write
+    pages, the child's cold caches).
     """
     _check_animate(animate, out)
     with heap_frozen(), _plot_worker(plots and out is not None and parallel_plots) as worker:

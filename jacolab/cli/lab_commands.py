@@ -195,7 +195,7 @@ def _run_with_progress(
     label = Path(lab).stem if lab else "custom arm"
     with tick_progress(label, quiet=quiet or as_json) as progress:
         record = run_lab(lab, out=out, plots=plots, progress=progress, command=command,
-                         max_ticks=max_ticks, animate=animate,
+                         max_ticks=max_ticks, animate=animate, crosscheck_process=True,
                          animation_progress=progress.stage("drawing", "frames") if animate
                          else None, **overrides)
     saved = None if out is None else record_dir(out, record) / RECORD_FILE

@@ -37,7 +37,8 @@ the run does the same work in-process (the rest of the sweep's ticks too): same 
 messages and exit codes.
 
 Used only where :func:`available` (Linux, at least 2 CPUs this process may run on, the main
-thread), by :func:`jacolab.api.run_lab` (``jacolab run``); sweep workers and
+thread), by ``jacolab run`` (:func:`jacolab.api.run_lab` with ``crosscheck_process=True``,
+which is off by default for long-lived callers); sweep workers and
 :func:`jacolab.run.lab.run_lab` keep the cross-check in-process.
 """
 
