@@ -148,7 +148,8 @@ def _plot_worker(wanted: bool) -> Iterator[PlotWorker | None]:
     if not wanted:
         yield None
         return
-    from jacolab.report.plot_worker import PlotWorker, available
+    from jacolab.processes import available
+    from jacolab.report.plot_worker import PlotWorker
 
     if not available():
         yield None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+from pathlib import Path
 
 
 def read_stderr_until(proc: subprocess.Popen[bytes], marker: bytes) -> bytes:
@@ -21,3 +22,17 @@ def read_stderr_until(proc: subprocess.Popen[bytes], marker: bytes) -> bytes:
             break
         seen += chunk
     return seen
+
+
+def child_pids() -> set[int]:
+    """Pids of this process's children (Linux /proc), zombies included."""
+    me, found = os.getpid(), set()
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == me:
+                found.add(int(entry.name))
+    return found

@@ -22,17 +22,14 @@ one environment lookup. It changes no output and nothing in the record.
 
 from __future__ import annotations
 
-import contextlib
 import errno
 import json
 import os
 import re
 import select
 import shutil
-import signal
 import stat
-import threading
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -43,6 +40,7 @@ import jacolab.record.plan  # noqa: F401  (registers the plan record kind)
 from jacolab.base import item_words
 from jacolab.errors import OutputError, RecordError
 from jacolab.files import SAFE_NAME_RULE, is_inside, unsafe_name_reason
+from jacolab.processes import signals_held
 from jacolab.record.migrations import Migration, migrate, source_version
 from jacolab.record.models import (
     RECORD_FILE,
@@ -104,7 +102,6 @@ PARTIAL_SUFFIX = ".partial"
 PAUSE_ENV = "JACOLAB_TEST_PAUSE_IN_SAVE"
 """The test hook's environment variable (see the module docstring): a FIFO to wait on mid-save."""
 
-_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 _saved: list[Path] = []
 
 
@@ -113,17 +110,6 @@ def saved_this_process() -> list[Path]:
     interrupt messages: after the final rename the record exists even if a signal follows)."""
     return list(_saved)
 
-
-@contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
-    """Hold SIGINT/SIGTERM (delivered right after) around steps that must not be cut in half."""
-    main = threading.current_thread() is threading.main_thread()
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS) if main else None
-    try:
-        yield
-    finally:
-        if old is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def record_dir(out: Path, record: EvidenceRecord) -> Path:
@@ -308,13 +294,13 @@ def _write_staged(out: Path, final: Path, contents: Callable[[Path], bytes]) -> 
             os.fsync(fh.fileno())
         if final.exists():
             raise OutputError(f"A record already exists at {final}; records are never replaced.")
-        with _signals_held():
+        with signals_held():
             drop_marker(staging)  # a finished record folder holds only the record
             os.rename(staging, final)
             _saved.append(final / RECORD_FILE)
     except BaseException as exc:
         if not (isinstance(exc, FileExistsError) and str(exc.filename) == str(staging)):
-            with _signals_held():  # not when mkdir found the folder there: it is not ours
+            with signals_held():  # not when mkdir found the folder there: it is not ours
                 shutil.rmtree(staging, ignore_errors=True)
         if isinstance(exc, OSError):
             raise _write_failed(exc, out) from None

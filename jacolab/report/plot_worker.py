@@ -18,68 +18,23 @@ ignore SIGINT (the run handles it) and are killed by the kernel if the run dies
 run, as if drawn there. A worker that dies without an answer makes :meth:`~PlotWorker.write`
 draw in the calling process instead.
 
-Only :func:`available` platforms fork: Linux, at least 2 usable CPUs, the main thread.
+Only :func:`jacolab.processes.available` platforms fork: Linux, at least 2 usable CPUs, the
+main thread.
 """
 
 from __future__ import annotations
 
 import contextlib
-import gc
 import os
 import pickle
 import signal
 import sys
-import threading
-import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO, Any
 
+from jacolab.processes import child_start, fork_worker, reap
 from jacolab.record.models import Artifact, EvidenceRecord
-
-_PR_SET_PDEATHSIG = 1
-_REAP_S = 5.0
-"""How long :meth:`PlotWorker.close` waits for a stopped worker before SIGKILL."""
-
-
-def available() -> bool:
-    """True where :class:`PlotWorker` can help: Linux (``fork``, ``prctl``), at least 2 CPUs
-    this process may run on, called from the main thread (signals are delivered there)."""
-    if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
-        return False
-    if threading.current_thread() is not threading.main_thread():
-        return False
-    try:
-        return len(os.sched_getaffinity(0)) >= 2
-    except OSError:
-        return False
-
-
-def _die_with_parent(parent: int) -> None:
-    """Have the kernel SIGKILL this process when the process that forked it dies."""
-    import ctypes
-
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    if os.getppid() != parent:  # it died before prctl took effect
-        os._exit(1)
-
-
-def _fresh_stdio() -> None:
-    """New stdout/stderr objects on the same descriptors: a lock another thread of the parent
-    held at the fork (a progress bar writing) cannot block a warning written here."""
-    for name, fd in (("stdout", 1), ("stderr", 2)):
-        with contextlib.suppress(OSError):
-            setattr(sys, name, os.fdopen(os.dup(fd), "w", buffering=1, encoding="utf-8",
-                                         errors="replace", closefd=True))
-
-
-def _child_start(parent: int) -> None:
-    _die_with_parent(parent)
-    gc.disable()  # a short-lived drawing process: no collector passes over the record
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run handles Ctrl-C and stops us
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _fresh_stdio()
 
 
 def _send(fh: IO[bytes], message: Any) -> None:
@@ -137,7 +92,7 @@ def _draw_split(record: EvidenceRecord, folder: Path) -> tuple[str, Any]:
     if child == 0:  # the second drawing process
         try:
             os.close(read_fd)
-            _child_start(me)
+            child_start(me)
             signal.pthread_sigmask(signal.SIG_SETMASK, held)
             with os.fdopen(write_fd, "wb") as out:
                 _send(out, _run_jobs([(i, jobs[i][0]) for i in theirs], record, folder))
@@ -219,23 +174,6 @@ def _serve(requests: IO[bytes], answers: IO[bytes]) -> None:
     _send(answers, _draw_split(record, folder))
 
 
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
-
-
-def _hold_signals() -> set[int | signal.Signals] | None:
-    """Block SIGINT and SIGTERM in this thread; the previous mask (None off the main thread,
-    where signals are not delivered anyway)."""
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    return signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-
-
-def _release_signals(held: set[int | signal.Signals] | None) -> None:
-    """Restore the mask :func:`_hold_signals` returned (a signal sent meanwhile arrives now)."""
-    if held is not None:
-        signal.pthread_sigmask(signal.SIG_SETMASK, held)
-
-
 class PlotWorker:
     """A forked worker that draws one record's figures (see the module docstring).
 
@@ -245,38 +183,10 @@ class PlotWorker:
     """
 
     def __init__(self) -> None:
-        requests_r, requests_w = os.pipe()
-        answers_r, answers_w = os.pipe()
-        parent = os.getpid()
-        # Ctrl-C and SIGTERM held across the fork: the child runs the interpreter's at-fork
-        # handlers (``random`` reseeds) with this process's handlers, which raise; a signal
-        # there (the run stopping it at once, on bad input) printed "Exception ignored"
-        # tracebacks on the run's stderr. The child sets its own dispositions, then lets a
-        # signal sent meanwhile in.
-        held = _hold_signals()
-        try:
-            pid = os.fork()
-        except BaseException:
-            _release_signals(held)
-            raise
-        if pid == 0:
-            try:
-                os.close(requests_w)
-                os.close(answers_r)
-                _child_start(parent)
-                _release_signals(held)
-                with os.fdopen(requests_r, "rb") as req, os.fdopen(answers_w, "wb") as ans:
-                    _serve(req, ans)
-            except BaseException:  # the run draws in-process instead
-                pass
-            finally:
-                os._exit(0)
-        _release_signals(held)
-        os.close(requests_r)
-        os.close(answers_w)
-        self.pid: int | None = pid
-        self._requests: IO[bytes] | None = os.fdopen(requests_w, "wb")
-        self._answers: IO[bytes] | None = os.fdopen(answers_r, "rb")
+        self.pid: int | None
+        self._requests: IO[bytes] | None
+        self._answers: IO[bytes] | None
+        self.pid, self._requests, self._answers = fork_worker(_serve)
 
     def __enter__(self) -> PlotWorker:
         return self
@@ -329,31 +239,4 @@ class PlotWorker:
         if self.pid is None:
             return
         pid, self.pid = self.pid, None
-        with _signals_held():
-            if not wait:
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(pid, signal.SIGTERM)
-            deadline = time.monotonic() + (_REAP_S if not wait else 60.0)
-            while True:
-                done, _ = os.waitpid(pid, os.WNOHANG)
-                if done:
-                    return
-                if time.monotonic() > deadline:
-                    with contextlib.suppress(ProcessLookupError):
-                        os.kill(pid, signal.SIGKILL)
-                    os.waitpid(pid, 0)
-                    return
-                time.sleep(0.002)
-
-
-@contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
-    """SIGINT/SIGTERM held (delivered after) while the workers are stopped and reaped."""
-    held = {signal.SIGINT, signal.SIGTERM}
-    old = (signal.pthread_sigmask(signal.SIG_BLOCK, held)
-           if threading.current_thread() is threading.main_thread() else None)
-    try:
-        yield
-    finally:
-        if old is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        reap(pid, stop=not wait)

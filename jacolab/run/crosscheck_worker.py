@@ -32,7 +32,8 @@ another thread held at the fork, a progress bar's, cannot block it), and ends wi
 ``os._exit`` (no exit handlers, no buffers of the parent flushed twice). It ignores SIGINT (the
 run handles Ctrl-C, which the terminal sends to both) and the kernel kills it if the run dies
 (``PR_SET_PDEATHSIG``); the run stops and reaps it on any way out (:meth:`~CrossCheckWorker.
-close`), so no process outlives the run. If the worker fails or dies (killed, out of memory),
+close`), so no process outlives the run (the plumbing both workers share:
+:mod:`jacolab.processes`). If the worker fails or dies (killed, out of memory),
 the run does the same work in-process (the rest of the sweep's ticks too): same record, same
 messages and exit codes.
 
@@ -45,13 +46,8 @@ which is off by default for long-lived callers); sweep workers and
 from __future__ import annotations
 
 import contextlib
-import gc
-import os
 import pickle
-import signal
-import sys
 import threading
-import time
 from collections.abc import Iterator, Sequence
 from typing import IO, Any
 
@@ -65,46 +61,13 @@ from jacolab.crosscheck.cross_check import (
     cross_check,
     prepare_check,
 )
+from jacolab.processes import available, fork_worker, reap
 from jacolab.record.crosscheck import CrossCheckSection
 from jacolab.robot.kinematic import KinematicArm
 from jacolab.run.monitor import FloatArray, Replay, Ticks, measure_ticks
 from jacolab.run.provenance import static_provenance
 
-_PR_SET_PDEATHSIG = 1
-_REAP_S = 5.0
-"""How long :meth:`CrossCheckWorker.close` waits for a stopped worker before SIGKILL."""
-
 Answer = tuple[CrossCheckSection | None, dict[str, Any] | None]
-
-
-def available() -> bool:
-    """True where :class:`CrossCheckWorker` can help: Linux (``fork``, ``prctl``), at least 2
-    CPUs this process may run on, called from the main thread (signals are delivered there)."""
-    if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
-        return False
-    if threading.current_thread() is not threading.main_thread():
-        return False
-    try:
-        return len(os.sched_getaffinity(0)) >= 2
-    except OSError:
-        return False
-
-
-def _child_start(parent: int) -> None:
-    """In the worker: die with the run, leave Ctrl-C to it, own stdio objects, no collector."""
-    import ctypes
-
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    if os.getppid() != parent:  # the run died before prctl took effect
-        os._exit(1)
-    gc.disable()  # a short-lived process: no collector passes over the run's heap
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    for name, fd in (("stdout", 1), ("stderr", 2)):
-        with contextlib.suppress(OSError):
-            setattr(sys, name, os.fdopen(os.dup(fd), "w", buffering=1, encoding="utf-8",
-                                         errors="replace", closefd=True))
 
 
 def _serve(arm: KinematicArm, seed: int, sweep_first: bool, requests: IO[bytes],
@@ -191,23 +154,6 @@ def _send(answers: IO[bytes], message: Any) -> None:
     answers.flush()
 
 
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
-
-
-def _hold_signals() -> set[int | signal.Signals] | None:
-    """Block SIGINT and SIGTERM in this thread; the previous mask (None off the main thread,
-    where signals are not delivered anyway)."""
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    return signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-
-
-def _release_signals(held: set[int | signal.Signals] | None) -> None:
-    """Restore the mask :func:`_hold_signals` returned (a signal sent meanwhile arrives now)."""
-    if held is not None:
-        signal.pthread_sigmask(signal.SIG_SETMASK, held)
-
-
 class CrossCheckWorker:
     """A forked process that prepares the cross-check of ``arm`` (seed ``seed``) and the
     provenance while the run measures (see the module docstring).
@@ -219,38 +165,11 @@ class CrossCheckWorker:
     def __init__(self, arm: KinematicArm, seed: int, *, sweep_first: bool = False) -> None:
         self.seed = seed
         self._sweeping = False
-        requests_r, requests_w = os.pipe()
-        answers_r, answers_w = os.pipe()
-        parent = os.getpid()
-        # Ctrl-C and SIGTERM held across the fork: the child runs the interpreter's at-fork
-        # handlers (``random`` reseeds) with this process's handlers, which raise; a signal
-        # there (the run stopping it at once, on bad input) printed "Exception ignored"
-        # tracebacks on the run's stderr. The child sets its own dispositions, then lets a
-        # signal sent meanwhile in.
-        held = _hold_signals()
-        try:
-            pid = os.fork()
-        except BaseException:
-            _release_signals(held)
-            raise
-        if pid == 0:
-            try:
-                os.close(requests_w)
-                os.close(answers_r)
-                _child_start(parent)
-                _release_signals(held)
-                with os.fdopen(requests_r, "rb") as req, os.fdopen(answers_w, "wb") as ans:
-                    _serve(arm, seed, sweep_first, req, ans)
-            except BaseException:  # the run does the work in-process instead
-                pass
-            finally:
-                os._exit(0)
-        _release_signals(held)
-        os.close(requests_r)
-        os.close(answers_w)
-        self.pid: int | None = pid
-        self._requests: IO[bytes] | None = os.fdopen(requests_w, "wb")
-        self._answers: IO[bytes] | None = os.fdopen(answers_r, "rb")
+        self.pid: int | None
+        self._requests: IO[bytes] | None
+        self._answers: IO[bytes] | None
+        self.pid, self._requests, self._answers = fork_worker(
+            lambda req, ans: _serve(arm, seed, sweep_first, req, ans))
         self._answer: Answer | None = None
 
     def __enter__(self) -> CrossCheckWorker:
@@ -349,34 +268,7 @@ class CrossCheckWorker:
         if self.pid is None:
             return
         pid, self.pid = self.pid, None
-        with _signals_held():
-            if not wait:
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(pid, signal.SIGTERM)
-            deadline = time.monotonic() + (_REAP_S if not wait else 60.0)
-            while True:
-                done, _ = os.waitpid(pid, os.WNOHANG)
-                if done:
-                    return
-                if time.monotonic() > deadline:
-                    with contextlib.suppress(ProcessLookupError):
-                        os.kill(pid, signal.SIGKILL)
-                    os.waitpid(pid, 0)
-                    return
-                time.sleep(0.001)
-
-
-@contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
-    """SIGINT/SIGTERM held (delivered after) while the worker is stopped and reaped."""
-    held = {signal.SIGINT, signal.SIGTERM}
-    old = (signal.pthread_sigmask(signal.SIG_BLOCK, held)
-           if threading.current_thread() is threading.main_thread() else None)
-    try:
-        yield
-    finally:
-        if old is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        reap(pid, stop=not wait)
 
 
 @contextlib.contextmanager

@@ -12,25 +12,13 @@ from pathlib import Path
 
 import pytest
 
+from jacolab.processes import available
 from jacolab.record.models import EvidenceRecord
-from jacolab.report.plot_worker import PlotWorker, available, split_jobs
+from jacolab.report.plot_worker import PlotWorker, split_jobs
 from jacolab.report.plots import plot_jobs, write_plots
+from tests.processes import child_pids
 
 pytestmark = pytest.mark.skipif(not available(), reason="the plot worker forks on Linux, 2+ CPUs")
-
-
-def _children() -> set[int]:
-    """Pids of this process's children (Linux /proc), zombies included."""
-    me, found = os.getpid(), set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                stat = (entry / "stat").read_text()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == me:
-                found.add(int(entry.name))
-    return found
 
 
 def test_worker_writes_the_same_files_and_artifacts_as_this_process(
@@ -40,7 +28,7 @@ def test_worker_writes_the_same_files_and_artifacts_as_this_process(
     here.mkdir()
     there.mkdir()
     expected = write_plots(ur5_record, here)
-    before = _children()
+    before = child_pids()
     with PlotWorker() as worker:
         got = worker.write(ur5_record, there)
     assert got == expected  # names, paths, sha256, descriptions, order
@@ -48,18 +36,18 @@ def test_worker_writes_the_same_files_and_artifacts_as_this_process(
     for artifact in got:
         assert (there / artifact.path).read_bytes() == (here / artifact.path).read_bytes()
     assert sorted(p.name for p in there.iterdir()) == sorted(p.name for p in here.iterdir())
-    assert _children() == before
+    assert child_pids() == before
 
 
 def test_a_drawing_error_in_the_worker_is_raised_here(
     ur5_record: EvidenceRecord, tmp_path: Path
 ) -> None:
     missing = tmp_path / "not-there"
-    before = _children()
+    before = child_pids()
     with pytest.raises(FileNotFoundError) as caught, PlotWorker() as worker:
         worker.write(ur5_record, missing)
     assert str(missing) in str(caught.value)
-    assert _children() == before
+    assert child_pids() == before
 
 
 def test_an_unused_worker_is_stopped_and_reaped() -> None:

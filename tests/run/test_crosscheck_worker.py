@@ -29,25 +29,12 @@ from jacolab.run.lab import run_lab
 from jacolab.run.modes import get_mode
 from jacolab.run.monitor import HELPER_SHARE_EIGHTHS
 from jacolab.run.provenance import collect_provenance, static_provenance
+from tests.processes import child_pids
 
 pytestmark = pytest.mark.skipif(not cw.available(), reason="the worker forks on Linux, 2+ CPUs")
 
 VOLATILE = {"record_id", "created_at", "latency", "wall_time_s"}
 SHORT = {"duration_s": 0.5}  # 501 ticks: still through every threshold of lab-ur5
-
-
-def _children() -> set[int]:
-    """Pids of this process's children (Linux /proc), zombies included."""
-    me, found = os.getpid(), set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                stat = (entry / "stat").read_text()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == me:
-                found.add(int(entry.name))
-    return found
 
 
 def _differences(a: Any, b: Any, path: str = "") -> list[str]:
@@ -99,7 +86,7 @@ def sweeps(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
 @pytest.mark.parametrize("lab", ["lab-ur5", "lab-planar"])
 def test_the_record_is_the_same_with_the_worker(lab: str, answers: list[Any],
                                                 sweeps: list[Any]) -> None:
-    before = _children()
+    before = child_pids()
     ticks: list[tuple[int, int]] = []
     there = run_lab(lab, out=None, crosscheck_process=True,
                     progress=lambda done, total: ticks.append((done, total)), **SHORT)
@@ -115,7 +102,7 @@ def test_the_record_is_the_same_with_the_worker(lab: str, answers: list[Any],
     assert _differences(there.model_dump(mode="json"), here.model_dump(mode="json")) == []
     assert there.crosscheck.verdict == "agree"
     assert (there.crosscheck.worked_example is None) == (lab != "lab-planar")
-    assert _children() == before
+    assert child_pids() == before
 
 
 def test_a_killed_worker_leaves_the_same_record(monkeypatch: pytest.MonkeyPatch,
@@ -132,14 +119,14 @@ def test_a_killed_worker_leaves_the_same_record(monkeypatch: pytest.MonkeyPatch,
         os.kill(self.pid, signal.SIGKILL)
 
     monkeypatch.setattr(cw.CrossCheckWorker, "__init__", fork_then_kill)
-    before = _children()
+    before = child_pids()
     there = run_lab("lab-ur5", out=tmp_path, crosscheck_process=True, **SHORT)
     here = run_lab("lab-ur5", out=None, crosscheck_process=False, **SHORT)
     assert pids and answers == [(None, None)]
     assert _differences(there.model_dump(mode="json", exclude={"artifacts"}),
                         here.model_dump(mode="json", exclude={"artifacts"})) == []
     assert len(list(tmp_path.rglob("record.json"))) == 1
-    assert _children() == before
+    assert child_pids() == before
     with pytest.raises(ChildProcessError):
         os.waitpid(pids[0], os.WNOHANG)  # reaped, not a zombie
 
@@ -157,13 +144,13 @@ def test_a_worker_killed_mid_sweep_leaves_the_same_record(monkeypatch: pytest.Mo
         return started
 
     monkeypatch.setattr(cw.CrossCheckWorker, "sweep", sweep_then_kill)
-    before = _children()
+    before = child_pids()
     there = run_lab("lab-ur5", out=None, crosscheck_process=True, **SHORT)
     here = run_lab("lab-ur5", out=None, crosscheck_process=False, **SHORT)
     assert sweeps == [None]
     assert len(there.traces.t_s) == len(here.traces.t_s)
     assert _differences(there.model_dump(mode="json"), here.model_dump(mode="json")) == []
-    assert _children() == before
+    assert child_pids() == before
 
 
 def test_an_interrupt_mid_run_stops_and_reaps_the_worker(monkeypatch: pytest.MonkeyPatch,
@@ -182,20 +169,20 @@ def test_an_interrupt_mid_run_stops_and_reaps_the_worker(monkeypatch: pytest.Mon
 
     monkeypatch.setattr(cw.CrossCheckWorker, "__init__", remember)
     monkeypatch.setattr(mode, "measure", interrupted)
-    before = _children()
+    before = child_pids()
     with pytest.raises(KeyboardInterrupt):
         run_lab("lab-ur5", out=tmp_path, crosscheck_process=True, **SHORT)
     assert pids, "no worker was started"
-    assert _children() == before
+    assert child_pids() == before
     assert not list(tmp_path.rglob("record.json"))
 
 
 def test_an_unused_worker_is_stopped_and_reaped() -> None:
     with open_model("pybullet", resolve_urdf(PRESETS["ur5"].urdf), "tool0") as arm:
-        before = _children()
+        before = child_pids()
         with cw.CrossCheckWorker(arm, seed=0) as worker:
-            assert worker.pid in _children()
-        assert _children() == before
+            assert worker.pid in child_pids()
+        assert child_pids() == before
         worker.submit(None)  # after close: nothing to send to, nothing raised
         assert worker.answer() == (None, None)
 
